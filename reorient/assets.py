@@ -21,7 +21,9 @@ def bottle_collision_parts() -> list[Path]:
     """Return the convex collision parts of the bottle, sorted by name."""
     parts = sorted(BOTTLE_DIR.glob("collision_*.obj"))
     if not parts:
-        raise FileNotFoundError(f"no collision parts in {BOTTLE_DIR}; run scripts/prepare_bottle.py")
+        raise FileNotFoundError(
+            f"no collision parts in {BOTTLE_DIR}; run scripts/prepare_bottle.py"
+        )
     return parts
 
 

@@ -11,4 +11,6 @@ def smoke_test() -> bool:
     True when ``CI`` or ``REORIENT_SMOKE`` is set in the environment (``make test`` sets the
     latter), so a CI run stays fast while a reader's full run regenerates the published numbers.
     """
-    return any(os.environ.get(name, "") not in ("", "0", "false") for name in ("CI", "REORIENT_SMOKE"))
+    return any(
+        os.environ.get(name, "") not in ("", "0", "false") for name in ("CI", "REORIENT_SMOKE")
+    )

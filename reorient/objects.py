@@ -1,4 +1,4 @@
-"""The three object kinds (cuboid, cylinder, YCB mustard bottle) and what "upright" means for each."""
+"""The object kinds (cuboid, cylinder, YCB mustard bottle) and what "upright" means for each."""
 
 from __future__ import annotations
 
@@ -16,10 +16,10 @@ if TYPE_CHECKING:
 
 OBJECT_KINDS = ("cuboid", "cylinder", "bottle")
 
-#: Density of the primitive objects [kg/m^3] (a light wooden block; a 5 x 5 x 15 cm box is 0.19 kg).
+#: Density of the primitive objects [kg/m^3] (light wood: a 5 x 5 x 15 cm box is 0.19 kg).
 PRIMITIVE_DENSITY = 500.0
 
-#: Two sides of a cuboid closer than this ratio make it a "cube" for the upright test: any axis is up.
+#: Sides within this ratio of the longest make a cuboid a "cube": any of those axes is up.
 CUBE_RATIO = 1.05
 
 

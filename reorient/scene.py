@@ -1,8 +1,8 @@
-"""Scene building with ``mujoco.MjSpec``: the vendored Panda on a table with objects to reorient.
+"""Scene building with ``mujoco.MjSpec``: the vendored Panda on a table, objects to reorient.
 
 The Menagerie XML is never edited; everything on top of it is added here:
 
-- a ``tcp`` site between the fingertips on body ``hand`` (+z along the fingers, +y the closing axis);
+- a ``tcp`` site between the fingertips on body ``hand`` (+z along the fingers, +y closing);
 - a stronger gripper servo (the stock gain of 100 N/m squeezes a 5 cm object with about 1.25 N per
   finger, which does not hold it; 1000 N/m gives about 12 N per finger);
 - a table whose top is the plane ``z = TABLE_Z`` with the robot base on it, a floor 0.75 m lower
@@ -147,7 +147,8 @@ class Scene:
         data.qvel[self.qvel_adr[i] : self.qvel_adr[i] + 6] = 0.0
 
     def object_velocity(self, data: mujoco.MjData, i: int) -> tuple[np.ndarray, np.ndarray]:
-        """Linear [m/s] and angular [rad/s] velocity of object ``i`` in world, each shape (3,)."""
+        """Linear velocity in world [m/s] and angular velocity in the object frame [rad/s] of object
+        ``i``, each shape (3,) (MuJoCo's free-joint convention)."""
         a = self.qvel_adr[i]
         return data.qvel[a : a + 3].copy(), data.qvel[a + 3 : a + 6].copy()
 
@@ -182,7 +183,12 @@ def _add_table(spec: mujoco.MjSpec) -> None:
         pos=[0.0, 0.0, FLOOR_Z],
         rgba=[0.3, 0.35, 0.4, 1.0],
     )
-    wb.add_light(name="key", pos=[0.5, -0.5, 2.0], dir=[0.0, 0.3, -1.0], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    wb.add_light(
+        name="key",
+        pos=[0.5, -0.5, 2.0],
+        dir=[0.0, 0.3, -1.0],
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+    )
 
 
 def _add_object(spec: mujoco.MjSpec, i: int, obj: ObjectSpec, X_WO: np.ndarray) -> None:

@@ -1,4 +1,4 @@
-"""Model tests in the Menagerie style: every scene kind compiles, steps 1 s, and raises no warning."""
+"""Model tests in the Menagerie style: every scene kind compiles, steps 1 s, raises no warning."""
 
 import mujoco
 import numpy as np
@@ -18,9 +18,7 @@ KINDS = {
 
 
 def _lying_scene(objs):
-    poses = [
-        resting_pose_on_table(o, LYING, [0.5, -0.25 + 0.25 * i]) for i, o in enumerate(objs)
-    ]
+    poses = [resting_pose_on_table(o, LYING, [0.5, -0.25 + 0.25 * i]) for i, o in enumerate(objs)]
     return build_scene(objs, poses)
 
 

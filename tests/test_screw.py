@@ -119,7 +119,9 @@ def test_screw_is_constant_along_sclerp_path(seed: int) -> None:
 
 def _relative(d1: np.ndarray, d2: np.ndarray) -> np.ndarray:
     """D_1^* D_2 through poses, so the test does not reuse the implementation's algebra."""
-    return pose_to_dual_quaternion(np.linalg.inv(dual_quaternion_to_pose(d1)) @ dual_quaternion_to_pose(d2))
+    return pose_to_dual_quaternion(
+        np.linalg.inv(dual_quaternion_to_pose(d1)) @ dual_quaternion_to_pose(d2)
+    )
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -128,12 +130,13 @@ def test_sign_ambiguity(seed: int) -> None:
     d1, d2 = (pose_to_dual_quaternion(random_transform(rng)) for _ in range(2))
     for a, b in [(d1, -d2), (-d1, d2), (-d1, -d2)]:
         for p, q in zip(sclerp_path(d1, d2, 5), sclerp_path(a, b, 5), strict=True):
-            np.testing.assert_allclose(dual_quaternion_to_pose(p), dual_quaternion_to_pose(q),
-                                       atol=1e-9)
+            np.testing.assert_allclose(
+                dual_quaternion_to_pose(p), dual_quaternion_to_pose(q), atol=1e-9
+            )
 
 
 def test_rotation_about_an_edge_keeps_the_edge_fixed() -> None:
-    a, b = np.array([0.4, -0.1, 0.0]), np.array([0.4, 0.2, 0.0])  # bottom edge of a box
+    a, b = np.array([0.4, 0.2, 0.0]), np.array([0.4, -0.1, 0.0])  # bottom edge of a box, -x side
     screw = ScrewParameters.from_axis_point(b - a, a, np.pi / 2)
     X_WO = np.eye(4)
     X_WO[:3, 3] = [0.5, 0.05, 0.1]  # box centre, 0.2 m cube on the table
@@ -142,9 +145,11 @@ def test_rotation_about_an_edge_keeps_the_edge_fixed() -> None:
     poses = screw_path(X_WO, screw, 9, timing="quintic")
     for X in poses:
         np.testing.assert_allclose(transform_points(X, edge_O), edge, atol=1e-12)
-    # the top face centre swings by 90 degrees about the edge: from above the box to beside it
+        corners = transform_points(X, np.array(np.meshgrid(*[[-0.1, 0.1]] * 3)).reshape(3, -1).T)
+        assert corners[:, 2].min() > -1e-12  # the box tips over the edge, never into the table
+    # the top face centre swings by 90 degrees about the edge, from above the box to its -x side
     top = transform_points(poses[-1], [0.0, 0.0, 0.1])
-    np.testing.assert_allclose(top, [0.6, 0.05, 0.0], atol=1e-12)
+    np.testing.assert_allclose(top, [0.2, 0.05, 0.1], atol=1e-12)
 
 
 @pytest.mark.parametrize("seed", SEEDS)

@@ -1,0 +1,312 @@
+"""Pivot edges of an oriented box: which edges touch the table, fit the gripper and stand it up.
+
+Section 2.1 of the study: keep the OBB edges that lie on the table and whose grasp fits in the
+gripper, build the screw axis along the chosen one and pivot the object about it. The rotation
+angle is measured from the pose (it is 90 degrees only for an object lying flat), and its sign
+is the one that lifts the object over the edge rather than pushing it into the table.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy.spatial.transform import Rotation
+
+from reorient.obb import OrientedBox
+
+#: Franka Hand maximum finger opening [m].
+GRIPPER_MAX_OPENING = 0.08
+#: Clearance kept between the object and the open fingers [m].
+GRASP_MARGIN = 0.01
+#: Depth of the slab of object points at the grasp end used for the grasp width [m].
+GRASP_SLAB_DEPTH = 0.03
+#: Largest residual tilt of the up axis after the pivot, also the "already upright" tolerance [rad].
+MAX_RESIDUAL_TILT = np.deg2rad(5.0)
+#: Object kinds known to :func:`object_up_axes`.
+OBJECT_KINDS = ("cuboid", "cube", "cylinder", "bottle")
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True, eq=False)
+class PivotScrew:
+    """A pure rotation about an OBB edge, in Plücker form (Lynch and Park, Modern Robotics, 3.3).
+
+    Attributes:
+        edge_index: OBB edge (0..11) the object pivots about.
+        theta: Rotation angle about ``u``, always positive [rad].
+        d: Translation along the axis, 0.0 for a pivot [m].
+        u: Unit axis along the edge, shape (3,); its sign makes ``theta > 0`` (right-hand rule).
+        m: Moment ``r x u`` of the axis, shape (3,) [m].
+        point: A point ``r`` on the axis, the edge midpoint, shape (3,) [m].
+        up_axis_W: Object axis (world, unit) that ends vertical, shape (3,).
+        grasp_width: Object width across the grasp, along ``u`` [m].
+        residual_tilt: Angle between the rotated up axis and +z [rad].
+        base_distance: Horizontal distance from the edge midpoint to the robot base [m].
+    """
+
+    edge_index: int
+    theta: float
+    d: float
+    u: np.ndarray
+    m: np.ndarray
+    point: np.ndarray
+    up_axis_W: np.ndarray
+    grasp_width: float
+    residual_tilt: float
+    base_distance: float = 0.0
+
+    def displacement(self, s: float = 1.0) -> np.ndarray:
+        """World displacement after a fraction ``s`` of the pivot, shape (4, 4).
+
+        .. math:: T(s) = \\begin{bmatrix} R(u, s\\theta) & (I - R) r \\\\ 0 & 1 \\end{bmatrix},
+            \\qquad X_{WO}(s) = T(s) X_{WO}(0)
+        """
+        R = rotation_about(self.u, s * self.theta)
+        T = np.eye(4)
+        T[:3, :3] = R
+        T[:3, 3] = self.point - R @ self.point
+        return T
+
+
+def rotation_about(u: npt.ArrayLike, theta: float) -> np.ndarray:
+    """Rotation by ``theta`` [rad] about the unit axis ``u``, shape (3, 3)."""
+    return Rotation.from_rotvec(theta * np.asarray(u, dtype=float)).as_matrix()
+
+
+def object_up_axes(box: OrientedBox, kind: str) -> np.ndarray:
+    """World directions that count as "up" for an object, shape (k, 3).
+
+    Args:
+        box: The object's box (axis i matched to body axis i).
+        kind: ``"cuboid"`` (+- longest axis), ``"cube"`` (+- all three), ``"cylinder"``
+            (+- axis 2) or ``"bottle"`` (+ axis 2, the cap).
+    """
+    if kind not in OBJECT_KINDS:
+        raise ValueError(f"unknown object kind {kind!r}; expected one of {OBJECT_KINDS}")
+    axes = {"cuboid": [int(np.argmax(box.extents))], "cube": [0, 1, 2]}.get(kind, [2])
+    a = box.R_WB[:, axes].T
+    return a.copy() if kind == "bottle" else np.concatenate([a, -a])
+
+
+def ground_edges(box: OrientedBox, table_z: float, tol: float = 0.005) -> np.ndarray:
+    """Indices (sorted) of the edges whose two end points are within ``tol`` [m] of ``table_z``."""
+    heights = box.edges[:, :, 2] - table_z
+    return np.flatnonzero(np.all(np.abs(heights) <= tol, axis=1))
+
+
+def _check_edge(edge_index: int) -> int:
+    if not (0 <= int(edge_index) <= 11) or int(edge_index) != edge_index:
+        raise ValueError(f"edge index {edge_index} out of range: valid OBB edges are 0..11")
+    return int(edge_index)
+
+
+def _far_direction(box: OrientedBox, edge_index: int) -> tuple[np.ndarray, float]:
+    """Unit direction from the edge toward the grasp end, and the box length along it [m]: the
+    more horizontal of the two box axes perpendicular to the edge, pointing toward the centre."""
+    i = int(box.edge_axis[edge_index])
+    others = [j for j in range(3) if j != i]
+    j = min(others, key=lambda k: abs(box.R_WB[2, k]))
+    a = box.R_WB[:, j]
+    if (box.center - box.edges[edge_index].mean(axis=0)) @ a < 0.0:
+        a = -a
+    return a, float(box.extents[j])
+
+
+def grasp_width(box: OrientedBox, edge_index: int, slab: float = GRASP_SLAB_DEPTH) -> float:
+    """Width of the object across the grasp, along the edge direction [m].
+
+    The grasp is at the far end of the object from the edge (see :func:`_far_direction`), with the
+    fingers closing along the edge. A primitive is as wide as the edge is long; with
+    ``box.points_W`` the width is the spread of the points along the edge within the last
+    ``slab`` metres of the object, so a bottle grasped at its cap is narrower than its box.
+    """
+    edge_index = _check_edge(edge_index)
+    length = float(box.extents[box.edge_axis[edge_index]])
+    if box.points_W is None:
+        return length
+    p0, p1 = box.edges[edge_index]
+    u = (p1 - p0) / np.linalg.norm(p1 - p0)
+    a, depth = _far_direction(box, edge_index)
+    pts = box.points_W
+    near_far = (pts - p0) @ a >= depth - min(slab, depth)
+    if not np.any(near_far):
+        return length
+    return float(np.ptp(pts[near_far] @ u))
+
+
+def pivot_screw(
+    box: OrientedBox,
+    edge_index: int,
+    up_axes_W: npt.ArrayLike,
+    table_z: float,
+    base_xy: npt.ArrayLike = (0.0, 0.0),
+    tol: float = 0.005,
+) -> PivotScrew:
+    """Screw that pivots the object about an edge until one of its up axes is vertical.
+
+    For each candidate up axis ``a``, with ``a_p`` and ``z_p`` its and +z's projections on the
+    plane perpendicular to the edge direction ``u``:
+
+    .. math:: \\theta = \\operatorname{atan2}(u \\cdot (a_p \\times z_p),\\; a_p \\cdot z_p)
+
+    The candidate is kept if the rotation lifts the centre ``c`` off the table,
+    :math:`((\\theta u) \\times (c - r)) \\cdot z > 0`, no box vertex goes below the table during
+    the pivot and the residual tilt is below :data:`MAX_RESIDUAL_TILT`; of those the smallest
+    ``|theta|`` wins. ``u`` is then signed so that ``theta > 0``.
+
+    Args:
+        box: The object's box.
+        edge_index: OBB edge 0..11 (see :mod:`reorient.obb` for the numbering).
+        up_axes_W: World directions that count as up, shape (k, 3) (:func:`object_up_axes`).
+        table_z: Table height [m].
+        base_xy: Robot base position in the plane, shape (2,) [m].
+        tol: How far a vertex may dip below the table during the pivot [m].
+
+    Raises:
+        ValueError: If no up axis can be brought vertical by lifting about this edge.
+    """
+    edge_index = _check_edge(edge_index)
+    ups = np.atleast_2d(np.asarray(up_axes_W, dtype=float))
+    p0, p1 = box.edges[edge_index]
+    u0 = (p1 - p0) / np.linalg.norm(p1 - p0)
+    r = (p0 + p1) / 2.0
+    z_p = _Z - (_Z @ u0) * u0
+    best: tuple[float, np.ndarray, float] | None = None
+    reasons = []
+    for a in ups:
+        a = a / np.linalg.norm(a)
+        a_p = a - (a @ u0) * u0
+        name = np.array2string(np.round(a, 2) + 0.0, precision=2, suppress_small=True)
+        if np.linalg.norm(a_p) < 1e-6 or np.linalg.norm(z_p) < 1e-6:
+            reasons.append(f"up axis {name} is parallel to the edge")
+            continue
+        theta = float(np.arctan2(u0 @ np.cross(a_p, z_p), a_p @ z_p))
+        a_rot = rotation_about(u0, theta) @ a
+        tilt = float(np.arctan2(np.linalg.norm(np.cross(a_rot, _Z)), a_rot @ _Z))
+        lift = float(np.cross(theta * u0, box.center - r) @ _Z)
+        if lift <= 1e-9:
+            why = "would push the object into the table" if lift < 0.0 else "is zero"
+            reasons.append(f"up axis {name}: its {np.rad2deg(abs(theta)):.1f} deg pivot {why}")
+            continue
+        if tilt > MAX_RESIDUAL_TILT:
+            limit = np.rad2deg(MAX_RESIDUAL_TILT)
+            reasons.append(f"up axis {name}: residual tilt {np.rad2deg(tilt):.1f} > {limit} deg")
+            continue
+        below = min(
+            float(np.min((box.vertices - r) @ rotation_about(u0, s * theta)[2] + r[2]))
+            for s in np.linspace(0.125, 1.0, 8)
+        )
+        if below < table_z - tol:
+            reasons.append(f"up axis {name}: goes {table_z - below:.3f} m into the table")
+            continue
+        if best is None or abs(theta) < abs(best[0]):
+            best = (theta, a, tilt)
+    if best is None:
+        raise ValueError(f"edge {edge_index} would not stand the object up: " + "; ".join(reasons))
+    theta, a, tilt = best
+    u = u0 if theta >= 0.0 else -u0
+    dist = float(np.linalg.norm(r[:2] - np.asarray(base_xy, dtype=float)))
+    width = grasp_width(box, edge_index)
+    return PivotScrew(edge_index, abs(theta), 0.0, u, np.cross(r, u), r, a, width, tilt, dist)
+
+
+def edge_report(
+    box: OrientedBox,
+    up_axes_W: npt.ArrayLike,
+    table_z: float,
+    tol: float = 0.005,
+    max_opening: float = GRIPPER_MAX_OPENING,
+    margin: float = GRASP_MARGIN,
+    base_xy: npt.ArrayLike = (0.0, 0.0),
+) -> list[tuple[PivotScrew | None, str]]:
+    """For each of the 12 edges, its screw if admissible (else ``None``) and the reason.
+
+    An edge is admissible if it lies on the table (:func:`ground_edges`), pivoting about it
+    stands the object up (:func:`pivot_screw`) and its grasp width is at most
+    ``max_opening - margin`` [m]; the checks run in that order and the first failure is reported.
+    """
+    report: list[tuple[PivotScrew | None, str]] = []
+    for i in range(12):
+        z = box.edges[i, :, 2] - table_z
+        if np.any(np.abs(z) > tol):
+            report.append((None, f"not on the table (end points {z[0]:+.3f}, {z[1]:+.3f} m)"))
+            continue
+        try:
+            screw = pivot_screw(box, i, up_axes_W, table_z, base_xy=base_xy, tol=tol)
+        except ValueError as err:
+            report.append((None, str(err).replace(f"edge {i} ", "")))
+            continue
+        limit = max_opening - margin
+        if screw.grasp_width > limit:
+            why = f"grasp too wide ({screw.grasp_width:.3f} m > {limit:.3f} m = opening - margin)"
+            report.append((None, why))
+        else:
+            report.append((screw, "admissible"))
+    return report
+
+
+def candidate_edges(
+    box: OrientedBox,
+    up_axes_W: npt.ArrayLike,
+    table_z: float,
+    tol: float = 0.005,
+    max_opening: float = GRIPPER_MAX_OPENING,
+    margin: float = GRASP_MARGIN,
+    base_xy: npt.ArrayLike = (0.0, 0.0),
+) -> list[PivotScrew]:
+    """Screws of the admissible edges (see :func:`edge_report`), in increasing edge index."""
+    report = edge_report(box, up_axes_W, table_z, tol, max_opening, margin, base_xy)
+    return [s for s, _ in report if s is not None]
+
+
+def choose_pivot_edge(
+    box: OrientedBox,
+    up_axes_W: npt.ArrayLike,
+    table_z: float,
+    edge: int | None = None,
+    base_xy: npt.ArrayLike = (0.0, 0.0),
+    tol: float = 0.005,
+    max_opening: float = GRIPPER_MAX_OPENING,
+    margin: float = GRASP_MARGIN,
+) -> PivotScrew:
+    """The pivot edge: ``edge`` if given and admissible, else the admissible edge farthest from
+    the base (horizontal distance of the edge midpoint to ``base_xy`` [m]).
+
+    Raises:
+        ValueError: If ``edge`` is out of 0..11 or not admissible (the message lists the
+            admissible edges and says why), if the object is already upright, or if no edge fits.
+    """
+    ups = np.atleast_2d(np.asarray(up_axes_W, dtype=float))
+    tilt = float(np.min(np.arccos(np.clip(ups @ _Z / np.linalg.norm(ups, axis=1), -1.0, 1.0))))
+    if tilt <= MAX_RESIDUAL_TILT:
+        raise ValueError(
+            f"object is already upright: an up axis is {np.rad2deg(tilt):.1f} deg from +z "
+            f"(tolerance {np.rad2deg(MAX_RESIDUAL_TILT):.1f} deg)"
+        )
+    if edge is not None:
+        edge = _check_edge(edge)
+    report = edge_report(box, ups, table_z, tol, max_opening, margin, base_xy)
+    screws = [s for s, _ in report if s is not None]
+    admissible = [s.edge_index for s in screws]
+    if edge is not None:
+        screw, why = report[edge]
+        if screw is None:
+            raise ValueError(
+                f"edge {edge} is not admissible: {why}; admissible edges: {admissible}"
+            )
+        return screw
+    if not screws:
+        ground = ground_edges(box, table_z, tol)
+        if len(ground) == 0:
+            low = float(np.min(box.vertices[:, 2]) - table_z)
+            raise ValueError(
+                "no admissible pivot edge: no OBB edge lies on the table "
+                f"(lowest vertex {low:+.3f} m from it, tol {tol} m)"
+            )
+        raise ValueError(
+            "no admissible pivot edge: " + "; ".join(f"edge {i}: {report[i][1]}" for i in ground)
+        )
+    return max(screws, key=lambda s: s.base_distance)

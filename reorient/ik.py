@@ -1,0 +1,293 @@
+"""Inverse kinematics of the ``tcp`` site with mink, for single poses and dense Cartesian paths.
+
+The IK runs on a model of the robot alone (``reorient.scene.panda_spec()`` compiled without
+objects), so the configuration holds the 7 arm joints and the 2 finger joints only. The fingers
+are held open and frozen with a ``mink.DofFreezingTask`` passed as an equality constraint: the arm
+then solves exactly the problem it would solve with the fingers deleted.
+
+Each iteration solves the differential IK quadratic program
+
+.. math::
+
+    \\min_{\\Delta q} \\; \\| J_G \\Delta q + e_G \\|^2 + w_p^2 \\| \\Delta q - (q_s - q) \\|^2
+    \\quad \\text{s.t.} \\quad q_{min} \\le q + \\Delta q \\le q_{max}
+
+(a ``FrameTask`` on the tcp with error :math:`e_G`, a small ``PostureTask`` toward the seed
+:math:`q_s`, ``ConfigurationLimit``) with daqp and takes the full step (``dt = 1``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mink
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from reorient.scene import ARM_JOINTS, HOME_Q, panda_spec
+
+#: Largest distance from the shoulder (joint 2 axis, 0.333 m above the base) to the tcp [m]
+#: (0.947 m measured over random configurations, plus a margin).
+MAX_REACH = 0.96
+SHOULDER_W = np.array([0.0, 0.0, 0.333])
+FINGER_OPEN = 0.04  # [m] per finger
+
+
+@dataclass(frozen=True, eq=False)
+class IKResult:
+    """Result of one IK solve.
+
+    Attributes:
+        q: Arm configuration, shape (7,) [rad]; the last iterate when ``success`` is False.
+        success: Whether both tolerances were met.
+        position_error: Distance between the tcp and its target [m].
+        rotation_error: Angle of the rotation between the tcp and its target [rad].
+        iterations: Number of QP iterations taken.
+    """
+
+    q: np.ndarray
+    success: bool
+    position_error: float
+    rotation_error: float
+    iterations: int
+
+
+@dataclass(frozen=True, eq=False)
+class PathIKResult:
+    """Result of IK along a path of tcp poses; rows from ``failure_index + 1`` on are NaN.
+
+    Attributes:
+        q: Arm configurations, shape (n, 7) [rad].
+        position_error: Per waypoint, shape (n,) [m].
+        rotation_error: Per waypoint, shape (n,) [rad].
+        manipulability: Yoshikawa index :math:`\\sqrt{\\det(J J^T)}` of the 6x7 tcp Jacobian,
+            shape (n,).
+        success: Whether every waypoint converged within the limits and without a jump.
+        failure_index: First failing waypoint, None on success.
+        reason: "" on success, else why, e.g. ``"ik: waypoint 12 residual 3.1 mm"``.
+    """
+
+    q: np.ndarray
+    position_error: np.ndarray
+    rotation_error: np.ndarray
+    manipulability: np.ndarray
+    success: bool
+    failure_index: int | None
+    reason: str
+
+
+def _pose(X: npt.ArrayLike, name: str) -> np.ndarray:
+    X = np.asarray(X, dtype=float)
+    if X.shape != (4, 4) or not np.all(np.isfinite(X)):
+        raise ValueError(f"Expected {name} as a finite (4, 4) pose, got shape {X.shape}")
+    return X
+
+
+def _rotation_angle(R: np.ndarray) -> float:
+    return float(np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)))
+
+
+class PandaIK:
+    """Damped, joint-limited IK of the Panda's ``tcp`` site (mink + daqp).
+
+    Args:
+        pos_tol: Position tolerance [m].
+        rot_tol: Rotation tolerance [rad].
+        max_iters: Iteration cap per solve.
+        posture_cost: Cost of the posture task toward the seed [1/rad]; small, so that it only
+            picks the solution in the arm's null space.
+        lm_damping: Levenberg-Marquardt damping of the frame task (large steps when far away).
+        stall_iters: Give up when the error has not halved within this many iterations.
+        limit_margin: A path waypoint closer than this to a joint limit fails [rad].
+        max_joint_jump: A path fails when consecutive waypoints differ by more in a joint [rad].
+    """
+
+    def __init__(
+        self,
+        pos_tol: float = 1e-4,
+        rot_tol: float = 1e-3,
+        max_iters: int = 60,
+        posture_cost: float = 1e-3,
+        lm_damping: float = 0.1,
+        stall_iters: int = 10,
+        limit_margin: float = 0.01,
+        max_joint_jump: float = 0.3,
+    ) -> None:
+        if pos_tol <= 0 or rot_tol <= 0 or max_iters < 1:
+            raise ValueError("pos_tol and rot_tol must be positive and max_iters at least 1")
+        self.pos_tol, self.rot_tol, self.max_iters = pos_tol, rot_tol, max_iters
+        self.stall_iters, self.limit_margin = stall_iters, limit_margin
+        self.max_joint_jump = max_joint_jump
+        self.model = panda_spec().compile()
+        m = self.model
+        self._qadr = np.array([m.joint(n).qposadr[0] for n in ARM_JOINTS])
+        self._dadr = np.array([m.joint(n).dofadr[0] for n in ARM_JOINTS])
+        fingers = [j for j in range(m.njnt) if m.joint(j).name not in ARM_JOINTS]
+        self.lower, self.upper = m.jnt_range[[m.joint(n).id for n in ARM_JOINTS]].T.copy()
+        self._q0 = m.qpos0.copy()
+        self._q0[m.jnt_qposadr[fingers]] = FINGER_OPEN
+        self._site = m.site("tcp").id
+        self.configuration = mink.Configuration(m, self._q0)
+        self.frame_task = mink.FrameTask(
+            "tcp", "site", position_cost=1.0, orientation_cost=1.0, lm_damping=lm_damping
+        )
+        self.posture_task = mink.PostureTask(m, cost=posture_cost)
+        self.limits = [mink.ConfigurationLimit(m)]
+        self.constraints = [mink.DofFreezingTask(m, dof_indices=list(m.jnt_dofadr[fingers]))]
+        self._data = mujoco.MjData(m)
+        self._jac = np.zeros((6, m.nv))
+
+    def _full_q(self, q: npt.ArrayLike) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (7,) or not np.all(np.isfinite(q)):
+            raise ValueError(f"Expected 7 finite arm joint positions, got shape {q.shape}")
+        full = self._q0.copy()
+        full[self._qadr] = np.clip(q, self.lower, self.upper)
+        return full
+
+    def _errors(self, X_WG: np.ndarray) -> tuple[float, float]:
+        d = self.configuration.data
+        p_err = float(np.linalg.norm(d.site_xpos[self._site] - X_WG[:3, 3]))
+        R = d.site_xmat[self._site].reshape(3, 3)
+        return p_err, _rotation_angle(X_WG[:3, :3].T @ R)
+
+    def solve(self, X_WG: npt.ArrayLike, q_seed: npt.ArrayLike) -> IKResult:
+        """Solve for an arm configuration putting the tcp at ``X_WG``, warm-started at ``q_seed``.
+
+        Targets farther than ``MAX_REACH`` from the shoulder are rejected without iterating, and
+        iteration stops once the error stalls (unreachable targets are the expensive ones).
+
+        Args:
+            X_WG: Target tcp pose in world, shape (4, 4).
+            q_seed: Initial guess and posture target, shape (7,) [rad].
+
+        Returns:
+            The result; ``success`` False (never an exception) when no solution was found.
+        """
+        X_WG = _pose(X_WG, "X_WG")
+        q_full = self._full_q(q_seed)
+        cfg = self.configuration
+        cfg.update(q_full)
+        self.posture_task.set_target(q_full)
+        self.frame_task.set_target(mink.SE3.from_matrix(X_WG))
+        p_err, r_err = self._errors(X_WG)
+        if np.linalg.norm(X_WG[:3, 3] - SHOULDER_W) > MAX_REACH:
+            return IKResult(q_full[self._qadr], False, p_err, r_err, 0)
+        best, best_it, it = np.inf, 0, 0
+        for it in range(1, self.max_iters + 1):
+            v = mink.solve_ik(
+                cfg,
+                [self.frame_task, self.posture_task],
+                dt=1.0,
+                solver="daqp",
+                limits=self.limits,
+                constraints=self.constraints,
+            )
+            cfg.integrate_inplace(v, 1.0)
+            p_err, r_err = self._errors(X_WG)
+            if p_err <= self.pos_tol and r_err <= self.rot_tol:
+                return IKResult(cfg.q[self._qadr].copy(), True, p_err, r_err, it)
+            err = p_err + 0.1 * r_err  # 0.1 m/rad: a hand-sized lever arm
+            if err < 0.5 * best:
+                best, best_it = err, it
+            elif it - best_it >= self.stall_iters:
+                break
+        return IKResult(cfg.q[self._qadr].copy(), False, p_err, r_err, it)
+
+    def solve_with_seeds(self, X_WG: npt.ArrayLike, seeds: list[np.ndarray]) -> IKResult:
+        """Try ``seeds`` in order; return the first success, else the one with least error."""
+        if not seeds:
+            raise ValueError("Expected at least one seed")
+        results = []
+        for seed in seeds:
+            res = self.solve(X_WG, seed)
+            if res.success:
+                return res
+            results.append(res)
+        return min(results, key=lambda r: r.position_error + 0.1 * r.rotation_error)
+
+    def solve_path(self, X_WG_path: npt.ArrayLike, q_seed: npt.ArrayLike) -> PathIKResult:
+        """Solve a dense path of tcp poses, each waypoint warm-started at the previous solution.
+
+        Fails (without raising) at the first waypoint that does not converge, that lies within
+        ``limit_margin`` of a joint limit, or (from waypoint 1 on) that differs from the
+        previous one by more than ``max_joint_jump`` in a joint (a branch flip).
+
+        Args:
+            X_WG_path: Tcp poses in world, shape (n, 4, 4).
+            q_seed: Seed for the first waypoint, shape (7,) [rad].
+
+        Returns:
+            Per-waypoint configurations, errors and manipulability, with the failure reason.
+        """
+        Xs = np.asarray(X_WG_path, dtype=float)
+        if Xs.ndim != 3 or Xs.shape[1:] != (4, 4) or len(Xs) == 0:
+            raise ValueError(f"Expected X_WG_path of shape (n, 4, 4), got {Xs.shape}")
+        n = len(Xs)
+        q = np.full((n, 7), np.nan)
+        pe, re, mu = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
+        q_prev = np.asarray(q_seed, dtype=float)
+        for i, X in enumerate(Xs):
+            res = self.solve(X, q_prev)
+            q[i], pe[i], re[i] = res.q, res.position_error, res.rotation_error
+            mu[i] = self.manipulability(res.q)
+            reason = ""
+            near = np.minimum(res.q - self.lower, self.upper - res.q) < self.limit_margin
+            jump = np.abs(res.q - q_prev)
+            if not res.success:
+                reason = (
+                    f"ik: waypoint {i} residual {1e3 * res.position_error:.1f} mm, "
+                    f"{np.degrees(res.rotation_error):.2f} deg"
+                )
+            elif near.any():
+                j = int(np.argmax(near))
+                reason = f"ik: joint limit at waypoint {i} (joint{j + 1} = {res.q[j]:.3f} rad)"
+            elif i > 0 and jump.max() > self.max_joint_jump:
+                j = int(np.argmax(jump))
+                reason = f"ik: joint jump at waypoint {i} (joint{j + 1} moved {jump[j]:.2f} rad)"
+            if reason:
+                return PathIKResult(q, pe, re, mu, False, i, reason)
+            q_prev = res.q
+        return PathIKResult(q, pe, re, mu, True, None, "")
+
+    def fk(self, q: npt.ArrayLike) -> np.ndarray:
+        """Tcp pose ``X_WG`` at arm configuration ``q`` (7,) [rad], shape (4, 4)."""
+        d = self._data
+        d.qpos[:] = self._full_q(q)
+        mujoco.mj_kinematics(self.model, d)
+        X = np.eye(4)
+        X[:3, :3] = d.site_xmat[self._site].reshape(3, 3)
+        X[:3, 3] = d.site_xpos[self._site]
+        return X
+
+    def manipulability(self, q: npt.ArrayLike) -> float:
+        """Yoshikawa index :math:`\\sqrt{\\det(J J^T)}` of the 6x7 tcp Jacobian at ``q`` (7,)."""
+        self.fk(q)
+        mujoco.mj_comPos(self.model, self._data)
+        mujoco.mj_jacSite(self.model, self._data, self._jac[:3], self._jac[3:], self._site)
+        J = self._jac[:, self._dadr]
+        return float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
+
+
+def seeds_toward(p_W: npt.ArrayLike) -> list[np.ndarray]:
+    """A few arm configurations aimed at the world point ``p_W`` (3,) [m], for seeding IK.
+
+    Joint 1 is turned to ``atan2(y, x)`` (seeds from home alone found flipped-wrist solutions);
+    the rest is ``HOME_Q``, then the same with the wrist (joint 7) turned by +-pi/2, then a
+    lower, more bent arm for targets close to the table.
+    """
+    p = np.asarray(p_W, dtype=float)
+    if p.shape != (3,):
+        raise ValueError(f"Expected a point of shape (3,), got {p.shape}")
+    base = HOME_Q.copy()
+    base[0] = np.clip(np.arctan2(p[1], p[0]), -2.8973, 2.8973)
+    seeds = [base]
+    for dq7 in (0.5 * np.pi, -0.5 * np.pi):
+        s = base.copy()
+        s[6] = np.clip(s[6] + dq7, -2.8973, 2.8973)
+        seeds.append(s)
+    low = base.copy()
+    low[1], low[3], low[5] = 0.4, -2.2, 2.4
+    seeds.append(low)
+    return seeds

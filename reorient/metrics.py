@@ -1,0 +1,298 @@
+"""Trial metrics, the one place where a trial is judged: upright, on the table, at rest, free of the
+robot, and how far the final pose is from the planned one.
+
+``judge`` reads object ``i`` from the current ``MjData`` (the caller has simulated at least 1 s
+after release and retreat). Success is binary, as in ManiSkill's LiftPegUpright: upright within
+``UPRIGHT_TOL_DEG``, lowest point within ``TABLE_TOL_M`` of the table top, at rest, touching no
+part of the robot, and no failure labelled during execution.
+
+Judgement order: a failure labelled during execution (``"no_edge"``, ``"grasp"``, ``"ik"``,
+``"plan"``, ``"slip"``, ``"edge_slide"``, ``"error"``, or ``"disturbed"`` from the scene runner)
+takes precedence; otherwise the reason is the first that applies to the final state:
+
+1. ``"collision"``: the object touches the robot;
+2. ``"unstable"``: it is still moving;
+3. ``"not_on_table"``: its lowest point is not within 5 mm of the table top;
+4. ``"tipped"``: its tilt exceeds 5 degrees.
+
+The metric fields are computed for every trial, failed or not, so distributions can be plotted.
+Pose errors remove a cylinder's symmetry (spin about its axis, end-for-end flip) when the object is
+passed; yaw is the twist about world z of ``R_final R_planned^T`` (see ``yaw_error_deg``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+
+from reorient.objects import ObjectSpec, bottle_mesh
+from reorient.scene import TABLE_Z, Scene
+
+#: Failure labels and what each means; ``FAILURE_REASONS`` is the fixed tuple of labels.
+FAILURE_DESCRIPTIONS: dict[str, str] = {
+    "no_edge": "no admissible pivot edge for this pose",
+    "grasp": "no grasp fits the object at the chosen edge",
+    "ik": "IK fails or crosses a joint limit on the pivot or the approach",
+    "plan": "RRTConnect found no collision-free approach",
+    "slip": "the object slipped in or out of the grasp during the pivot",
+    "edge_slide": "the pivot edge slid on the table",
+    "tipped": "upright was reached but the object fell over: tilt > UPRIGHT_TOL_DEG at the end",
+    "not_on_table": "lowest point off the table by > TABLE_TOL_M (on another object, the gripper)",
+    "unstable": "still moving at the end (speed >= REST_SPEED or angular speed >= REST_ANG_SPEED)",
+    "collision": "touching the robot at the end",
+    "disturbed": "fine when judged, failed at the scene's end: moved by a later manipulation",
+    "error": "an unexpected exception in this trial, recorded instead of crashing the evaluation",
+}
+FAILURE_REASONS: tuple[str, ...] = tuple(FAILURE_DESCRIPTIONS)
+
+#: Largest tilt of an upright axis from world +z that counts as upright [deg].
+UPRIGHT_TOL_DEG = 5.0
+#: Largest |lowest point - table top| that counts as standing on the table [m].
+TABLE_TOL_M = 0.005
+#: An object is at rest below this speed of its body origin [m/s] ...
+REST_SPEED = 0.01
+#: ... and below this angular speed [rad/s].
+REST_ANG_SPEED = 0.1
+
+
+def tilt_deg(obj: ObjectSpec, X_WO: npt.ArrayLike) -> float:
+    """Smallest angle between world +z and any of the object's upright axes [deg].
+
+    Cuboid: longest axis, either way (a cube: any axis); cylinder: its axis, either way; bottle:
+    body +z only (cap up), so an upside-down bottle has a tilt of 180 degrees.
+
+    Args:
+        obj: The object.
+        X_WO: Object pose in world, shape (4, 4).
+    """
+    axes = obj.upright_axes_W(X_WO)
+    angles = np.arctan2(np.linalg.norm(axes[:, :2], axis=1), axes[:, 2])
+    return float(np.degrees(angles.min()))
+
+
+def lowest_point_height(obj: ObjectSpec, X_WO: npt.ArrayLike, table_z: float = TABLE_Z) -> float:
+    """Height of the object's lowest point above the table top [m] (negative: below it).
+
+    Cuboid: its lowest of 8 vertices; cylinder: analytically (half height along the axis plus the
+    rim); bottle: the vertices of ``bottle_mesh()`` (visual mesh, body frame).
+
+    Args:
+        obj: The object.
+        X_WO: Object pose in world, shape (4, 4).
+        table_z: Height of the table top in world [m].
+    """
+    X = np.asarray(X_WO, dtype=float)
+    R, p = X[:3, :3], X[:3, 3]
+    if obj.kind == "cuboid":
+        low = -float(np.abs(R[2]) @ (0.5 * obj.extents))
+    elif obj.kind == "cylinder":
+        r, h = obj.size
+        az = R[2, 2]
+        low = -(0.5 * h * abs(az) + r * np.sqrt(max(0.0, 1.0 - az**2)))
+    else:
+        low = float((np.asarray(bottle_mesh().vertices) @ R.T)[:, 2].min())
+    return float(p[2] + low - table_z)
+
+
+def _quat(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation matrix."""
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(R, dtype=float).ravel())
+    return q
+
+
+def _swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Smallest rotation taking unit vector ``a`` to unit vector ``b``, shape (3, 3)."""
+    v = np.cross(a, b)
+    s, c = np.linalg.norm(v), float(a @ b)
+    if s < 1e-12:  # parallel; the caller folds antiparallel axes away
+        return np.eye(3)
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]]) / s
+    ang = np.arctan2(s, c)
+    return np.eye(3) + np.sin(ang) * K + (1.0 - np.cos(ang)) * K @ K
+
+
+def _error_rotation_W(
+    X_final: npt.ArrayLike, X_planned: npt.ArrayLike, obj: ObjectSpec | None
+) -> np.ndarray:
+    """World-frame orientation error ``R_final R_planned^T``, cylinder symmetry removed."""
+    R_f = np.asarray(X_final, dtype=float)[:3, :3]
+    R_p = np.asarray(X_planned, dtype=float)[:3, :3]
+    if obj is not None and obj.kind == "cylinder":
+        a_f, a_p = R_f[:, 2], R_p[:, 2]
+        if a_f @ a_p < 0.0:  # end-for-end flip is a symmetry of a cylinder
+            a_f = -a_f
+        # The symmetric copy of R_f closest to R_p is swing(a_p -> a_f) R_p.
+        return _swing(a_p / np.linalg.norm(a_p), a_f / np.linalg.norm(a_f))
+    return R_f @ R_p.T
+
+
+def position_error_m(X_final: npt.ArrayLike, X_planned: npt.ArrayLike) -> float:
+    """Distance between the final and the planned object origins [m]."""
+    d = np.asarray(X_final, dtype=float)[:3, 3] - np.asarray(X_planned, dtype=float)[:3, 3]
+    return float(np.linalg.norm(d))
+
+
+def rotation_error_rad(
+    X_final: npt.ArrayLike, X_planned: npt.ArrayLike, obj: ObjectSpec | None = None
+) -> float:
+    """Angle of ``R_planned^T R_final`` for final and planned poses, shape (4, 4) [rad], in [0, pi].
+
+    For a cylinder (``obj`` given) the smallest angle over its symmetries (spin about the axis,
+    end-for-end flip): the angle between the two axes, at most pi/2. Otherwise the plain angle.
+    """
+    q = _quat(_error_rotation_W(X_final, X_planned, obj))
+    return float(2.0 * np.arctan2(np.linalg.norm(q[1:]), abs(q[0])))
+
+
+def yaw_error_deg(
+    X_final: npt.ArrayLike, X_planned: npt.ArrayLike, obj: ObjectSpec | None = None
+) -> float:
+    """Rotation about world z left between the final and the planned orientation [deg], in [0, 180].
+
+    The world-frame error ``R_err = R_final R_planned^T`` is split into a twist about world z and
+    a swing about a horizontal axis (swing-twist decomposition); the yaw error is the twist angle:
+
+    .. math:: \\psi = |2\\,\\mathrm{atan2}(q_z, q_w)| \\quad \\text{wrapped to } [0, \\pi],
+
+    with ``q`` the unit quaternion of ``R_err``: a pure tilt has none, 10 degrees about z gives 10.
+    For a cylinder (``obj`` given) its symmetry is removed first (an upright one spun has none).
+    """
+    q = _quat(_error_rotation_W(X_final, X_planned, obj))
+    psi = 2.0 * np.arctan2(q[3], q[0])
+    return float(np.degrees(abs((psi + np.pi) % (2.0 * np.pi) - np.pi)))
+
+
+def seed_score(
+    X_final: npt.ArrayLike,
+    X_planned: npt.ArrayLike,
+    X_initial: npt.ArrayLike,
+    obj: ObjectSpec | None = None,
+) -> float:
+    """The original study's per-trial score [0-100], against the planned final pose.
+
+    .. math::
+        S = 100 \\cdot \\tfrac12 \\Big[\\max\\big(0, 1 - \\tfrac{|\\theta_{err}|}{\\pi/2}\\big)
+            + \\max\\big(0, 1 - \\tfrac{\\lVert p_{err} \\rVert}{\\lVert p_{planned} - p_{initial}
+            \\rVert}\\big)\\Big]
+
+    Each term is clipped at 0 here: the study's raw formula goes negative for a failed trial (a
+    rotation error above 90 degrees or a position error larger than the planned displacement).
+    A planned displacement of zero makes the position term 0 unless the position error is zero.
+
+    Args:
+        X_final: Final object pose in world, shape (4, 4).
+        X_planned: Planned final object pose in world, shape (4, 4).
+        X_initial: Object pose before the trial, shape (4, 4).
+        obj: Passed to ``rotation_error_rad`` (cylinder symmetry).
+    """
+    pos, disp = position_error_m(X_final, X_planned), position_error_m(X_planned, X_initial)
+    s_rot = max(0.0, 1.0 - rotation_error_rad(X_final, X_planned, obj) / (0.5 * np.pi))
+    s_pos = (1.0 if pos == 0.0 else 0.0) if disp == 0.0 else max(0.0, 1.0 - pos / disp)
+    return float(100.0 * 0.5 * (s_rot + s_pos))
+
+
+def robot_contacts(scene: Scene, data: mujoco.MjData, i: int) -> list[str]:
+    """Names of the robot bodies object ``i`` touches, in body order, from ``data.contact``.
+
+    The robot is every body in the tree rooted at ``link0`` (links, hand, fingers, any pad bodies
+    added under them). ``data.contact`` must be current (after ``mj_forward`` or ``mj_step``).
+
+    Args:
+        scene: A ``reorient.scene.Scene``.
+        data: Its data.
+        i: Object index.
+    """
+    m, n, obj_body = scene.model, data.ncon, scene.body_ids[i]
+    robot_root = m.body_rootid[m.body("link0").id]
+    b1, b2 = m.geom_bodyid[data.contact.geom1[:n]], m.geom_bodyid[data.contact.geom2[:n]]
+    other = np.concatenate([b2[b1 == obj_body], b1[b2 == obj_body]])
+    touched = np.unique(other[m.body_rootid[other] == robot_root])
+    return [m.body(int(b)).name for b in touched]
+
+
+@dataclass(frozen=True)
+class TrialMetrics:
+    """The judged outcome of one object's trial.
+
+    Attributes:
+        success: Upright, on the table, at rest, free of the robot, no failure during execution.
+        failure: ``""`` on success, else one of ``FAILURE_REASONS``.
+        tilt_deg: ``tilt_deg`` of the final pose [deg].
+        position_error_m: Distance to the planned final position [m].
+        yaw_error_deg: Yaw error against the planned final orientation [deg].
+        seed_score: The original study's score against the planned final pose [0-100].
+        lowest_point_m: Lowest point above the table top [m].
+        speed_m_s: Speed of the object's body origin [m/s].
+        angular_speed_rad_s: Angular speed [rad/s].
+        touching: Names of the robot bodies the object touches.
+    """
+
+    success: bool
+    failure: str
+    tilt_deg: float
+    position_error_m: float
+    yaw_error_deg: float
+    seed_score: float
+    lowest_point_m: float
+    speed_m_s: float
+    angular_speed_rad_s: float
+    touching: tuple[str, ...] = ()
+
+    def to_dict(self) -> dict[str, object]:
+        """A plain, JSON-friendly dict (``touching`` as a list)."""
+        return {**asdict(self), "touching": list(self.touching)}
+
+
+def judge(
+    scene: Scene,
+    data: mujoco.MjData,
+    i: int,
+    X_planned: npt.ArrayLike,
+    X_initial: npt.ArrayLike,
+    failure: str = "",
+) -> TrialMetrics:
+    """Judge object ``i`` in the current state (see the module docstring for the order).
+
+    Args:
+        scene: A ``reorient.scene.Scene``.
+        data: Its data, with contacts current (after ``mj_forward`` or ``mj_step``).
+        i: Object index.
+        X_planned: Planned final object pose in world, shape (4, 4).
+        X_initial: Object pose before the trial, shape (4, 4).
+        failure: A failure labelled during execution (``""`` if none); it takes precedence.
+
+    Returns:
+        The metrics; all fields are computed even for a failure.
+    """
+    if failure and failure not in FAILURE_REASONS:
+        raise ValueError(f"Unknown failure {failure!r}; valid failures: {FAILURE_REASONS}")
+    obj = scene.objects[i]
+    X = scene.object_pose(data, i)
+    v, w = scene.object_velocity(data, i)
+    tilt, low = tilt_deg(obj, X), lowest_point_height(obj, X, scene.table_z)
+    speed, ang_speed = float(np.linalg.norm(v)), float(np.linalg.norm(w))
+    touching = tuple(robot_contacts(scene, data, i))
+    if not failure:
+        checks = (
+            ("collision", bool(touching)),
+            ("unstable", speed >= REST_SPEED or ang_speed >= REST_ANG_SPEED),
+            ("not_on_table", abs(low) > TABLE_TOL_M),
+            ("tipped", tilt > UPRIGHT_TOL_DEG),
+        )
+        failure = next((name for name, failed in checks if failed), "")
+    return TrialMetrics(
+        success=not failure,
+        failure=failure,
+        tilt_deg=tilt,
+        position_error_m=position_error_m(X, X_planned),
+        yaw_error_deg=yaw_error_deg(X, X_planned, obj),
+        seed_score=seed_score(X, X_planned, X_initial, obj),
+        lowest_point_m=low,
+        speed_m_s=speed,
+        angular_speed_rad_s=ang_speed,
+        touching=touching,
+    )

@@ -1,0 +1,318 @@
+"""Planning one pivot: edge, screw, grasp, the gripper's screw path and its IK.
+
+The object's motion is a constant screw about the chosen edge, a pure rotation ``theta`` about
+the unit axis ``u`` through ``r`` (moment ``m = r x u``). With a rigid grasp the tcp is fixed in
+the object, ``X_WG(s) = D(s) X_WG(0)``: its start and end poses are written as unit dual
+quaternions and interpolated with ScLERP, ``D(s) = D_1 D_12^s`` (:mod:`reorient.screw`), the path
+parameter following the chosen time scaling. Each waypoint is solved by IK, warm-started from the
+previous one.
+
+A failure is raised as :class:`PlanningFailure` with a reason from
+:data:`reorient.metrics.FAILURE_REASONS`; the scene runner turns it into a labelled result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from scipy.interpolate import CubicSpline
+
+from reorient.edges import PivotScrew, candidate_edges, choose_pivot_edge
+from reorient.grasp import Grasp, GraspError, grasp_candidates
+from reorient.ik import FINGER_OPEN, PandaIK, PathIKResult, seeds_toward
+from reorient.obb import OrientedBox
+from reorient.objects import ObjectSpec, bottle_mesh
+from reorient.planning import CollisionChecker, JointTrajectory
+from reorient.screw import (
+    dual_quaternion_to_pose,
+    pose_to_dual_quaternion,
+    sclerp_path,
+    time_scaling,
+)
+
+PIVOT_MODES = ("rigid", "slip")
+#: Waypoints of the pivot path solved by IK.
+PIVOT_WAYPOINTS = 60
+#: Mean angular speed of the pivot [rad/s] (a 90 degree pivot takes 2.6 s), at least 1.5 s.
+PIVOT_SPEED = 0.6
+MIN_PIVOT_DURATION = 1.5
+#: Straight-line descent from the pregrasp and retreat after release.
+DESCENT_DURATION = 1.2
+RETREAT_DISTANCE = 0.08  # [m] back along -z_G
+RETREAT_LIFT = 0.06  # [m] up along world +z
+RETREAT_DURATION = 1.2
+LINE_WAYPOINTS = 20
+
+
+class PlanningFailure(Exception):
+    """A labelled planning failure: ``reason`` is one of ``metrics.FAILURE_REASONS``."""
+
+    def __init__(self, reason: str, detail: str, screw: PivotScrew | None = None) -> None:
+        super().__init__(f"{reason}: {detail}")
+        self.reason = reason
+        self.detail = detail
+        self.screw = screw
+
+
+@dataclass(frozen=True, eq=False)
+class PivotPlan:
+    """Everything needed to execute and judge one pivot.
+
+    Attributes:
+        object_index: Which object of the scene.
+        mode: ``"rigid"`` or ``"slip"``.
+        screw: The pivot screw (edge, theta, u, m, point).
+        grasp: The grasp used.
+        X_WO_start: Object pose when planned, shape (4, 4).
+        X_WO_goal: Planned final object pose ``D(1) X_WO_start``, shape (4, 4).
+        X_WO_path: Planned object poses, shape (n, 4, 4).
+        X_WG_path: Planned tcp poses, shape (n, 4, 4).
+        pivot_ik: IK along the pivot (configurations, residuals, manipulability).
+        q_pregrasp: Arm configuration at the pregrasp, shape (7,) [rad].
+        descent: Configurations from pregrasp to grasp, shape (k, 7) [rad].
+        retreat: Configurations of the retreat after release, shape (k, 7) [rad].
+        duration: Pivot duration [s].
+        timing: Time scaling of the pivot.
+        tried_edges: Edges tried before this one succeeded (empty when the default worked).
+    """
+
+    object_index: int
+    mode: str
+    screw: PivotScrew
+    grasp: Grasp
+    X_WO_start: np.ndarray
+    X_WO_goal: np.ndarray
+    X_WO_path: np.ndarray
+    X_WG_path: np.ndarray
+    pivot_ik: PathIKResult
+    q_pregrasp: np.ndarray
+    descent: np.ndarray
+    retreat: np.ndarray
+    duration: float
+    timing: str
+    tried_edges: tuple[int, ...] = ()
+
+    def pivot_trajectory(self, dt: float) -> JointTrajectory:
+        """The pivot's joint trajectory sampled at ``dt`` [s]."""
+        return dense_trajectory(self.pivot_ik.q, self.duration, dt)
+
+
+def object_box(obj: ObjectSpec, X_WO: npt.ArrayLike) -> OrientedBox:
+    """The oriented box used for planning.
+
+    Cuboids and cylinders use their exact box. The bottle lies on its curved side, so no face of
+    its minimum-volume box is flat on the table and none of its edges touches it; its box is taken
+    aligned with the table instead: one axis vertical, one along the horizontal projection of its
+    cap axis, extents from the mesh points, so the bottom face lies on the table and its bottom
+    edges are the support lines about which it can pivot.
+    """
+    X = np.asarray(X_WO, dtype=float)
+    if obj.kind == "cuboid":
+        return OrientedBox.from_box(obj.extents, X)
+    if obj.kind == "cylinder":
+        return OrientedBox.from_cylinder(obj.size[0], obj.size[1], X)
+    pts = np.asarray(bottle_mesh().vertices) @ X[:3, :3].T + X[:3, 3]
+    a = X[:3, 2].copy()
+    a[2] = 0.0
+    if np.linalg.norm(a) < 0.3:  # standing (nearly upright): the plain box does
+        return OrientedBox.from_mesh(bottle_mesh(), X)
+    a /= np.linalg.norm(a)
+    z = np.array([0.0, 0.0, 1.0])
+    b = np.cross(z, a)
+    # Box axes ordered as the body axes: 2 = cap axis; 0 and 1 = the other two, right-handed.
+    R = np.column_stack([b, z, a]) if abs(X[:3, 1] @ z) > abs(X[:3, 0] @ z) else None
+    if R is None:
+        R = np.column_stack([z, -b, a])
+    local = (pts - X[:3, 3]) @ R
+    lo, hi = local.min(axis=0), local.max(axis=0)
+    X_WB = np.eye(4)
+    X_WB[:3, :3] = R
+    X_WB[:3, 3] = X[:3, 3] + R @ (0.5 * (lo + hi))
+    return OrientedBox(X_WB, hi - lo, pts)
+
+
+def pivot_duration(theta: float) -> float:
+    """Duration of a pivot by ``theta`` [rad]: ``max(MIN_PIVOT_DURATION, theta / PIVOT_SPEED)``."""
+    return max(MIN_PIVOT_DURATION, abs(theta) / PIVOT_SPEED)
+
+
+def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> np.ndarray:
+    """Tcp poses of a rigid pivot: ScLERP from ``X_WG0`` to ``D(1) X_WG0``, shape (n, 4, 4)."""
+    dq = sclerp_path(
+        pose_to_dual_quaternion(X_WG0),
+        pose_to_dual_quaternion(screw.displacement(1.0) @ X_WG0),
+        n,
+        timing,
+    )
+    return np.array([dual_quaternion_to_pose(q) for q in dq])
+
+
+def object_path(screw: PivotScrew, X_WO: np.ndarray, n: int, timing: str) -> np.ndarray:
+    """Planned object poses along the pivot, shape (n, 4, 4)."""
+    s = time_scaling(np.linspace(0.0, 1.0, n), timing)
+    return np.array([screw.displacement(si) @ X_WO for si in s])
+
+
+def straight_line(X_a: np.ndarray, X_b: np.ndarray, n: int, timing: str = "quintic") -> np.ndarray:
+    """Poses from ``X_a`` to ``X_b`` moving the position on a line, same orientation, (n, 4, 4)."""
+    s = time_scaling(np.linspace(0.0, 1.0, n), timing)
+    Xs = np.repeat(X_a[None], n, axis=0)
+    Xs[:, :3, 3] = (1 - s)[:, None] * X_a[:3, 3] + s[:, None] * X_b[:3, 3]
+    return Xs
+
+
+def dense_trajectory(q: np.ndarray, duration: float, dt: float) -> JointTrajectory:
+    """Joint trajectory through waypoints evenly spaced in time, sampled at ``dt``.
+
+    The waypoints already carry the time law (they were placed at ``s = scaling(tau)``); a cubic
+    spline with zero end velocities gives positions and the velocity feed-forward.
+    """
+    q = np.asarray(q, dtype=float)
+    knots = np.linspace(0.0, duration, len(q))
+    spline = CubicSpline(knots, q, axis=0, bc_type="clamped")
+    t = np.arange(0.0, duration + 0.5 * dt, dt)
+    return JointTrajectory(t=t, q=spline(t), qd=spline(t, 1))
+
+
+def _retreat(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray:
+    """IK of a retreat from the released object: back and up, else back, else up."""
+    z = np.array([0.0, 0.0, 1.0])
+    back = -X_WG_end[:3, 2]
+    reasons = []
+    for offset in (
+        RETREAT_DISTANCE * back + RETREAT_LIFT * z,
+        RETREAT_DISTANCE * back,
+        RETREAT_LIFT * z,
+    ):
+        X_to = X_WG_end.copy()
+        X_to[:3, 3] += offset
+        res = ik.solve_path(straight_line(X_WG_end, X_to, LINE_WAYPOINTS), q_end)
+        if res.success:
+            return res.q
+        reasons.append(res.reason)
+    raise PlanningFailure("ik", "retreat: " + "; ".join(reasons))
+
+
+def _check_free(
+    checker: CollisionChecker | None, q: np.ndarray, opening: float, ignore: int, what: str
+) -> None:
+    """Raise ``plan`` if any configuration of ``q`` (k, 7) hits the table, another object or
+    the robot itself (contacts with the manipulated object ``ignore`` are expected)."""
+    if checker is None:
+        return
+    for k, qk in enumerate(q):
+        if not checker.is_free(qk, opening, ignore_objects={ignore}):
+            pairs = ", ".join(f"{a} - {b}" for a, b in checker.contacts(qk, opening, {ignore})[:2])
+            raise PlanningFailure("plan", f"{what} collides at waypoint {k}: {pairs}")
+
+
+def _plan_with_grasp(
+    ik: PandaIK,
+    screw: PivotScrew,
+    grasp: Grasp,
+    q_now: np.ndarray,
+    timing: str,
+    checker: CollisionChecker | None,
+    object_index: int,
+) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    X_WG_path = rigid_tcp_path(screw, grasp.X_WG, PIVOT_WAYPOINTS, timing)
+    seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3])]
+    start = ik.solve_with_seeds(grasp.X_WG, seeds)
+    if not start.success:
+        raise PlanningFailure("ik", f"grasp pose unreachable ({1e3 * start.position_error:.1f} mm)")
+    pivot = ik.solve_path(X_WG_path, start.q)
+    if not pivot.success:
+        raise PlanningFailure("ik", f"pivot path: {pivot.reason}")
+    down = ik.solve_path(straight_line(grasp.X_WG, grasp.X_WG_pregrasp, LINE_WAYPOINTS), start.q)
+    if not down.success:
+        raise PlanningFailure("ik", f"descent: {down.reason}")
+    retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1])
+    closed = max(0.0, 0.5 * grasp.width - 0.002)
+    _check_free(checker, pivot.q, closed, object_index, "pivot path")
+    _check_free(checker, down.q, FINGER_OPEN, object_index, "descent")
+    _check_free(checker, retreat, FINGER_OPEN, object_index, "retreat")
+    return pivot, down.q[::-1].copy(), down.q[-1].copy(), retreat, X_WG_path
+
+
+def plan_pivot(
+    obj: ObjectSpec,
+    X_WO: npt.ArrayLike,
+    object_index: int,
+    ik: PandaIK,
+    q_now: npt.ArrayLike,
+    table_z: float,
+    mode: str = "rigid",
+    edge: int | None = None,
+    timing: str = "quintic",
+    checker: CollisionChecker | None = None,
+) -> PivotPlan:
+    """Plan the pivot of one object from its current pose.
+
+    The edge is ``edge`` if given; otherwise the admissible edge farthest from the robot base is
+    tried first and, if its grasp or path has no IK solution, the other admissible edges in order
+    of distance (``tried_edges`` records the ones that failed). With a ``checker``, the pivot,
+    descent and retreat must not touch the table, another object or the robot itself.
+
+    Raises:
+        PlanningFailure: ``no_edge``, ``grasp`` or ``ik`` with the detail of the last attempt.
+        ValueError: For an unknown mode, or an ``edge`` that is out of range or not admissible.
+    """
+    if mode not in PIVOT_MODES:
+        raise ValueError(f"Unknown mode {mode!r}; valid modes: {PIVOT_MODES}")
+    if mode == "slip":
+        raise NotImplementedError("mode 'slip' is not available yet (rotational slippage, issue 4)")
+    X_WO = np.asarray(X_WO, dtype=float)
+    q_now = np.asarray(q_now, dtype=float)
+    box = object_box(obj, X_WO)
+    ups = obj.upright_axes_W(X_WO)
+    if edge is not None:
+        screws = [choose_pivot_edge(box, ups, table_z, edge=edge)]
+    else:
+        try:
+            first = choose_pivot_edge(box, ups, table_z)
+        except ValueError as err:
+            raise PlanningFailure("no_edge", str(err)) from None
+        others = sorted(
+            (s for s in candidate_edges(box, ups, table_z) if s.edge_index != first.edge_index),
+            key=lambda s: -s.base_distance,
+        )
+        screws = [first, *others]
+    failures: list[PlanningFailure] = []
+    for screw in screws:
+        try:
+            grasps = grasp_candidates(box, screw, X_WO, table_z)
+        except GraspError as err:
+            failures.append(PlanningFailure("grasp", str(err), screw))
+            continue
+        for grasp in grasps:
+            try:
+                pivot, descent, q_pre, retreat, X_WG_path = _plan_with_grasp(
+                    ik, screw, grasp, q_now, timing, checker, object_index
+                )
+            except PlanningFailure as err:
+                failures.append(
+                    PlanningFailure(err.reason, f"edge {screw.edge_index}: {err.detail}", screw)
+                )
+                continue
+            return PivotPlan(
+                object_index=object_index,
+                mode=mode,
+                screw=screw,
+                grasp=grasp,
+                X_WO_start=X_WO,
+                X_WO_goal=screw.displacement(1.0) @ X_WO,
+                X_WO_path=object_path(screw, X_WO, PIVOT_WAYPOINTS, timing),
+                X_WG_path=X_WG_path,
+                pivot_ik=pivot,
+                q_pregrasp=q_pre,
+                descent=descent,
+                retreat=retreat,
+                duration=pivot_duration(screw.theta),
+                timing=timing,
+                tried_edges=tuple(sorted({f.screw.edge_index for f in failures if f.screw})),
+            )
+    last = failures[-1]
+    detail = "; ".join(f.detail for f in failures)
+    raise PlanningFailure(last.reason, detail, screws[0])

@@ -1,0 +1,342 @@
+"""Collision-aware approach planning: a MuJoCo collision checker, OMPL RRTConnect, timing.
+
+Joint-space paths come from OMPL's RRTConnect (Kuffner and LaValle 2000) with the state validity
+given by ``CollisionChecker.is_free`` (``mj_kinematics`` + ``mj_collision`` on a private copy of the
+scene's data), then shortcut by OMPL's path simplifier. Ruckig times them: one rest-to-rest,
+straight-line (so the checked segments are the executed ones) segment per waypoint
+pair, within the Franka datasheet limits times ``speed_scale``.
+"""
+
+from __future__ import annotations
+
+import copy
+import itertools
+from collections.abc import Collection
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+import numpy.typing as npt
+import ompl.base as ob
+import ompl.geometric as og
+import ompl.util as ou
+import ruckig
+from scipy.interpolate import CubicSpline
+
+from reorient.scene import ARM_JOINTS, Scene
+
+#: Franka Panda joint velocity limits [rad/s] (datasheet).
+PANDA_VELOCITY_LIMITS = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
+#: Franka Panda joint acceleration limits [rad/s^2] (datasheet).
+PANDA_ACCELERATION_LIMITS = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
+#: Franka Panda joint jerk limits [rad/s^3] (datasheet).
+PANDA_JERK_LIMITS = np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0])
+Ignore = Collection[int] | None
+ROBOT_BODIES = ("link0", *(f"link{i}" for i in range(1, 8)), "hand", "left_finger", "right_finger")
+
+
+def _arm_q(q: npt.ArrayLike, name: str) -> np.ndarray:
+    q = np.asarray(q, dtype=float)
+    if q.shape != (7,) or not np.all(np.isfinite(q)):
+        raise ValueError(f"Expected {name} as 7 finite joint positions [rad], got shape {q.shape}")
+    return q
+
+
+def _scale(speed_scale: float) -> float:
+    if not 0.0 < speed_scale <= 1.0:
+        raise ValueError(f"speed_scale must be in (0, 1], got {speed_scale}")
+    return float(speed_scale)
+
+
+class CollisionChecker:
+    """Collision queries of the arm against the table, the objects and itself.
+
+    Args:
+        scene: The scene.
+        data: Data holding the current object poses; copied, never modified.
+        ignore_objects: Object indices whose contacts with the robot are allowed (e.g. the
+            object being grasped, during the final straight-line move).
+    """
+
+    def __init__(
+        self, scene: Scene, data: mujoco.MjData, ignore_objects: Collection[int] = ()
+    ) -> None:
+        self.scene, self.model = scene, scene.model
+        self.data = copy.copy(data)
+        self.ignore_objects = frozenset(ignore_objects)
+        m = self.model
+        robot = [m.body(b).id for b in ROBOT_BODIES]
+        self._robot = np.isin(m.geom_bodyid, robot)
+        self._base = m.geom_bodyid == m.body("link0").id
+        self._world = m.geom_bodyid == 0
+        self._object = np.full(m.ngeom, -1)
+        for i, b in enumerate(scene.body_ids):
+            self._object[m.geom_bodyid == b] = i
+        self._masks: dict[frozenset[int], np.ndarray] = {}
+        self._fingers = [m.joint(f"finger_joint{k}").qposadr[0] for k in (1, 2)]
+        self.lower, self.upper = m.jnt_range[[m.joint(n).id for n in ARM_JOINTS]].T.copy()
+
+    def _collide(self, q: np.ndarray, gripper_opening: float) -> None:
+        self.data.qpos[self.scene.arm_qpos_adr] = q
+        self.data.qpos[self._fingers] = gripper_opening
+        mujoco.mj_kinematics(self.model, self.data)
+        mujoco.mj_collision(self.model, self.data)
+
+    def _pair_mask(self, ignore_objects: Ignore) -> np.ndarray:
+        # counts[g1, g2]: whether a contact between geoms g1 and g2 is a collision.
+        key = self.ignore_objects if ignore_objects is None else frozenset(ignore_objects)
+        if key not in self._masks:
+            r, b, w = self._robot, self._base, self._world
+            ign = np.isin(self._object, sorted(key)) & (self._object >= 0)
+            counts = (r[:, None] | r[None, :]) & ~(ign[:, None] | ign[None, :])
+            counts &= ~((b[:, None] & w[None, :]) | (w[:, None] & b[None, :]))
+            self._masks[key] = counts
+        return self._masks[key]
+
+    def _colliding_pairs(self, ignore_objects: Ignore) -> np.ndarray:
+        g = self.data.contact.geom[: self.data.ncon]
+        return g[self._pair_mask(ignore_objects)[g[:, 0], g[:, 1]]] if len(g) else g
+
+    def is_free(
+        self, q: npt.ArrayLike, gripper_opening: float = 0.04, ignore_objects: Ignore = None
+    ) -> bool:
+        """Whether the robot at ``q`` touches nothing (the base on the table excepted).
+
+        Args:
+            q: Arm configuration, shape (7,) [rad].
+            gripper_opening: Opening of each finger [m], 0 (closed) to 0.04 (open).
+            ignore_objects: Object indices to ignore; None uses the checker's own set.
+        """
+        self._collide(_arm_q(q, "q"), gripper_opening)
+        return len(self._colliding_pairs(ignore_objects)) == 0
+
+    def _label(self, g: int) -> str:
+        m = self.model
+        name = m.geom(g).name or f"geom {g}"
+        return f"{m.body(m.geom_bodyid[g]).name}/{name}"
+
+    def contacts(
+        self, q: npt.ArrayLike, gripper_opening: float = 0.04, ignore_objects: Ignore = None
+    ) -> list[tuple[str, str]]:
+        """The colliding pairs at ``q`` as ``("body/geom", "body/geom")`` labels, for debugging."""
+        self._collide(_arm_q(q, "q"), gripper_opening)
+        return [(self._label(a), self._label(b)) for a, b in self._colliding_pairs(ignore_objects)]
+
+    def min_distance_to(
+        self, q: npt.ArrayLike, geom_ids: Collection[int], gripper_opening: float = 0.04
+    ) -> float:
+        """Smallest signed distance from a robot collision geom to any of ``geom_ids`` [m],
+        capped at 0.2 m."""
+        self._collide(_arm_q(q, "q"), gripper_opening)
+        m, d = self.model, self.data
+        mine = np.flatnonzero(self._robot & ((m.geom_contype | m.geom_conaffinity) > 0))
+        dist = [mujoco.mj_geomDistance(m, d, a, b, 0.2, None) for a in mine for b in geom_ids]
+        return float(min(dist, default=0.2))
+
+
+def plan_rrtconnect(
+    checker: CollisionChecker,
+    q_start: npt.ArrayLike,
+    q_goal: npt.ArrayLike,
+    timeout: float = 2.0,
+    seed: int = 0,
+    simplify: bool = True,
+    max_step: float = 0.01,
+    gripper_opening: float = 0.04,
+) -> np.ndarray | None:
+    """Plan a collision-free joint-space path with OMPL's RRTConnect.
+
+    Args:
+        checker: The collision checker (its ``ignore_objects`` apply).
+        q_start: Start configuration, shape (7,) [rad].
+        q_goal: Goal configuration, shape (7,) [rad].
+        timeout: Planning time limit [s].
+        seed: Seed of OMPL's random number generator (reproducible paths).
+        simplify: Shortcut and smooth the path with OMPL's simplifier.
+        max_step: Largest joint-space step between collision checks along a motion [rad]
+            (0.01 rad moves the hand about 1 cm at full reach).
+        gripper_opening: Opening of each finger during the motion [m].
+
+    Returns:
+        The waypoints from ``q_start`` to ``q_goal``, shape (k, 7) [rad], or None if no path was
+        found in time.
+
+    Raises:
+        ValueError: If the start or goal is malformed, outside the joint limits or in collision.
+    """
+    ends = {"q_start": _arm_q(q_start, "q_start"), "q_goal": _arm_q(q_goal, "q_goal")}
+    for name, q in ends.items():
+        if np.any(q < checker.lower) or np.any(q > checker.upper):
+            raise ValueError(f"{name} is outside the joint limits: {np.round(q, 3)}")
+        if not checker.is_free(q, gripper_opening):
+            raise ValueError(f"{name} is in collision: {checker.contacts(q, gripper_opening)}")
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)  # setSeed logs an error after the first plan (harmless)
+    try:
+        ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)  # OMPL ignores seed 0
+        space = ob.RealVectorStateSpace(7)
+        bounds = ob.RealVectorBounds(7)
+        bounds.low, bounds.high = checker.lower.tolist(), checker.upper.tolist()
+        space.setBounds(bounds)
+        setup = og.SimpleSetup(space)
+
+        def is_valid(state: ob.State) -> bool:  # unvalidated fast path of checker.is_free
+            checker._collide(np.array([state[i] for i in range(7)]), gripper_opening)
+            return len(checker._colliding_pairs(None)) == 0
+
+        setup.setStateValidityChecker(is_valid)
+        si = setup.getSpaceInformation()
+        si.setStateValidityCheckingResolution(max_step / space.getMaximumExtent())
+        start, goal = space.allocState(), space.allocState()
+        for i in range(7):  # (space.copyFromReals segfaults before the space's setup())
+            start[i], goal[i] = float(ends["q_start"][i]), float(ends["q_goal"][i])
+        setup.setStartAndGoalStates(start, goal)
+        setup.setPlanner(og.RRTConnect(si))
+        setup.solve(float(timeout))
+        if not setup.haveExactSolutionPath():
+            return None
+        if simplify:
+            setup.simplifySolution()  # duration 0: simplifyMax, deterministic
+        path = setup.getSolutionPath()
+        return np.array(
+            [[path.getState(k)[i] for i in range(7)] for k in range(path.getStateCount())]
+        )
+    finally:
+        ou.setLogLevel(level)
+
+
+@dataclass(frozen=True, eq=False)
+class JointTrajectory:
+    """Arm joint trajectory sampled at a fixed timestep.
+
+    Attributes:
+        t: Sample times, shape (N,) [s], uniform from 0.
+        q: Joint positions, shape (N, 7) [rad].
+        qd: Joint velocities, shape (N, 7) [rad/s].
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = len(self.t)
+        if n == 0 or self.q.shape != (n, 7) or self.qd.shape != (n, 7):
+            raise ValueError(f"Expected t (N,), q and qd (N, 7), got {self.q.shape}")
+
+    @property
+    def duration(self) -> float:
+        """Time of the last sample [s]."""
+        return float(self.t[-1] - self.t[0])
+
+    def concatenate(self, other: JointTrajectory, atol: float = 1e-6) -> JointTrajectory:
+        """This trajectory followed by ``other``, which must start where this one ends [rad]."""
+        if not np.allclose(other.q[0], self.q[-1], atol=atol):
+            raise ValueError("other trajectory does not start where this one ends")
+        t = np.concatenate([self.t, self.t[-1] + other.t[1:] - other.t[0]])
+        return JointTrajectory(
+            t, np.vstack([self.q, other.q[1:]]), np.vstack([self.qd, other.qd[1:]])
+        )
+
+
+def _segment(q0: np.ndarray, q1: np.ndarray, dt: float, scale: float) -> JointTrajectory:
+    # Ruckig on s in [0, 1], q = q0 + s (q1 - q0), with the tightest joint limits mapped onto s:
+    # exactly straight (ruckig's Phase synchronisation falls back to Time, off the line, when
+    # another joint's scaled limit binds).
+    d = np.abs(q1 - q0)
+    d = np.where(d > 0, d, np.inf)
+    inp = ruckig.InputParameter(1)
+    inp.current_position, inp.target_position = [0.0], [1.0]  # velocities default to 0
+    inp.max_velocity = [float(np.min(scale * PANDA_VELOCITY_LIMITS / d))]
+    inp.max_acceleration = [float(np.min(scale * PANDA_ACCELERATION_LIMITS / d))]
+    inp.max_jerk = [float(np.min(scale * PANDA_JERK_LIMITS / d))]
+    traj = ruckig.Trajectory(1)
+    result = ruckig.Ruckig(1).calculate(inp, traj)
+    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+        raise RuntimeError(f"ruckig failed with {result}")
+    T = traj.duration
+    t = dt * np.arange(int(np.ceil(T / dt - 1e-9)) + 1)
+    s, sd = np.array([traj.at_time(min(tk, T))[:2] for tk in t]).reshape(len(t), 2).T
+    s[-1], sd[-1] = 1.0, 0.0
+    return JointTrajectory(t, q0 + s[:, None] * (q1 - q0), sd[:, None] * (q1 - q0))
+
+
+def time_parameterize(
+    waypoints: npt.ArrayLike, dt: float = 0.002, speed_scale: float = 0.5
+) -> JointTrajectory:
+    """Time a waypoint path with ruckig, stopping at each waypoint.
+
+    Args:
+        waypoints: Joint-space waypoints, shape (k, 7) [rad], k >= 1.
+        dt: Sample timestep [s] (the simulation timestep).
+        speed_scale: Fraction of the datasheet velocity, acceleration and jerk limits, in (0, 1].
+
+    Returns:
+        A trajectory at rest at both ends, through every waypoint along straight segments.
+    """
+    W = np.asarray(waypoints, dtype=float)
+    if W.ndim != 2 or W.shape[1] != 7 or len(W) == 0 or not np.all(np.isfinite(W)):
+        raise ValueError(f"Expected waypoints of shape (k, 7), got {W.shape}")
+    if dt <= 0:
+        raise ValueError(f"dt must be positive, got {dt}")
+    scale = _scale(speed_scale)
+    traj = JointTrajectory(np.zeros(1), W[:1].copy(), np.zeros((1, 7)))
+    for q0, q1 in itertools.pairwise(W):
+        if np.max(np.abs(q1 - q0)) > 1e-12:
+            traj = traj.concatenate(_segment(q0, q1, dt, scale))
+    return traj
+
+
+def _min_jerk(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    s = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    return s, 30 * tau**2 * (1 - tau) ** 2, 60 * tau * (1 - tau) * (1 - 2 * tau)
+
+
+def trajectory_from_samples(
+    q: npt.ArrayLike, duration: float | None = None, dt: float = 0.002, speed_scale: float = 0.5
+) -> JointTrajectory:
+    """Time a dense joint path (e.g. IK along a screw) with a minimum-jerk time law.
+
+    The samples, uniform in the path parameter :math:`s \\in [0, 1]`, are joined by a cubic
+    spline and traversed with :math:`s(\\tau) = 10\\tau^3 - 15\\tau^4 + 6\\tau^5`,
+    :math:`\\tau = t / T`, so the motion starts and ends at rest.
+
+    Args:
+        q: Joint positions along the path, shape (n, 7) [rad], n >= 2.
+        duration: Duration T [s]; None picks the shortest one within the limits (rounded up
+            to ``dt``). A given duration is used as is: check the result with ``within_limits``.
+        dt: Sample timestep [s].
+        speed_scale: Fraction of the datasheet limits used when ``duration`` is None.
+    """
+    Q = np.asarray(q, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != 7 or len(Q) < 2 or not np.all(np.isfinite(Q)):
+        raise ValueError(f"Expected q of shape (n, 7) with n >= 2, got {Q.shape}")
+    if dt <= 0 or (duration is not None and duration <= 0):
+        raise ValueError(f"dt and duration must be positive, got {dt}, {duration}")
+    spline = CubicSpline(np.linspace(0.0, 1.0, len(Q)), Q, axis=0)
+    if duration is None:
+        scale = _scale(speed_scale)
+        s, sd, sdd = _min_jerk(np.linspace(0.0, 1.0, 4001))
+        vel = spline(s, 1) * sd[:, None]  # times 1/T
+        acc = spline(s, 2) * sd[:, None] ** 2 + spline(s, 1) * sdd[:, None]  # times 1/T^2
+        T_v = np.max(np.abs(vel) / (scale * PANDA_VELOCITY_LIMITS))
+        T_a = np.sqrt(np.max(np.abs(acc) / (scale * PANDA_ACCELERATION_LIMITS)))
+        duration = max(1.02 * max(T_v, T_a), dt)
+    n = int(np.ceil(duration / dt - 1e-9))
+    t = dt * np.arange(n + 1)
+    s, sd, _ = _min_jerk(np.clip(t / (n * dt), 0.0, 1.0))
+    return JointTrajectory(t, spline(s), spline(s, 1) * (sd / (n * dt))[:, None])
+
+
+def within_limits(traj: JointTrajectory, speed_scale: float = 0.5, rtol: float = 1e-6) -> bool:
+    """Whether velocities (sampled and by finite differences) and finite-difference accelerations
+    stay within the datasheet limits times ``speed_scale``."""
+    scale = _scale(speed_scale)
+    v_max = scale * PANDA_VELOCITY_LIMITS * (1 + rtol)
+    a_max = scale * PANDA_ACCELERATION_LIMITS * (1 + rtol)
+    h = np.diff(traj.t)[:, None]
+    return bool(
+        np.all(np.abs(traj.qd) <= v_max)
+        and np.all(np.abs(np.diff(traj.q, axis=0) / h) <= v_max)
+        and np.all(np.abs(np.diff(traj.qd, axis=0) / h) <= a_max)
+    )

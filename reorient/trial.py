@@ -1,0 +1,370 @@
+"""Running one scene: each object pivoted in turn, then every object judged at the end.
+
+Per object: plan the pivot (:mod:`reorient.pivot`), plan a collision-free approach to the pregrasp
+with RRTConnect (:mod:`reorient.planning`), then execute in MuJoCo: approach, straight descent,
+close, pivot, open, retreat, and hold 1 s. A failure (no edge, no IK, no path, slip, edge slide)
+is recorded with its label and the scene goes on with the next object. When all are done the arm
+returns home, the scene is simulated 1 s more, and each object is judged by
+:func:`reorient.metrics.judge`; an object that was upright after its own pivot but fails at the
+end is labelled ``disturbed``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import time
+import traceback
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from reorient import metrics
+from reorient.execution import Controller, Trace
+from reorient.ik import PandaIK
+from reorient.pivot import (
+    DESCENT_DURATION,
+    RETREAT_DURATION,
+    PivotPlan,
+    PlanningFailure,
+    dense_trajectory,
+    object_box,
+    plan_pivot,
+)
+from reorient.planning import CollisionChecker, plan_rrtconnect, time_parameterize
+from reorient.sampling import PlacedObject
+from reorient.scene import HOME_Q, Scene, build_scene, settle
+
+#: Simulated time after the whole scene before judging [s] (at least 1 s, as the metric requires).
+FINAL_HOLD = 1.0
+#: Hold after each retreat before the interim check [s].
+OBJECT_HOLD = 1.0
+#: Slip: the grasp point moves more than this in the object frame during the pivot [m] ...
+SLIP_DISTANCE = 0.015
+#: ... or (rigid grasp) the object turns in the hand by more than this [rad].
+SLIP_ANGLE = np.deg2rad(10.0)
+#: Edge slide: the pivot edge's midpoint moves more than this on the table [m].
+EDGE_SLIDE_DISTANCE = 0.02
+RRT_TIMEOUT = 2.0
+
+
+@dataclass
+class ObjectResult:
+    """The outcome for one object of a scene.
+
+    Attributes:
+        index: Object index in the scene.
+        kind: Object kind.
+        label: Human-readable object description.
+        mode: Grasp model.
+        metrics: The final judgement (success, failure, errors).
+        edge: Pivot edge used (-1 if none).
+        theta_deg: Pivot angle [deg] (nan if none).
+        detail: Why it failed, in words ("" on success).
+        plan_s: Wall time spent planning [s].
+        sim_s: Simulated time spent on this object [s].
+        wall_s: Wall time spent on this object [s].
+        extras: Path statistics (manipulability, wrist rotation, clearance, ...).
+        plan: The plan, when one was found.
+        pivot_trace: Actual tcp and object poses during the pivot, when executed.
+    """
+
+    index: int
+    kind: str
+    label: str
+    mode: str
+    metrics: metrics.TrialMetrics | None = None
+    edge: int = -1
+    theta_deg: float = float("nan")
+    detail: str = ""
+    plan_s: float = 0.0
+    sim_s: float = 0.0
+    wall_s: float = 0.0
+    extras: dict[str, Any] = field(default_factory=dict)
+    plan: PivotPlan | None = None
+    pivot_trace: Trace | None = None
+    failure: str = ""
+    X_WO_initial: np.ndarray | None = None
+    interim_success: bool = False
+
+    def row(self) -> dict[str, Any]:
+        """A flat, JSON-ready record (the keys of ``trials.jsonl``)."""
+        m = self.metrics
+        assert m is not None
+        return {
+            "object": self.kind,
+            "mode": self.mode,
+            "object_index": self.index,
+            "label": self.label,
+            "edge": self.edge,
+            "theta_deg": _num(self.theta_deg),
+            "success": m.success,
+            "failure": m.failure,
+            "detail": self.detail,
+            "tilt_deg": _num(m.tilt_deg),
+            "position_error_m": _num(m.position_error_m),
+            "yaw_error_deg": _num(m.yaw_error_deg),
+            "seed_score": _num(m.seed_score),
+            "plan_s": round(self.plan_s, 4),
+            "sim_s": round(self.sim_s, 4),
+            "wall_s": round(self.wall_s, 4),
+            **{k: _num(v) for k, v in self.extras.items()},
+        }
+
+
+def _num(x: Any) -> Any:
+    if isinstance(x, (float, np.floating)):
+        return None if not np.isfinite(x) else round(float(x), 6)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    return x
+
+
+@dataclass
+class SceneResult:
+    """All objects of one scene, and the scene itself (for plots and notebooks)."""
+
+    scene: Scene
+    objects: list[ObjectResult]
+    wall_s: float
+    sim_s: float
+
+
+def _check_pivot(plan: PivotPlan, trace: Trace, X_OG_closed: np.ndarray) -> tuple[str, str, dict]:
+    """Label slip or edge slide from the executed pivot; also return path statistics."""
+    _, X_WG, X_WO = trace.arrays()
+    X_OG = np.einsum("nij,njk->nik", np.linalg.inv(X_WO), X_WG)
+    drift = np.linalg.norm(X_OG[:, :3, 3] - X_OG_closed[:3, 3], axis=1)
+    R_rel = np.einsum("ji,njk->nik", X_OG_closed[:3, :3], X_OG[:, :3, :3])
+    turn = np.arccos(np.clip((np.trace(R_rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0))
+    r_O = np.linalg.inv(plan.X_WO_start) @ np.append(plan.screw.point, 1.0)
+    edge_W = np.einsum("nij,j->ni", X_WO, r_O)[:, :3]
+    slide = np.linalg.norm(edge_W - plan.screw.point, axis=1)
+    q = plan.pivot_ik.q
+    stats = {
+        "grasp_drift_m": float(drift.max()),
+        "grasp_turn_deg": float(np.degrees(turn.max())),
+        "edge_slide_m": float(slide.max()),
+        "min_tcp_height_m": float(X_WG[:, 2, 3].min()),
+        "manipulability_min": float(np.nanmin(plan.pivot_ik.manipulability)),
+        "wrist_rotation_deg": float(np.degrees(np.abs(np.diff(q[:, 6])).sum())),
+        "joint_travel_deg": float(np.degrees(np.abs(np.diff(q, axis=0)).sum())),
+    }
+    if drift.max() > SLIP_DISTANCE or (plan.mode == "rigid" and turn.max() > SLIP_ANGLE):
+        return (
+            "slip",
+            (
+                f"grasp moved {1e3 * drift.max():.1f} mm, turned "
+                f"{np.degrees(turn.max()):.1f} deg in the hand"
+            ),
+            stats,
+        )
+    if slide.max() > EDGE_SLIDE_DISTANCE:
+        return "edge_slide", f"pivot edge slid {1e3 * slide.max():.1f} mm", stats
+    return "", "", stats
+
+
+def _approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int) -> None:
+    """RRTConnect from the current configuration to ``q_goal`` and execute it."""
+    checker = CollisionChecker(scene, ctrl.data)
+    q_now = scene.arm_q(ctrl.data)
+    try:
+        path = plan_rrtconnect(checker, q_now, q_goal, timeout=RRT_TIMEOUT, seed=seed)
+    except ValueError as err:  # start or goal in collision
+        raise PlanningFailure("plan", str(err)) from None
+    if path is None:
+        raise PlanningFailure("plan", f"RRTConnect found no path in {RRT_TIMEOUT} s")
+    ctrl.follow(time_parameterize(path, ctrl.dt))
+
+
+def _reorient_one(
+    scene: Scene,
+    ctrl: Controller,
+    ik: PandaIK,
+    res: ObjectResult,
+    mode: str,
+    edge: int | None,
+    timing: str,
+    seed: int,
+) -> None:
+    i = res.index
+    data = ctrl.data
+    t0 = time.perf_counter()
+    X_WO = scene.object_pose(data, i)
+    try:
+        plan = plan_pivot(
+            scene.objects[i],
+            X_WO,
+            i,
+            ik,
+            scene.arm_q(data),
+            scene.table_z,
+            mode=mode,
+            edge=edge,
+            timing=timing,
+            checker=CollisionChecker(scene, data),
+        )
+    finally:
+        res.plan_s = time.perf_counter() - t0
+    res.plan, res.edge, res.theta_deg = plan, plan.screw.edge_index, np.degrees(plan.screw.theta)
+    t1 = time.perf_counter()
+    try:
+        _approach(scene, ctrl, plan.q_pregrasp, seed)
+    finally:
+        res.plan_s += time.perf_counter() - t1  # RRT planning dominates the approach's wall time
+    ctrl.follow(dense_trajectory(plan.descent, DESCENT_DURATION, ctrl.dt))
+    ctrl.gripper(close=True)
+    X_OG_closed = np.linalg.inv(scene.object_pose(data, i)) @ scene.tcp_pose(data)
+    res.pivot_trace = ctrl.follow(plan.pivot_trajectory(ctrl.dt), watch=i)
+    failure, detail, stats = _check_pivot(plan, res.pivot_trace, X_OG_closed)
+    res.extras.update(stats)
+    ctrl.gripper(close=False)
+    ctrl.follow(dense_trajectory(plan.retreat, RETREAT_DURATION, ctrl.dt))
+    if failure:
+        res.failure, res.detail = failure, detail
+
+
+def run_scene(
+    placed: Sequence[PlacedObject],
+    mode: str = "rigid",
+    ik: PandaIK | None = None,
+    seed: int = 0,
+    edges: Sequence[int | None] | None = None,
+    timing: str = "quintic",
+    recorder: Any = None,
+    callbacks: list | None = None,
+) -> SceneResult:
+    """Build, settle and run one scene; every object gets a judged :class:`ObjectResult`.
+
+    Args:
+        placed: The objects and their initial poses.
+        mode: Grasp model, ``"rigid"`` or ``"slip"``.
+        ik: A reusable IK solver (built if None; building compiles the robot model).
+        seed: Seeds the approach planner (object ``i`` uses ``seed * 100 + i``).
+        edges: Per object, the OBB edge to pivot about, or None for the default choice.
+        timing: Time scaling of the pivot: linear, cubic or quintic.
+        recorder: A :class:`reorient.recording.RolloutRecorder`, or None.
+        callbacks: Extra per-step callbacks (e.g. a video writer).
+    """
+    wall0 = time.perf_counter()
+    ik = ik or PandaIK()
+    scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed])
+    data = scene.make_data()
+    settle(scene, data)
+    cbs = list(callbacks or [])
+    if recorder is not None:
+        recorder.log_static_scene()
+        cbs.append(recorder.log_state)
+    ctrl = Controller(scene, data, cbs)
+    edges = list(edges) if edges is not None else [None] * len(placed)
+    results = []
+    for i, p in enumerate(placed):
+        res = ObjectResult(
+            i, p.spec.kind, p.spec.label(), mode, X_WO_initial=scene.object_pose(data, i)
+        )
+        t_sim, t_wall = data.time, time.perf_counter()
+        try:
+            if recorder is not None:
+                _log_plan_inputs(recorder, scene, data, i)
+            _reorient_one(scene, ctrl, ik, res, mode, edges[i], timing, seed * 100 + i)
+            ctrl.hold(OBJECT_HOLD)
+            if not res.failure:
+                interim = metrics.judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
+                res.interim_success = interim.success
+        except PlanningFailure as err:
+            res.failure, res.detail = err.reason, err.detail
+            if err.screw is not None:
+                res.edge, res.theta_deg = err.screw.edge_index, np.degrees(err.screw.theta)
+        except (ValueError, NotImplementedError):
+            raise  # bad input (unknown mode, inadmissible user edge): the caller's error
+        except Exception as err:  # one trial must not end an evaluation of hundreds
+            res.failure = "error"
+            res.detail = f"{type(err).__name__}: {err} | {traceback.format_exc(limit=3)}"
+        res.sim_s, res.wall_s = data.time - t_sim, time.perf_counter() - t_wall
+        if recorder is not None and res.plan is not None:
+            _log_plan_result(recorder, res)
+        results.append(res)
+    with contextlib.suppress(PlanningFailure):  # staying put is fine: judged where they are
+        _approach(scene, ctrl, HOME_Q, seed * 100 + 99)
+    ctrl.hold(FINAL_HOLD)
+    for res in results:
+        X_plan = res.plan.X_WO_goal if res.plan is not None else res.X_WO_initial
+        res.metrics = metrics.judge(scene, data, res.index, X_plan, res.X_WO_initial, res.failure)
+        if res.interim_success and not res.metrics.success:
+            res.metrics = metrics.judge(
+                scene, data, res.index, X_plan, res.X_WO_initial, "disturbed"
+            )
+    return SceneResult(scene, results, time.perf_counter() - wall0, float(data.time))
+
+
+def _log_plan_inputs(recorder: Any, scene: Scene, data: Any, i: int) -> None:
+    from reorient.edges import candidate_edges, ground_edges
+
+    obj = scene.objects[i]
+    X_WO = scene.object_pose(data, i)
+    box = object_box(obj, X_WO)
+    name = f"plan/object_{i}"
+    recorder.log_obb(f"{name}/obb", box)
+    recorder.log_edges(
+        f"{name}/ground_edges",
+        box.edges[ground_edges(box, scene.table_z)],
+        color=(255, 200, 0),
+        radius=0.002,
+    )
+    cands = candidate_edges(box, obj.upright_axes_W(X_WO), scene.table_z)
+    if cands:
+        recorder.log_edges(
+            f"{name}/candidate_edges",
+            box.edges[[c.edge_index for c in cands]],
+            color=(0, 200, 255),
+            radius=0.003,
+        )
+
+
+def _log_plan_result(recorder: Any, res: ObjectResult) -> None:
+    plan = res.plan
+    assert plan is not None
+    name = f"plan/object_{res.index}"
+    recorder.log_edges(
+        f"{name}/chosen_edge",
+        np.array(
+            [[plan.screw.point - 0.05 * plan.screw.u, plan.screw.point + 0.05 * plan.screw.u]]
+        ),
+        color=(255, 0, 0),
+        radius=0.005,
+    )
+    recorder.log_screw_axis(f"{name}/screw_axis", plan.screw.point, plan.screw.u, 0.15)
+    recorder.log_path(f"{name}/planned_tcp", plan.X_WG_path[:, :3, 3], color=(0, 255, 0))
+    recorder.log_path(f"{name}/planned_object", plan.X_WO_path[:, :3, 3], color=(255, 128, 0))
+    if res.pivot_trace is not None and res.pivot_trace.t:
+        t, X_WG, X_WO = res.pivot_trace.arrays()
+        recorder.log_path(f"{name}/actual_tcp", X_WG[:, :3, 3], color=(0, 120, 0))
+        recorder.log_path(f"{name}/actual_object", X_WO[:, :3, 3], color=(160, 60, 0))
+        s = np.linspace(0.0, 1.0, len(t))
+        planned = [plan.screw.displacement(v) @ plan.X_WO_start for v in _scaling(s, plan.timing)]
+        for k in range(len(t)):
+            recorder.set_time(float(t[k]))
+            recorder.log_scalars(
+                {
+                    f"object_{res.index}/position_error_m": float(
+                        np.linalg.norm(X_WO[k, :3, 3] - planned[k][:3, 3])
+                    ),
+                    f"object_{res.index}/tcp_error_m": float(
+                        np.linalg.norm(
+                            X_WG[k, :3, 3]
+                            - plan.X_WG_path[
+                                min(
+                                    len(plan.X_WG_path) - 1, round(s[k] * (len(plan.X_WG_path) - 1))
+                                )
+                            ][:3, 3]
+                        )
+                    ),
+                }
+            )
+
+
+def _scaling(s: np.ndarray, timing: str) -> np.ndarray:
+    from reorient.screw import time_scaling
+
+    return time_scaling(s, timing)
