@@ -42,6 +42,15 @@ def _arm_q(q: npt.ArrayLike, name: str) -> np.ndarray:
     return q
 
 
+def _path(q: npt.ArrayLike, name: str, min_len: int, dt: float) -> np.ndarray:
+    Q = np.asarray(q, dtype=float)
+    if Q.ndim != 2 or Q.shape[1] != 7 or len(Q) < min_len or not np.all(np.isfinite(Q)):
+        raise ValueError(f"Expected {name} of shape (n, 7) with n >= {min_len}, got {Q.shape}")
+    if dt <= 0:
+        raise ValueError(f"dt must be positive, got {dt}")
+    return Q
+
+
 def _scale(speed_scale: float) -> float:
     if not 0.0 < speed_scale <= 1.0:
         raise ValueError(f"speed_scale must be in (0, 1], got {speed_scale}")
@@ -274,11 +283,7 @@ def time_parameterize(
     Returns:
         A trajectory at rest at both ends, through every waypoint along straight segments.
     """
-    W = np.asarray(waypoints, dtype=float)
-    if W.ndim != 2 or W.shape[1] != 7 or len(W) == 0 or not np.all(np.isfinite(W)):
-        raise ValueError(f"Expected waypoints of shape (k, 7), got {W.shape}")
-    if dt <= 0:
-        raise ValueError(f"dt must be positive, got {dt}")
+    W = _path(waypoints, "waypoints", 1, dt)
     scale = _scale(speed_scale)
     traj = JointTrajectory(np.zeros(1), W[:1].copy(), np.zeros((1, 7)))
     for q0, q1 in itertools.pairwise(W):
@@ -303,16 +308,14 @@ def trajectory_from_samples(
 
     Args:
         q: Joint positions along the path, shape (n, 7) [rad], n >= 2.
-        duration: Duration T [s]; None picks the shortest one within the limits (rounded up
-            to ``dt``). A given duration is used as is: check the result with ``within_limits``.
+        duration: Duration T [s], rounded up to a multiple of ``dt``; None picks the shortest
+            within the limits. A given one is used as is: check it with ``within_limits``.
         dt: Sample timestep [s].
         speed_scale: Fraction of the datasheet limits used when ``duration`` is None.
     """
-    Q = np.asarray(q, dtype=float)
-    if Q.ndim != 2 or Q.shape[1] != 7 or len(Q) < 2 or not np.all(np.isfinite(Q)):
-        raise ValueError(f"Expected q of shape (n, 7) with n >= 2, got {Q.shape}")
-    if dt <= 0 or (duration is not None and duration <= 0):
-        raise ValueError(f"dt and duration must be positive, got {dt}, {duration}")
+    Q = _path(q, "q", 2, dt)
+    if duration is not None and duration <= 0:
+        raise ValueError(f"duration must be positive, got {duration}")
     spline = CubicSpline(np.linspace(0.0, 1.0, len(Q)), Q, axis=0)
     if duration is None:
         scale = _scale(speed_scale)

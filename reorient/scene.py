@@ -3,6 +3,8 @@
 The Menagerie XML is never edited; everything on top of it is added here:
 
 - a ``tcp`` site between the fingertips on body ``hand`` (+z along the fingers, +y closing);
+- gravity compensation of the arm through its actuators (``gravcomp``, as the real robot's
+  controller does), so the position servos track without sagging;
 - a stronger gripper servo (the stock gain of 100 N/m squeezes a 5 cm object with about 1.25 N per
   finger, which does not hold it; 1000 N/m gives about 12 N per finger);
 - a table whose top is the plane ``z = TABLE_Z`` with the robot base on it, a floor 0.75 m lower
@@ -83,6 +85,23 @@ def panda_spec() -> mujoco.MjSpec:
         for geom in spec.body(finger).geoms:
             if geom.type == mujoco.mjtGeom.mjGEOM_BOX:  # the five fingertip pads
                 geom.friction = PAD_FRICTION
+    # Gravity compensation, as the real Panda's controller does: without it the position servos
+    # sag under the arm's weight by up to 0.01 rad (about 1 cm at the hand).
+    for name in (
+        "link1",
+        "link2",
+        "link3",
+        "link4",
+        "link5",
+        "link6",
+        "link7",
+        "hand",
+        "left_finger",
+        "right_finger",
+    ):
+        spec.body(name).gravcomp = 1.0
+    for name in ARM_JOINTS:
+        spec.joint(name).actgravcomp = True
     for key in list(spec.keys):
         spec.delete(key)
     return spec
