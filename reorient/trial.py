@@ -16,6 +16,7 @@ import time
 import traceback
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -232,7 +233,8 @@ def run_scene(
     seed: int = 0,
     edges: Sequence[int | None] | None = None,
     timing: str = "quintic",
-    recorder: Any = None,
+    rrd_path: str | Path | None = None,
+    video_path: str | Path | None = None,
     callbacks: list | None = None,
 ) -> SceneResult:
     """Build, settle and run one scene; every object gets a judged :class:`ObjectResult`.
@@ -244,8 +246,9 @@ def run_scene(
         seed: Seeds the approach planner (object ``i`` uses ``seed * 100 + i``).
         edges: Per object, the OBB edge to pivot about, or None for the default choice.
         timing: Time scaling of the pivot: linear, cubic or quintic.
-        recorder: A :class:`reorient.recording.RolloutRecorder`, or None.
-        callbacks: Extra per-step callbacks (e.g. a video writer).
+        rrd_path: Write a Rerun recording of the rollout there (``.rrd``), or None.
+        video_path: Render an MP4 of the rollout there (offscreen), or None.
+        callbacks: Extra per-step callbacks, called with the ``MjData`` after each step.
     """
     wall0 = time.perf_counter()
     ik = ik or PandaIK()
@@ -253,9 +256,24 @@ def run_scene(
     data = scene.make_data()
     settle(scene, data)
     cbs = list(callbacks or [])
-    if recorder is not None:
+    recorder = video = None
+    if rrd_path is not None:
+        from reorient.recording import RolloutRecorder
+
+        recorder = RolloutRecorder(scene, rrd_path, every=10)
         recorder.log_static_scene()
-        cbs.append(recorder.log_state)
+        fingers = [scene.model.joint(f"finger_joint{k}").qposadr[0] for k in (1, 2)]
+
+        def log_step(d: Any) -> None:
+            if recorder.log_state(d):
+                recorder.log_scalars({"gripper_opening_m": float(d.qpos[fingers].sum())})
+
+        cbs.append(log_step)
+    if video_path is not None:
+        from reorient.video import VideoRecorder
+
+        video = VideoRecorder(scene, video_path)
+        cbs.append(video)
     ctrl = Controller(scene, data, cbs)
     edges = list(edges) if edges is not None else [None] * len(placed)
     results = []
@@ -288,6 +306,9 @@ def run_scene(
     with contextlib.suppress(PlanningFailure):  # staying put is fine: judged where they are
         _approach(scene, ctrl, HOME_Q, seed * 100 + 99)
     ctrl.hold(FINAL_HOLD)
+    for closer in (recorder, video):
+        if closer is not None:
+            closer.close()
     for res in results:
         X_plan = res.plan.X_WO_goal if res.plan is not None else res.X_WO_initial
         res.metrics = metrics.judge(scene, data, res.index, X_plan, res.X_WO_initial, res.failure)

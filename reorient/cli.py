@@ -1,0 +1,119 @@
+"""Command line: ``python -m reorient demo`` and ``python -m reorient evaluate``."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen video; set before MuJoCo opens a context
+
+from reorient.objects import OBJECT_KINDS
+from reorient.pivot import PIVOT_MODES
+
+AVAILABLE_MODES = ("rigid",)  # "slip" arrives with the rotational slippage model (issue 4)
+
+
+def _objects(text: str) -> list[str]:
+    kinds = [k.strip() for k in text.split(",") if k.strip()]
+    bad = [k for k in kinds if k not in OBJECT_KINDS]
+    if bad or not kinds:
+        raise argparse.ArgumentTypeError(
+            f"unknown object kind(s) {', '.join(bad) or repr(text)}; "
+            f"valid: {','.join(OBJECT_KINDS)}"
+        )
+    return kinds
+
+
+def _check_mode(parser: argparse.ArgumentParser, mode: str) -> None:
+    if mode not in AVAILABLE_MODES:
+        parser.exit(
+            2,
+            f"reorient: --mode {mode} is not available yet: the rotational slippage grasp model "
+            f"is still being built; available now: {', '.join(AVAILABLE_MODES)}\n",
+        )
+
+
+def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from reorient.recording import verify_recording
+    from reorient.sampling import sample_scene, scene_rng
+    from reorient.trial import run_scene
+
+    _check_mode(parser, args.mode)
+    placed = sample_scene(args.objects, scene_rng(args.seed, 0))
+    result = run_scene(
+        placed, mode=args.mode, seed=args.seed, rrd_path=args.rrd, video_path=args.video
+    )
+    header = (
+        f"{'object':9} {'edge':>4} {'success':>7} {'tilt deg':>8} {'pos mm':>7} "
+        f"{'yaw deg':>7} {'score':>6}  failure"
+    )
+    print(header)
+    for obj in result.objects:
+        m = obj.metrics
+        assert m is not None
+        detail = f" ({obj.detail})" if obj.detail else ""
+        print(
+            f"{obj.kind:9} {obj.edge:4d} {m.success!s:>7} {m.tilt_deg:8.2f} "
+            f"{1e3 * m.position_error_m:7.1f} {m.yaw_error_deg:7.2f} {m.seed_score:6.1f}  "
+            f"{m.failure or '-'}{detail[:160]}"
+        )
+    print(f"simulated {result.sim_s:.1f} s in {result.wall_s:.1f} s wall time")
+    verify_recording(args.rrd)
+    print(f"recording: {args.rrd} (open with: rerun {args.rrd})")
+    if args.video:
+        print(f"video: {args.video}")
+    return 0
+
+
+def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    from reorient.evaluation import evaluate, format_summary
+
+    _check_mode(parser, args.mode)
+    summary = evaluate(
+        [args.mode], args.objects, args.trials, args.seed, args.out, workers=args.workers,
+        progress=not args.no_progress,
+    )  # fmt: skip
+    print(format_summary(summary))
+    print(f"scenes {summary['scenes']}, wall {summary['wall_s']} s, simulated {summary['sim_s']} s")
+    print(f"wrote {args.out}/trials.jsonl and {args.out}/summary.json")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (subcommands ``demo`` and ``evaluate``)."""
+    parser = argparse.ArgumentParser(
+        prog="python -m reorient",
+        description="Reorient fallen objects upright with a simulated Franka Panda by pivoting.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--mode", choices=PIVOT_MODES, default="rigid", help="grasp model")
+    common.add_argument(
+        "--objects", type=_objects, default=list(OBJECT_KINDS),
+        help=f"comma-separated kinds, one of each per scene (default {','.join(OBJECT_KINDS)})",
+    )  # fmt: skip
+    common.add_argument("--seed", type=int, default=0, help="seed of the random fallen poses")
+    demo = sub.add_parser("demo", parents=[common], help="one scene, printed and recorded")
+    demo.add_argument("--rrd", default="runs/demo.rrd", help="Rerun recording to write")
+    demo.add_argument("--video", default=None, help="also render an MP4 of the rollout here")
+    ev = sub.add_parser("evaluate", parents=[common], help="success rate over random scenes")
+    ev.add_argument("--trials", type=int, default=50, help="number of scenes")
+    ev.add_argument("--out", default="runs/evaluate", help="output folder")
+    ev.add_argument("--workers", type=int, default=1, help="parallel processes")
+    ev.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``python -m reorient`` and the ``reorient`` script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "demo":
+        return _demo(args, parser)
+    return _evaluate(args, parser)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
