@@ -1,5 +1,108 @@
-"""reorient: turning fallen objects upright with a Franka Panda by pivoting about an edge."""
+"""reorient: turning fallen objects upright with a Franka Panda by pivoting about an edge.
+
+The public API, by concept (one module each):
+
+- screw motion and ScLERP on unit dual quaternions: :mod:`reorient.screw`
+- oriented boxes, pivot edges and the pivot screw: :mod:`reorient.obb`, :mod:`reorient.edges`
+- objects and scenes: :mod:`reorient.objects`, :mod:`reorient.scene`, :mod:`reorient.sampling`
+- grasp, IK, approach planning: :mod:`reorient.grasp`, :mod:`reorient.ik`, :mod:`reorient.planning`
+- pivot planning and execution: :mod:`reorient.pivot`, :mod:`reorient.execution`,
+  :mod:`reorient.trial`
+- metrics and evaluation: :mod:`reorient.metrics`, :mod:`reorient.evaluation`
+- Rerun recordings and video: :mod:`reorient.recording`, :mod:`reorient.video`
+"""
 
 from reorient.config import smoke_test
+from reorient.edges import (
+    GRIPPER_MAX_OPENING,
+    PivotScrew,
+    candidate_edges,
+    choose_pivot_edge,
+    grasp_width,
+    ground_edges,
+    pivot_screw,
+)
+from reorient.evaluation import evaluate, summarize, wilson_interval
+from reorient.grasp import Grasp, GraspError, grasp_candidates
+from reorient.ik import IKResult, PandaIK, PathIKResult
+from reorient.metrics import FAILURE_REASONS, TrialMetrics, judge, seed_score, tilt_deg
+from reorient.obb import OrientedBox
+from reorient.objects import OBJECT_KINDS, ObjectSpec
+from reorient.pivot import PIVOT_MODES, PivotPlan, PlanningFailure, object_box, plan_pivot
+from reorient.planning import CollisionChecker, JointTrajectory, plan_rrtconnect, time_parameterize
+from reorient.recording import RolloutRecorder, verify_recording
+from reorient.sampling import PlacedObject, sample_scene, scene_rng
+from reorient.scene import TABLE_Z, Scene, build_scene, resting_pose_on_table, settle
+from reorient.screw import (
+    TIME_SCALINGS,
+    ScrewParameters,
+    dual_quaternion_from_screw,
+    dual_quaternion_to_pose,
+    pose_to_dual_quaternion,
+    sclerp,
+    sclerp_path,
+    screw_from_dual_quaternion,
+    screw_path,
+    time_scaling,
+)
+from reorient.trial import ObjectResult, SceneResult, run_scene
 
-__all__ = ["smoke_test"]
+__all__ = [
+    "FAILURE_REASONS",
+    "GRIPPER_MAX_OPENING",
+    "OBJECT_KINDS",
+    "PIVOT_MODES",
+    "TABLE_Z",
+    "TIME_SCALINGS",
+    "CollisionChecker",
+    "Grasp",
+    "GraspError",
+    "IKResult",
+    "JointTrajectory",
+    "ObjectResult",
+    "ObjectSpec",
+    "OrientedBox",
+    "PandaIK",
+    "PathIKResult",
+    "PivotPlan",
+    "PivotScrew",
+    "PlacedObject",
+    "PlanningFailure",
+    "RolloutRecorder",
+    "Scene",
+    "SceneResult",
+    "ScrewParameters",
+    "TrialMetrics",
+    "build_scene",
+    "candidate_edges",
+    "choose_pivot_edge",
+    "dual_quaternion_from_screw",
+    "dual_quaternion_to_pose",
+    "evaluate",
+    "grasp_candidates",
+    "grasp_width",
+    "ground_edges",
+    "judge",
+    "object_box",
+    "pivot_screw",
+    "plan_pivot",
+    "plan_rrtconnect",
+    "pose_to_dual_quaternion",
+    "resting_pose_on_table",
+    "run_scene",
+    "sample_scene",
+    "scene_rng",
+    "sclerp",
+    "sclerp_path",
+    "screw_from_dual_quaternion",
+    "screw_path",
+    "seed_score",
+    "settle",
+    "smoke_test",
+    "summarize",
+    "tilt_deg",
+    "time_parameterize",
+    "time_scaling",
+    "verify_recording",
+    "wilson_interval",
+]

@@ -73,6 +73,15 @@ def _star(args: tuple[str, Sequence[str], int, int]) -> list[dict[str, Any]]:
     return run_one_scene(*args)
 
 
+def _drop_partial_line(path: Path) -> None:
+    """Cut a last line that a killed run left without its newline, so appends start clean."""
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    data = path.read_bytes()
+    if not data.endswith(b"\n"):
+        path.write_bytes(data[: data.rfind(b"\n") + 1])
+
+
 def read_rows(path: Path) -> list[dict[str, Any]]:
     """Rows of a ``trials.jsonl`` file; a truncated last line (a killed run) is ignored."""
     rows = []
@@ -158,6 +167,7 @@ def evaluate(
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / "trials.jsonl"
+    _drop_partial_line(path)
     rows = read_rows(path)
     done = {(r["mode"], r["scene"]) for r in rows if r.get("seed") == seed}
     jobs = [(m, tuple(objects), seed, i) for m, i in _pending(done, modes, trials)]

@@ -1,0 +1,106 @@
+"""Tests of the tcp IK: round trips, early rejection, paths, seeds and input checks."""
+
+import time
+
+import numpy as np
+import pytest
+
+from reorient.ik import IKResult, PandaIK, PathIKResult, seeds_toward
+from reorient.scene import HOME_Q
+
+
+@pytest.fixture(scope="session")
+def ik() -> PandaIK:
+    """The IK model, compiled once."""
+    return PandaIK()
+
+
+def _rotation_angle(R: np.ndarray) -> float:
+    return float(np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)))
+
+
+def test_fk_then_solve_recovers_the_pose(ik, rng):
+    for _ in range(20):
+        q = rng.uniform(ik.lower + 0.2, ik.upper - 0.2)
+        X_WG = ik.fk(q)
+        res = ik.solve(X_WG, q + rng.normal(0.0, 0.1, 7))
+        assert isinstance(res, IKResult) and res.success, res
+        X = ik.fk(res.q)
+        assert np.linalg.norm(X[:3, 3] - X_WG[:3, 3]) <= ik.pos_tol
+        assert _rotation_angle(X_WG[:3, :3].T @ X[:3, :3]) <= ik.rot_tol
+        assert np.all(res.q >= ik.lower) and np.all(res.q <= ik.upper)
+        assert res.iterations < 20
+
+
+def test_far_target_is_rejected_without_iterating(ik):
+    X_WG = ik.fk(HOME_Q)
+    X_WG[:3, 3] = [2.0, 0.0, 0.3]
+    t0 = time.perf_counter()
+    res = ik.solve(X_WG, HOME_Q)
+    assert time.perf_counter() - t0 < 0.01
+    assert not res.success and res.iterations == 0 and res.position_error > 1.0
+
+
+def test_unreachable_target_inside_the_reach_sphere_stops_early(ik):
+    # Fingers pointing up at the table top, 0.85 m out: within the reach sphere, not reachable.
+    X_WG = np.eye(4)
+    X_WG[:3, 3] = [0.85, 0.0, 0.02]
+    res = ik.solve(X_WG, HOME_Q)
+    assert not res.success
+    assert res.iterations < ik.max_iters
+
+
+def test_solve_path_straight_down_is_continuous(ik):
+    X0 = ik.fk(HOME_Q)
+    path = np.repeat(X0[None], 40, axis=0)
+    path[:, 2, 3] = np.linspace(X0[2, 3], X0[2, 3] - 0.3, 40)
+    res = ik.solve_path(path, HOME_Q)
+    assert isinstance(res, PathIKResult)
+    assert res.success and res.failure_index is None and res.reason == ""
+    assert res.q.shape == (40, 7)
+    assert np.max(np.abs(np.diff(res.q, axis=0))) < 0.05
+    assert np.all(res.position_error <= ik.pos_tol) and np.all(res.rotation_error <= ik.rot_tol)
+    assert np.all(res.manipulability > 0.01)
+
+
+def test_solve_path_reports_the_first_failing_waypoint(ik):
+    X0 = ik.fk(HOME_Q)
+    path = np.repeat(X0[None], 30, axis=0)
+    path[:, 0, 3] = np.linspace(X0[0, 3], X0[0, 3] + 0.9, 30)  # out of reach
+    res = ik.solve_path(path, HOME_Q)
+    assert not res.success and res.failure_index is not None and 0 < res.failure_index < 30
+    assert res.reason.startswith("ik: ")
+    assert np.all(np.isnan(res.q[res.failure_index + 1 :]))
+    assert np.all(np.isfinite(res.q[: res.failure_index]))
+
+
+def test_stretched_arm_has_low_manipulability(ik):
+    stretched = np.array([0.0, 0.0, 0.0, -0.0698, 0.0, 0.0, 0.0])
+    assert ik.manipulability(stretched) < 0.2 * ik.manipulability(HOME_Q)
+
+
+def test_seeds_aim_joint_one_at_the_point_and_find_a_grasp(ik):
+    p_W = np.array([0.3, -0.45, 0.05])
+    seeds = seeds_toward(p_W)
+    assert len(seeds) >= 3
+    for s in seeds:
+        assert s.shape == (7,)
+        assert s[0] == pytest.approx(np.arctan2(p_W[1], p_W[0]))
+        assert np.all(s >= ik.lower) and np.all(s <= ik.upper)
+    X_WG = ik.fk(HOME_Q)  # fingers down
+    X_WG[:3, 3] = p_W
+    res = ik.solve_with_seeds(X_WG, seeds)
+    assert res.success
+
+
+def test_bad_inputs_raise_clear_errors(ik):
+    with pytest.raises(ValueError, match="Expected X_WG"):
+        ik.solve(np.eye(3), HOME_Q)
+    with pytest.raises(ValueError, match="7 finite arm joint positions"):
+        ik.solve(np.eye(4), HOME_Q[:6])
+    with pytest.raises(ValueError, match="X_WG_path of shape"):
+        ik.solve_path(np.eye(4), HOME_Q)
+    with pytest.raises(ValueError, match="shape \\(3,\\)"):
+        seeds_toward([0.1, 0.2])
+    with pytest.raises(ValueError, match="pos_tol"):
+        PandaIK(pos_tol=0.0)

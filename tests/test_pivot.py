@@ -1,0 +1,121 @@
+"""Pivot planning and one-object rollouts with the rigid grasp."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from reorient.edges import GRIPPER_MAX_OPENING
+from reorient.grasp import GraspError, grasp_candidates
+from reorient.ik import PandaIK
+from reorient.metrics import FAILURE_REASONS
+from reorient.objects import ObjectSpec
+from reorient.pivot import PlanningFailure, object_box, plan_pivot
+from reorient.sampling import PlacedObject
+from reorient.scene import HOME_Q, TABLE_Z, resting_pose_on_table
+from reorient.trial import run_scene
+
+CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
+
+
+def lying(obj, yaw_deg, xy):
+    R = Rotation.from_euler("z", yaw_deg, degrees=True) * Rotation.from_euler("x", 90, degrees=True)
+    return resting_pose_on_table(obj, R.as_matrix(), xy)
+
+
+@pytest.fixture(scope="module")
+def ik():
+    return PandaIK()
+
+
+@pytest.fixture(scope="module")
+def plan(ik):
+    return plan_pivot(CUBOID, lying(CUBOID, 30, [0.5, 0.1]), 0, ik, HOME_Q, TABLE_Z)
+
+
+def test_rigid_tcp_path_is_the_object_screw_applied_to_the_grasp(plan):
+    X_OG = [np.linalg.inv(Xo) @ Xg for Xo, Xg in zip(plan.X_WO_path, plan.X_WG_path, strict=True)]
+    for X in X_OG:
+        np.testing.assert_allclose(X, plan.grasp.X_OG, atol=1e-6)  # grasp fixed in the object
+    np.testing.assert_allclose(plan.X_WG_path[0], plan.grasp.X_WG, atol=1e-9)
+    np.testing.assert_allclose(
+        plan.X_WG_path[-1], plan.screw.displacement(1.0) @ plan.grasp.X_WG, atol=1e-9
+    )
+    np.testing.assert_allclose(plan.X_WO_goal, plan.screw.displacement(1.0) @ plan.X_WO_start)
+    # The object's longest axis ends vertical.
+    assert abs(abs(plan.X_WO_goal[2, 2]) - 1.0) < 1e-9
+
+
+def test_grasp_closes_along_the_edge_on_the_far_side(plan):
+    g, s = plan.grasp, plan.screw
+    assert abs(abs(g.X_WG[:3, 1] @ s.u) - 1.0) < 1e-9  # closing axis along the edge
+    assert g.X_WG[2, 2] < -0.99  # fingers point down
+    # The grasp is on the side of the centre opposite the edge.
+    c = plan.X_WO_start[:3, 3]
+    assert (g.X_WG[:3, 3] - c) @ (c - s.point) > 0
+    assert g.width < GRIPPER_MAX_OPENING
+
+
+def test_pivot_ik_tracks_every_waypoint(plan, ik):
+    assert plan.pivot_ik.success
+    assert np.all(plan.pivot_ik.position_error < 1e-3)
+    assert np.all(plan.pivot_ik.manipulability > 0)
+    for q, X in zip(plan.pivot_ik.q[::10], plan.X_WG_path[::10], strict=True):
+        np.testing.assert_allclose(ik.fk(q)[:3, 3], X[:3, 3], atol=1e-3)
+
+
+def test_bad_choices_raise_clear_errors(ik):
+    X = lying(CUBOID, 30, [0.5, 0.1])
+    with pytest.raises(ValueError, match="valid modes"):
+        plan_pivot(CUBOID, X, 0, ik, HOME_Q, TABLE_Z, mode="magic")
+    with pytest.raises(ValueError, match=r"0\.\.11"):
+        plan_pivot(CUBOID, X, 0, ik, HOME_Q, TABLE_Z, edge=12)
+    with pytest.raises(ValueError, match="admissible edges"):
+        plan_pivot(CUBOID, X, 0, ik, HOME_Q, TABLE_Z, edge=11)  # a top edge
+
+
+def test_too_wide_object_has_no_grasp():
+    from reorient.edges import ground_edges, pivot_screw
+
+    wide = ObjectSpec.cuboid(0.09, 0.095, 0.2)
+    X = lying(wide, 0, [0.5, 0.0])
+    box = object_box(wide, X)
+    across = [i for i in ground_edges(box, TABLE_Z) if box.edge_axis[i] == 0]  # 9 cm edges
+    screw = pivot_screw(box, across[0], wide.upright_axes_W(X), TABLE_Z)
+    with pytest.raises(GraspError, match="exceeds the opening"):
+        grasp_candidates(box, screw, X, TABLE_Z)
+
+
+def test_unreachable_object_is_a_labelled_failure(ik):
+    with pytest.raises(PlanningFailure) as err:
+        plan_pivot(CUBOID, lying(CUBOID, 0, [1.3, 0.0]), 0, ik, HOME_Q, TABLE_Z)
+    assert err.value.reason in FAILURE_REASONS
+
+
+def test_lying_bottle_has_a_box_on_the_table():
+    bottle = ObjectSpec.bottle()
+    X = resting_pose_on_table(
+        bottle, Rotation.from_euler("x", 90, degrees=True).as_matrix(), [0.5, 0]
+    )
+    box = object_box(bottle, X)
+    assert abs(box.vertices[:, 2].min() - TABLE_Z) < 1e-3
+    from reorient.edges import candidate_edges
+
+    (only,) = candidate_edges(box, bottle.upright_axes_W(X), TABLE_Z)
+    # The admissible edge is at the bottom end: pivoting about it turns the cap (+z) up.
+    assert (only.point - X[:3, 3]) @ X[:3, 2] < 0
+
+
+def test_rigid_rollout_stands_a_cuboid_up(ik):
+    result = run_scene([PlacedObject(CUBOID, lying(CUBOID, 30, [0.5, 0.1]))], "rigid", ik=ik)
+    (obj,) = result.objects
+    assert obj.metrics.success, obj.detail
+    assert obj.metrics.tilt_deg < 1.0
+    assert obj.metrics.position_error_m < 0.01
+    assert obj.extras["edge_slide_m"] < 0.01
+
+
+def test_rollout_failure_does_not_raise(ik):
+    far = PlacedObject(CUBOID, lying(CUBOID, 0, [1.0, 0.0]))
+    (obj,) = run_scene([far], "rigid", ik=ik).objects
+    assert not obj.metrics.success
+    assert obj.metrics.failure in FAILURE_REASONS and obj.detail
