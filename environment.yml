@@ -1,0 +1,30 @@
+# Conda equivalent of `pip install -e ".[dev]"`:  conda env create -f environment.yml
+name: reorient
+channels:
+  - conda-forge
+dependencies:
+  - python=3.11
+  - pip
+  - numpy>=1.26
+  - scipy>=1.11
+  - mujoco>=3.3
+  - pytransform3d>=3.6
+  - trimesh>=4.0
+  - rerun-sdk>=0.41
+  - matplotlib>=3.8
+  - tqdm>=4.66
+  - imageio-ffmpeg>=0.5
+  - ruckig>=0.12
+  - pytest>=8
+  - nbval>=0.11
+  - ruff>=0.6
+  - mypy>=1.10
+  - jupyterlab>=4
+  - ipykernel>=6
+  - nbformat>=5
+  - pip:
+      # not on conda-forge (mink, daqp) or without Python bindings there (ompl 2 on PyPI)
+      - mink>=1.0
+      - daqp>=0.6
+      - ompl>=2.0
+      - -e .
