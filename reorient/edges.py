@@ -103,7 +103,7 @@ def _check_edge(edge_index: int) -> int:
     return int(edge_index)
 
 
-def _far_direction(box: OrientedBox, edge_index: int) -> tuple[np.ndarray, float]:
+def far_direction(box: OrientedBox, edge_index: int) -> tuple[np.ndarray, float]:
     """Unit direction from the edge toward the grasp end, and the box length along it [m]: the
     more horizontal of the two box axes perpendicular to the edge, pointing toward the centre."""
     i = int(box.edge_axis[edge_index])
@@ -118,7 +118,7 @@ def _far_direction(box: OrientedBox, edge_index: int) -> tuple[np.ndarray, float
 def grasp_width(box: OrientedBox, edge_index: int, slab: float = GRASP_SLAB_DEPTH) -> float:
     """Width of the object across the grasp, along the edge direction [m].
 
-    The grasp is at the far end of the object from the edge (see :func:`_far_direction`), with the
+    The grasp is at the far end of the object from the edge (see :func:`far_direction`), with the
     fingers closing along the edge. A primitive is as wide as the edge is long; with
     ``box.points_W`` the width is the spread of the points along the edge within the last
     ``slab`` metres of the object, so a bottle grasped at its cap is narrower than its box.
@@ -129,7 +129,7 @@ def grasp_width(box: OrientedBox, edge_index: int, slab: float = GRASP_SLAB_DEPT
         return length
     p0, p1 = box.edges[edge_index]
     u = (p1 - p0) / np.linalg.norm(p1 - p0)
-    a, depth = _far_direction(box, edge_index)
+    a, depth = far_direction(box, edge_index)
     pts = box.points_W
     near_far = (pts - p0) @ a >= depth - min(slab, depth)
     if not np.any(near_far):

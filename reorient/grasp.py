@@ -20,7 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reorient.edges import GRASP_MARGIN, GRASP_SLAB_DEPTH, GRIPPER_MAX_OPENING, PivotScrew
+from reorient.edges import (
+    GRASP_MARGIN,
+    GRASP_SLAB_DEPTH,
+    GRIPPER_MAX_OPENING,
+    PivotScrew,
+    far_direction,
+)
 from reorient.obb import OrientedBox
 
 #: How far in from the object's far end face the tcp sits [m] (pads are 17 mm wide).
@@ -54,19 +60,12 @@ class GraspError(ValueError):
     """No grasp fits this object and edge (the reason is the message)."""
 
 
-def _grasp_axes(box: OrientedBox, edge_index: int) -> tuple[np.ndarray, float, np.ndarray, float]:
-    """Far direction ``a`` with the length along it, and thickness axis ``t`` (upward) with size."""
-    i = int(box.edge_axis[edge_index])
-    others = [j for j in range(3) if j != i]
-    j_far = min(others, key=lambda k: abs(box.R_WB[2, k]))
-    j_thick = next(k for k in others if k != j_far)
-    a = box.R_WB[:, j_far].copy()
-    if (box.center - box.edges[edge_index].mean(axis=0)) @ a < 0.0:
-        a = -a
-    t = box.R_WB[:, j_thick].copy()
-    if t[2] < 0.0:
-        t = -t
-    return a, float(box.extents[j_far]), t, float(box.extents[j_thick])
+def _grasp_axes(box: OrientedBox, edge_index: int) -> tuple[np.ndarray, float, np.ndarray]:
+    """Far direction ``a`` (edge toward the grasp end), the box length along it, and the
+    thickness axis ``t`` (the remaining box axis, pointing up)."""
+    a, length = far_direction(box, edge_index)
+    t = np.cross(a, box.R_WB[:, int(box.edge_axis[edge_index])])
+    return a, length, t if t[2] >= 0.0 else -t
 
 
 def grasp_candidates(
@@ -98,7 +97,7 @@ def grasp_candidates(
             f"grasp width {screw.grasp_width * 1000:.1f} mm exceeds the opening "
             f"{max_opening * 1000:.0f} mm minus a {margin * 1000:.0f} mm margin"
         )
-    a, length, t, _ = _grasp_axes(box, screw.edge_index)
+    a, length, t = _grasp_axes(box, screw.edge_index)
     u = screw.u / np.linalg.norm(screw.u)
     p = box.center + a * (0.5 * length - GRASP_INSET)
     if box.points_W is not None:
