@@ -12,7 +12,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen video; set before MuJoCo 
 from reorient.objects import OBJECT_KINDS
 from reorient.pivot import PIVOT_MODES
 
-AVAILABLE_MODES = ("rigid",)  # "slip" arrives with the rotational slippage model (issue 4)
+MODE_CHOICES = (*PIVOT_MODES, "both")  # "both": the two grasp models on the same scenes
+
+
+def _modes(mode: str) -> list[str]:
+    return list(PIVOT_MODES) if mode == "both" else [mode]
 
 
 def _objects(text: str) -> list[str]:
@@ -26,53 +30,51 @@ def _objects(text: str) -> list[str]:
     return kinds
 
 
-def _check_mode(parser: argparse.ArgumentParser, mode: str) -> None:
-    if mode not in AVAILABLE_MODES:
-        parser.exit(
-            2,
-            f"reorient: --mode {mode} is not available yet: the rotational slippage grasp model "
-            f"is still being built; available now: {', '.join(AVAILABLE_MODES)}\n",
-        )
-
-
 def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from reorient.recording import verify_recording
     from reorient.sampling import sample_scene, scene_rng
     from reorient.trial import run_scene
 
-    _check_mode(parser, args.mode)
     placed = sample_scene(args.objects, scene_rng(args.seed, 0))
-    result = run_scene(
-        placed, mode=args.mode, seed=args.seed, rrd_path=args.rrd, video_path=args.video
-    )
-    header = (
-        f"{'object':9} {'edge':>4} {'success':>7} {'tilt deg':>8} {'pos mm':>7} "
+    modes = _modes(args.mode)
+    print(
+        f"{'mode':5} {'object':9} {'edge':>4} {'success':>7} {'tilt deg':>8} {'pos mm':>7} "
         f"{'yaw deg':>7} {'score':>6}  failure"
     )
-    print(header)
-    for obj in result.objects:
-        m = obj.metrics
-        assert m is not None
-        detail = f" ({obj.detail})" if obj.detail else ""
-        print(
-            f"{obj.kind:9} {obj.edge:4d} {m.success!s:>7} {m.tilt_deg:8.2f} "
-            f"{1e3 * m.position_error_m:7.1f} {m.yaw_error_deg:7.2f} {m.seed_score:6.1f}  "
-            f"{m.failure or '-'}{detail[:160]}"
-        )
-    print(f"simulated {result.sim_s:.1f} s in {result.wall_s:.1f} s wall time")
-    verify_recording(args.rrd)
-    print(f"recording: {args.rrd} (open with: rerun {args.rrd})")
-    if args.video:
-        print(f"video: {args.video}")
+    outputs = []
+    for mode in modes:
+        rrd, video = _per_mode(args.rrd, mode, modes), _per_mode(args.video, mode, modes)
+        result = run_scene(placed, mode=mode, seed=args.seed, rrd_path=rrd, video_path=video)
+        for obj in result.objects:
+            m = obj.metrics
+            assert m is not None
+            detail = f" ({obj.detail})" if obj.detail else ""
+            print(
+                f"{mode:5} {obj.kind:9} {obj.edge:4d} {m.success!s:>7} {m.tilt_deg:8.2f} "
+                f"{1e3 * m.position_error_m:7.1f} {m.yaw_error_deg:7.2f} {m.seed_score:6.1f}  "
+                f"{m.failure or '-'}{detail[:160]}"
+            )
+        print(f"{mode}: simulated {result.sim_s:.1f} s in {result.wall_s:.1f} s wall time")
+        verify_recording(rrd)
+        outputs += [f"recording: {rrd} (open with: rerun {rrd})"]
+        outputs += [f"video: {video}"] if video else []
+    print("\n".join(outputs))
     return 0
+
+
+def _per_mode(path: str | None, mode: str, modes: list[str]) -> str | None:
+    """``runs/demo.rrd`` -> ``runs/demo_slip.rrd`` when several modes share one command."""
+    if path is None or len(modes) == 1:
+        return path
+    root, dot, ext = path.rpartition(".")
+    return f"{root}_{mode}.{ext}" if dot else f"{path}_{mode}"
 
 
 def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from reorient.evaluation import evaluate, format_summary
 
-    _check_mode(parser, args.mode)
     summary = evaluate(
-        [args.mode], args.objects, args.trials, args.seed, args.out, workers=args.workers,
+        _modes(args.mode), args.objects, args.trials, args.seed, args.out, workers=args.workers,
         progress=not args.no_progress,
     )  # fmt: skip
     print(format_summary(summary))
@@ -89,7 +91,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = parser.add_subparsers(dest="command", required=True)
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--mode", choices=PIVOT_MODES, default="rigid", help="grasp model")
+    common.add_argument(
+        "--mode", choices=MODE_CHOICES, default="rigid",
+        help="grasp model: rigid, slip (rotational slippage) or both on the same scenes",
+    )  # fmt: skip
     common.add_argument(
         "--objects", type=_objects, default=list(OBJECT_KINDS),
         help=f"comma-separated kinds, one of each per scene (default {','.join(OBJECT_KINDS)})",

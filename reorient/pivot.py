@@ -149,6 +149,21 @@ def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) ->
     return np.array([dual_quaternion_to_pose(q) for q in dq])
 
 
+def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> np.ndarray:
+    """Tcp poses of a pivot with rotational slippage, shape (n, 4, 4).
+
+    The grasp point follows its circular arc about the edge, ``p(s) = r + R(u, s theta)(p_0 - r)``,
+    while the hand keeps its orientation ``R_WG(0)``; the object turns in the grasp about the
+    closing axis (the pad hinges and the virtual joint), which is parallel to the edge.
+    """
+    s = time_scaling(np.linspace(0.0, 1.0, n), timing)
+    Xs = np.repeat(X_WG0[None], n, axis=0)
+    for k, sk in enumerate(s):
+        D = screw.displacement(sk)
+        Xs[k, :3, 3] = D[:3, :3] @ X_WG0[:3, 3] + D[:3, 3]
+    return Xs
+
+
 def object_path(screw: PivotScrew, X_WO: np.ndarray, n: int, timing: str) -> np.ndarray:
     """Planned object poses along the pivot, shape (n, 4, 4)."""
     s = time_scaling(np.linspace(0.0, 1.0, n), timing)
@@ -209,6 +224,7 @@ def _check_free(
 
 
 def _plan_with_grasp(
+    mode: str,
     ik: PandaIK,
     screw: PivotScrew,
     grasp: Grasp,
@@ -217,7 +233,8 @@ def _plan_with_grasp(
     checker: CollisionChecker | None,
     object_index: int,
 ) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    X_WG_path = rigid_tcp_path(screw, grasp.X_WG, PIVOT_WAYPOINTS, timing)
+    tcp_path = slip_tcp_path if mode == "slip" else rigid_tcp_path
+    X_WG_path = tcp_path(screw, grasp.X_WG, PIVOT_WAYPOINTS, timing)
     seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3])]
     start = ik.solve_with_seeds(grasp.X_WG, seeds)
     if not start.success:
@@ -261,8 +278,6 @@ def plan_pivot(
     """
     if mode not in PIVOT_MODES:
         raise ValueError(f"Unknown mode {mode!r}; valid modes: {PIVOT_MODES}")
-    if mode == "slip":
-        raise NotImplementedError("mode 'slip' is not available yet (rotational slippage, issue 4)")
     X_WO = np.asarray(X_WO, dtype=float)
     q_now = np.asarray(q_now, dtype=float)
     box = object_box(obj, X_WO)
@@ -289,7 +304,7 @@ def plan_pivot(
         for grasp in grasps:
             try:
                 pivot, descent, q_pre, retreat, X_WG_path = _plan_with_grasp(
-                    ik, screw, grasp, q_now, timing, checker, object_index
+                    mode, ik, screw, grasp, q_now, timing, checker, object_index
                 )
             except PlanningFailure as err:
                 failures.append(

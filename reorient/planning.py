@@ -32,7 +32,6 @@ PANDA_ACCELERATION_LIMITS = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
 #: Franka Panda joint jerk limits [rad/s^3] (datasheet).
 PANDA_JERK_LIMITS = np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0])
 Ignore = Collection[int] | None
-ROBOT_BODIES = ("link0", *(f"link{i}" for i in range(1, 8)), "hand", "left_finger", "right_finger")
 
 
 def _arm_q(q: npt.ArrayLike, name: str) -> np.ndarray:
@@ -74,7 +73,8 @@ class CollisionChecker:
         self.data = copy.copy(data)
         self.ignore_objects = frozenset(ignore_objects)
         m = self.model
-        robot = [m.body(b).id for b in ROBOT_BODIES]
+        # The robot is the body tree under link0 (so the slip variant's pad bodies count too).
+        robot = np.flatnonzero(m.body_rootid == m.body("link0").id)
         self._robot = np.isin(m.geom_bodyid, robot)
         self._base = m.geom_bodyid == m.body("link0").id
         self._world = m.geom_bodyid == 0

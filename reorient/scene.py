@@ -70,8 +70,72 @@ OBJECT_RGBA = {
 }
 
 
-def panda_spec() -> mujoco.MjSpec:
-    """Load the vendored Panda as an ``MjSpec`` with the ``tcp`` site and the stronger gripper."""
+#: Passive slippage joints of the ``slip`` variant: damping [N m s/rad] and armature [kg m^2].
+#: Light damping lets the pads turn with the object without torsional friction (the study used
+#: 1e-4); the armature keeps the tiny pad bodies numerically stable at the 2 ms timestep.
+PAD_HINGE_DAMPING = 1e-4
+PAD_HINGE_ARMATURE = 1e-5
+VIRTUAL_JOINT_DAMPING = 1e-4
+#: Passive joints the slip variant adds (none is actuated).
+SLIP_JOINTS = ("left_finger_pad_hinge", "right_finger_pad_hinge", "virtual_grasp_hinge")
+
+
+def add_slippage_joints(spec: mujoco.MjSpec) -> mujoco.MjSpec:
+    """Turn a Panda spec into the rotational-slippage variant, in place.
+
+    For each finger, the five fingertip pad boxes move into a child body at their centre that
+    turns on a hinge about the closing axis (the finger's y axis), so the pads can turn with the
+    object instead of resisting by torsional friction. A virtual revolute joint on the same axis
+    sits at the tcp: a 1 g body with a hinge about hand y, carrying a site ``virtual_grasp``; it
+    has no geoms and only marks the axis the object turns about in the grasp. Planning targets the
+    tcp with the hand orientation held fixed, which is what IK on this chain gives when the
+    virtual joint absorbs the object's rotation. The 7 arm joints stay the only actuated ones.
+    """
+    for finger in ("left_finger", "right_finger"):
+        body = spec.body(finger)
+        pads = [g for g in body.geoms if g.type == mujoco.mjtGeom.mjGEOM_BOX]
+        centre = np.mean([np.array(g.pos) for g in pads], axis=0)
+        pad_body = body.add_body(name=f"{finger}_pad", pos=centre.tolist())
+        pad_body.add_joint(
+            name=f"{finger}_pad_hinge",
+            type=mujoco.mjtJoint.mjJNT_HINGE,
+            axis=[0.0, 1.0, 0.0],
+            damping=PAD_HINGE_DAMPING,
+            armature=PAD_HINGE_ARMATURE,
+        )
+        for k, g in enumerate(pads):
+            pad_body.add_geom(
+                name=f"{finger}_pad_{k}",
+                type=mujoco.mjtGeom.mjGEOM_BOX,
+                size=list(g.size),
+                pos=(np.array(g.pos) - centre).tolist(),
+                friction=PAD_FRICTION,
+                rgba=[0.15, 0.15, 0.15, 1.0],
+                mass=0.002,
+            )
+        for g in pads:
+            spec.delete(g)
+    virtual = spec.body("hand").add_body(name="virtual_grasp", pos=[0.0, 0.0, TCP_OFFSET])
+    virtual.add_joint(
+        name="virtual_grasp_hinge",
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[0.0, 1.0, 0.0],
+        damping=VIRTUAL_JOINT_DAMPING,
+        armature=PAD_HINGE_ARMATURE,
+    )
+    virtual.add_site(name="virtual_grasp", size=[0.004, 0, 0], rgba=[0, 0.6, 1, 1])
+    virtual.mass = 0.001
+    virtual.inertia = [1e-7, 1e-7, 1e-7]
+    virtual.explicitinertial = True
+    return spec
+
+
+def panda_spec(slip: bool = False) -> mujoco.MjSpec:
+    """Load the vendored Panda as an ``MjSpec`` with the ``tcp`` site and the stronger gripper.
+
+    Args:
+        slip: Build the rotational-slippage variant (:func:`add_slippage_joints`).
+    """
     spec = mujoco.MjSpec.from_file(str(assets.PANDA_XML))
     spec.modelname = "reorient_scene"
     hand = spec.body("hand")
@@ -104,7 +168,7 @@ def panda_spec() -> mujoco.MjSpec:
         spec.joint(name).actgravcomp = True
     for key in list(spec.keys):
         spec.delete(key)
-    return spec
+    return add_slippage_joints(spec) if slip else spec
 
 
 @dataclass
@@ -276,6 +340,7 @@ def build_scene(
     objects: Sequence[ObjectSpec],
     poses: Sequence[npt.ArrayLike],
     arm_q: npt.ArrayLike = HOME_Q,
+    slip: bool = False,
 ) -> Scene:
     """Build and compile a scene: the Panda on the table and one free body per object.
 
@@ -284,13 +349,14 @@ def build_scene(
         poses: Initial pose ``X_WO`` of each object, shape (4, 4) each. Call ``settle`` to let
             them come to rest before planning.
         arm_q: Arm configuration stored in keyframe 0 (``initial``) [rad], shape (7,).
+        slip: Use the rotational-slippage variant of the Panda (finger-pad hinges).
 
     Returns:
         The compiled scene; ``scene.make_data()`` gives an ``MjData`` at keyframe ``initial``.
     """
     if len(objects) != len(poses):
         raise ValueError(f"got {len(objects)} objects but {len(poses)} poses")
-    spec = panda_spec()
+    spec = panda_spec(slip=slip)
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
     spec.stat.center = [0.45, 0.0, 0.2]
@@ -305,8 +371,10 @@ def build_scene(
     qpos = model.qpos0.copy()
     ctrl = np.zeros(model.nu)
     scene_tmp_q = np.asarray(arm_q, dtype=float)
-    qpos[:7] = scene_tmp_q
-    qpos[7:9] = 0.04
+    for name, value in zip(ARM_JOINTS, scene_tmp_q, strict=True):
+        qpos[model.joint(name).qposadr[0]] = value
+    for name in ("finger_joint1", "finger_joint2"):
+        qpos[model.joint(name).qposadr[0]] = 0.04
     ctrl[:7] = scene_tmp_q
     ctrl[7] = GRIPPER_OPEN
     spec.add_key(name="initial", qpos=qpos.tolist(), ctrl=ctrl.tolist())

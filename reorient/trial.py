@@ -26,6 +26,7 @@ from reorient.execution import Controller, Trace
 from reorient.ik import PandaIK
 from reorient.pivot import (
     DESCENT_DURATION,
+    PIVOT_MODES,
     RETREAT_DURATION,
     PivotPlan,
     PlanningFailure,
@@ -250,9 +251,11 @@ def run_scene(
         video_path: Render an MP4 of the rollout there (offscreen), or None.
         callbacks: Extra per-step callbacks, called with the ``MjData`` after each step.
     """
+    if mode not in PIVOT_MODES:
+        raise ValueError(f"Unknown mode {mode!r}; valid modes: {PIVOT_MODES}")
     wall0 = time.perf_counter()
     ik = ik or PandaIK()
-    scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed])
+    scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed], slip=mode == "slip")
     data = scene.make_data()
     settle(scene, data)
     cbs = list(callbacks or [])
@@ -287,9 +290,8 @@ def run_scene(
                 _log_plan_inputs(recorder, scene, data, i)
             _reorient_one(scene, ctrl, ik, res, mode, edges[i], timing, seed * 100 + i)
             ctrl.hold(OBJECT_HOLD)
-            if not res.failure:
-                interim = metrics.judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
-                res.interim_success = interim.success
+            interim = metrics.judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
+            res.interim_success = interim.success
         except PlanningFailure as err:
             res.failure, res.detail = err.reason, err.detail
             if err.screw is not None:
@@ -311,11 +313,15 @@ def run_scene(
             closer.close()
     for res in results:
         X_plan = res.plan.X_WO_goal if res.plan is not None else res.X_WO_initial
-        res.metrics = metrics.judge(scene, data, res.index, X_plan, res.X_WO_initial, res.failure)
-        if res.interim_success and not res.metrics.success:
-            res.metrics = metrics.judge(
-                scene, data, res.index, X_plan, res.X_WO_initial, "disturbed"
-            )
+        final = metrics.judge(scene, data, res.index, X_plan, res.X_WO_initial)
+        if not final.success:
+            # The final state decides success; the label says why it failed: knocked over after
+            # its own pivot had succeeded, else what went wrong while planning or executing it,
+            # else what is wrong with the final state.
+            label = "disturbed" if res.interim_success else res.failure
+            if label:
+                final = metrics.judge(scene, data, res.index, X_plan, res.X_WO_initial, label)
+        res.metrics = final
     return SceneResult(scene, results, time.perf_counter() - wall0, float(data.time))
 
 

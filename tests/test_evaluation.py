@@ -60,8 +60,8 @@ def test_demo_prints_a_row_per_object_and_writes_a_valid_recording(tmp_path, cap
     rrd = tmp_path / "demo.rrd"
     assert main(["demo", "--objects", "cuboid", "--seed", "1", "--rrd", str(rrd)]) == 0
     out = capsys.readouterr().out
-    assert out.splitlines()[0].split()[:3] == ["object", "edge", "success"]
-    assert out.splitlines()[1].startswith("cuboid")
+    assert out.splitlines()[0].split()[:4] == ["mode", "object", "edge", "success"]
+    assert out.splitlines()[1].split()[:2] == ["rigid", "cuboid"]
     verify_recording(rrd)
 
 
@@ -71,6 +71,6 @@ def test_cli_rejects_bad_input_with_the_valid_choices(capsys):
     assert exit_.value.code == 2
     assert "valid: cuboid,cylinder,bottle" in capsys.readouterr().err
     with pytest.raises(SystemExit) as exit_:
-        main(["demo", "--mode", "slip"])
+        main(["demo", "--mode", "stiff"])
     assert exit_.value.code == 2
-    assert "not available yet" in capsys.readouterr().err
+    assert "choose from 'rigid', 'slip', 'both'" in capsys.readouterr().err
