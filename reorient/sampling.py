@@ -74,6 +74,13 @@ def lying_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
     return (yaw * tip * spin).as_matrix()
 
 
+def lying_pose(spec: ObjectSpec, yaw_deg: float, xy: Sequence[float]) -> np.ndarray:
+    """Pose ``X_WO`` of an object tipped onto its side (body x turned 90 degrees), rotated by
+    ``yaw_deg`` [deg] about world z, resting on the table at ``xy`` [m]: a hand-made fallen pose."""
+    R = Rotation.from_euler("z", yaw_deg, degrees=True) * Rotation.from_euler("x", 90, degrees=True)
+    return resting_pose_on_table(spec, R.as_matrix(), xy)
+
+
 def footprint_radius(spec: ObjectSpec) -> float:
     """Radius of a circle around the object's centre that covers it lying down [m]."""
     return 0.5 * float(np.linalg.norm(np.sort(spec.extents)[1:]))

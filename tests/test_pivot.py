@@ -10,16 +10,11 @@ from reorient.ik import PandaIK
 from reorient.metrics import FAILURE_REASONS
 from reorient.objects import ObjectSpec
 from reorient.pivot import PlanningFailure, object_box, plan_pivot
-from reorient.sampling import PlacedObject
+from reorient.sampling import PlacedObject, lying_pose
 from reorient.scene import HOME_Q, TABLE_Z, resting_pose_on_table
 from reorient.trial import run_scene
 
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
-
-
-def lying(obj, yaw_deg, xy):
-    R = Rotation.from_euler("z", yaw_deg, degrees=True) * Rotation.from_euler("x", 90, degrees=True)
-    return resting_pose_on_table(obj, R.as_matrix(), xy)
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +24,7 @@ def ik():
 
 @pytest.fixture(scope="module")
 def plan(ik):
-    return plan_pivot(CUBOID, lying(CUBOID, 30, [0.5, 0.1]), 0, ik, HOME_Q, TABLE_Z)
+    return plan_pivot(CUBOID, lying_pose(CUBOID, 30, [0.5, 0.1]), 0, ik, HOME_Q, TABLE_Z)
 
 
 def test_rigid_tcp_path_is_the_object_screw_applied_to_the_grasp(plan):
@@ -64,7 +59,7 @@ def test_pivot_ik_tracks_every_waypoint(plan, ik):
 
 
 def test_bad_choices_raise_clear_errors(ik):
-    X = lying(CUBOID, 30, [0.5, 0.1])
+    X = lying_pose(CUBOID, 30, [0.5, 0.1])
     with pytest.raises(ValueError, match="valid modes"):
         plan_pivot(CUBOID, X, 0, ik, HOME_Q, TABLE_Z, mode="magic")
     with pytest.raises(ValueError, match=r"0\.\.11"):
@@ -77,7 +72,7 @@ def test_too_wide_object_has_no_grasp():
     from reorient.edges import ground_edges, pivot_screw
 
     wide = ObjectSpec.cuboid(0.09, 0.095, 0.2)
-    X = lying(wide, 0, [0.5, 0.0])
+    X = lying_pose(wide, 0, [0.5, 0.0])
     box = object_box(wide, X)
     across = [i for i in ground_edges(box, TABLE_Z) if box.edge_axis[i] == 0]  # 9 cm edges
     screw = pivot_screw(box, across[0], wide.upright_axes_W(X), TABLE_Z)
@@ -87,7 +82,7 @@ def test_too_wide_object_has_no_grasp():
 
 def test_unreachable_object_is_a_labelled_failure(ik):
     with pytest.raises(PlanningFailure) as err:
-        plan_pivot(CUBOID, lying(CUBOID, 0, [1.3, 0.0]), 0, ik, HOME_Q, TABLE_Z)
+        plan_pivot(CUBOID, lying_pose(CUBOID, 0, [1.3, 0.0]), 0, ik, HOME_Q, TABLE_Z)
     assert err.value.reason in FAILURE_REASONS
 
 
@@ -106,7 +101,7 @@ def test_lying_bottle_has_a_box_on_the_table():
 
 
 def test_rigid_rollout_stands_a_cuboid_up(ik):
-    result = run_scene([PlacedObject(CUBOID, lying(CUBOID, 30, [0.5, 0.1]))], "rigid", ik=ik)
+    result = run_scene([PlacedObject(CUBOID, lying_pose(CUBOID, 30, [0.5, 0.1]))], "rigid", ik=ik)
     (obj,) = result.objects
     assert obj.metrics.success, obj.detail
     assert obj.metrics.tilt_deg < 1.0
@@ -115,7 +110,7 @@ def test_rigid_rollout_stands_a_cuboid_up(ik):
 
 
 def test_rollout_failure_does_not_raise(ik):
-    far = PlacedObject(CUBOID, lying(CUBOID, 0, [1.0, 0.0]))
+    far = PlacedObject(CUBOID, lying_pose(CUBOID, 0, [1.0, 0.0]))
     (obj,) = run_scene([far], "rigid", ik=ik).objects
     assert not obj.metrics.success
     assert obj.metrics.failure in FAILURE_REASONS and obj.detail

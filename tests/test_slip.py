@@ -8,14 +8,13 @@ from scipy.spatial.transform import Rotation
 from reorient.ik import PandaIK
 from reorient.objects import ObjectSpec
 from reorient.pivot import plan_pivot
-from reorient.sampling import PlacedObject
+from reorient.sampling import PlacedObject, lying_pose
 from reorient.scene import (
     ARM_JOINTS,
     HOME_Q,
     SLIP_JOINTS,
     TABLE_Z,
     build_scene,
-    resting_pose_on_table,
 )
 from reorient.trial import run_scene
 
@@ -24,14 +23,9 @@ HAND_ORIENTATION_BOUND_DEG = 5.0
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
 
 
-def lying(obj, yaw_deg, xy):
-    R = Rotation.from_euler("z", yaw_deg, degrees=True) * Rotation.from_euler("x", 90, degrees=True)
-    return resting_pose_on_table(obj, R.as_matrix(), xy)
-
-
 @pytest.fixture(scope="module")
 def slip_scene():
-    return build_scene([CUBOID], [lying(CUBOID, 30, [0.5, 0.1])], slip=True)
+    return build_scene([CUBOID], [lying_pose(CUBOID, 30, [0.5, 0.1])], slip=True)
 
 
 def test_variant_adds_three_passive_hinges_on_the_closing_axis(slip_scene):
@@ -68,7 +62,7 @@ def test_variant_adds_three_passive_hinges_on_the_closing_axis(slip_scene):
 
 def test_slip_plan_keeps_the_hand_orientation_and_follows_the_arc():
     ik = PandaIK()
-    X_WO = lying(CUBOID, 30, [0.5, 0.1])
+    X_WO = lying_pose(CUBOID, 30, [0.5, 0.1])
     plan = plan_pivot(CUBOID, X_WO, 0, ik, HOME_Q, TABLE_Z, mode="slip")
     R0 = plan.X_WG_path[0, :3, :3]
     for X in plan.X_WG_path:
@@ -86,7 +80,7 @@ def test_slip_plan_keeps_the_hand_orientation_and_follows_the_arc():
 
 
 def test_slip_rollout_turns_the_object_in_the_grasp_with_the_hand_nearly_fixed():
-    (obj,) = run_scene([PlacedObject(CUBOID, lying(CUBOID, 30, [0.5, 0.1]))], "slip").objects
+    (obj,) = run_scene([PlacedObject(CUBOID, lying_pose(CUBOID, 30, [0.5, 0.1]))], "slip").objects
     assert obj.metrics.success, obj.detail
     _, X_WG, _ = obj.pivot_trace.arrays()
     turn = Rotation.from_matrix(X_WG[0, :3, :3].T @ X_WG[:, :3, :3]).magnitude()
