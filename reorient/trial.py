@@ -37,6 +37,7 @@ from reorient.pivot import (
 from reorient.planning import CollisionChecker, plan_rrtconnect, time_parameterize
 from reorient.sampling import PlacedObject
 from reorient.scene import HOME_Q, Scene, build_scene, settle
+from reorient.screw import time_scaling
 
 #: Simulated time after the whole scene before judging [s] (at least 1 s, as the metric requires).
 FINAL_HOLD = 1.0
@@ -70,6 +71,9 @@ class ObjectResult:
         extras: Path statistics (manipulability, wrist rotation, clearance, ...).
         plan: The plan, when one was found.
         pivot_trace: Actual tcp and object poses during the pivot, when executed.
+        failure: Label from planning or execution ("" if none); the final judgement decides.
+        X_WO_initial: Object pose after the scene settled, before anything moved, (4, 4).
+        interim_success: Whether the object passed the success test after its own pivot.
     """
 
     index: int
@@ -296,8 +300,11 @@ def run_scene(
             res.failure, res.detail = err.reason, err.detail
             if err.screw is not None:
                 res.edge, res.theta_deg = err.screw.edge_index, np.degrees(err.screw.theta)
-        except (ValueError, NotImplementedError):
-            raise  # bad input (unknown mode, inadmissible user edge): the caller's error
+        except ValueError:
+            if edges[i] is not None:
+                raise  # the caller's edge for this object is out of range or not admissible
+            res.failure = "error"
+            res.detail = traceback.format_exc(limit=3)
         except Exception as err:  # one trial must not end an evaluation of hundreds
             res.failure = "error"
             res.detail = f"{type(err).__name__}: {err} | {traceback.format_exc(limit=3)}"
@@ -369,7 +376,9 @@ def _log_plan_result(recorder: Any, res: ObjectResult) -> None:
         recorder.log_path(f"{name}/actual_tcp", X_WG[:, :3, 3], color=(0, 120, 0))
         recorder.log_path(f"{name}/actual_object", X_WO[:, :3, 3], color=(160, 60, 0))
         s = np.linspace(0.0, 1.0, len(t))
-        planned = [plan.screw.displacement(v) @ plan.X_WO_start for v in _scaling(s, plan.timing)]
+        planned = [
+            plan.screw.displacement(v) @ plan.X_WO_start for v in time_scaling(s, plan.timing)
+        ]
         for k in range(len(t)):
             recorder.set_time(float(t[k]))
             recorder.log_scalars(
@@ -389,9 +398,3 @@ def _log_plan_result(recorder: Any, res: ObjectResult) -> None:
                     ),
                 }
             )
-
-
-def _scaling(s: np.ndarray, timing: str) -> np.ndarray:
-    from reorient.screw import time_scaling
-
-    return time_scaling(s, timing)
