@@ -30,6 +30,8 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -330,7 +332,10 @@ def _add_object(spec: mujoco.MjSpec, i: int, obj: ObjectSpec, X_WO: np.ndarray) 
         )
 
 
-def _mesh_volume(path: object) -> float:
+@cache
+def _mesh_volume(path: Path) -> float:
+    """Convex-hull volume of a collision part [m^3], read once per process (every scene with a
+    bottle needs it to split the bottle's mass over its parts)."""
     import trimesh
 
     return float(trimesh.load(path, force="mesh").convex_hull.volume)
@@ -370,12 +375,12 @@ def build_scene(
     model = spec.compile()
     qpos = model.qpos0.copy()
     ctrl = np.zeros(model.nu)
-    scene_tmp_q = np.asarray(arm_q, dtype=float)
-    for name, value in zip(ARM_JOINTS, scene_tmp_q, strict=True):
+    q_arm = np.asarray(arm_q, dtype=float)
+    for name, value in zip(ARM_JOINTS, q_arm, strict=True):
         qpos[model.joint(name).qposadr[0]] = value
     for name in ("finger_joint1", "finger_joint2"):
         qpos[model.joint(name).qposadr[0]] = 0.04
-    ctrl[:7] = scene_tmp_q
+    ctrl[:7] = q_arm
     ctrl[7] = GRIPPER_OPEN
     spec.add_key(name="initial", qpos=qpos.tolist(), ctrl=ctrl.tolist())
     model = spec.compile()
