@@ -6,7 +6,7 @@ dependencies:
   - python=3.11
   - pip
   - numpy>=1.26
-  - scipy>=1.11
+  - scipy>=1.14
   - mujoco>=3.3
   - pytransform3d>=3.6
   - trimesh>=4.0

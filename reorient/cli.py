@@ -1,4 +1,4 @@
-"""Command line: ``python -m reorient demo`` and ``python -m reorient evaluate``."""
+"""Command line: ``python -m reorient demo``, ``evaluate`` and ``report``."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from reorient.sampling import sample_scene, scene_rng
     from reorient.trial import run_scene
 
-    placed = sample_scene(args.objects, scene_rng(args.seed, 0))
+    placed = sample_scene(args.objects or list(OBJECT_KINDS), scene_rng(args.seed, 0))
     modes = _modes(args.mode)
     print(
         f"{'mode':5} {'object':9} {'edge':>4} {'success':>7} {'tilt deg':>8} {'pos mm':>7} "
@@ -73,13 +73,46 @@ def _per_mode(path: str | None, mode: str, modes: list[str]) -> str | None:
 def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     from reorient.evaluation import evaluate, format_summary
 
-    summary = evaluate(
-        _modes(args.mode), args.objects, args.trials, args.seed, args.out, workers=args.workers,
-        progress=not args.no_progress,
-    )  # fmt: skip
-    print(format_summary(summary))
+    if args.scene is not None and args.objects is not None:
+        parser.error("--objects and --scene exclude each other: a scene file names its objects")
+    objects = None if args.scene is not None else (args.objects or list(OBJECT_KINDS))
+    trials = args.trials if args.trials is not None or args.scene is not None else 50
+    try:
+        summary = evaluate(
+            _modes(args.mode), objects, trials, args.seed, args.out, workers=args.workers,
+            progress=not args.no_progress, scene_file=args.scene, plots=not args.no_plots,
+        )  # fmt: skip
+    except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
+        parser.error(str(err))
+    print(format_summary(summary, markdown=args.markdown))
     print(f"scenes {summary['scenes']}, wall {summary['wall_s']} s, simulated {summary['sim_s']} s")
-    print(f"wrote {args.out}/trials.jsonl and {args.out}/summary.json")
+    plots = "" if args.no_plots else f", {args.out}/plots/*.png"
+    print(f"wrote {args.out}/trials.jsonl, {args.out}/summary.json{plots}")
+    return 0
+
+
+def _report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    import json
+    from pathlib import Path
+
+    from reorient.evaluation import format_summary, read_rows, summarize
+
+    folder = Path(args.dir)
+    rows = read_rows(folder / "trials.jsonl")
+    if not rows:
+        parser.error(f"{folder / 'trials.jsonl'} holds no trials (run evaluate first)")
+    summary = summarize(rows)
+    stored = folder / "summary.json"
+    if stored.exists():
+        old = json.loads(stored.read_text())
+        summary["wall_s"], summary["run"] = old.get("wall_s"), old.get("run")
+    print(format_summary(summary, markdown=args.markdown))
+    print(f"{summary['scenes']} scene rollouts, {summary['sim_s']} s simulated")
+    if args.plots:
+        from reorient.plotting_eval import write_plots
+
+        paths = write_plots(rows, summary, folder / "plots")
+        print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 
 
@@ -96,7 +129,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="grasp model: rigid, slip (rotational slippage) or both on the same scenes",
     )  # fmt: skip
     common.add_argument(
-        "--objects", type=_objects, default=list(OBJECT_KINDS),
+        "--objects", type=_objects, default=None,
         help=f"comma-separated kinds, one of each per scene (default {','.join(OBJECT_KINDS)})",
     )  # fmt: skip
     common.add_argument("--seed", type=int, default=0, help="seed of the random fallen poses")
@@ -104,10 +137,25 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--rrd", default="runs/demo.rrd", help="Rerun recording to write")
     demo.add_argument("--video", default=None, help="also render an MP4 of the rollout here")
     ev = sub.add_parser("evaluate", parents=[common], help="success rate over random scenes")
-    ev.add_argument("--trials", type=int, default=50, help="number of scenes")
+    ev.add_argument(
+        "--trials", type=int, default=None,
+        help="number of scenes (default 50; with --scene, all scenes of the file)",
+    )  # fmt: skip
+    ev.add_argument(
+        "--scene", default=None, metavar="FILE",
+        help="run the explicit scenes of this JSON file (format: reorient/scene_file.py)",
+    )  # fmt: skip
     ev.add_argument("--out", default="runs/evaluate", help="output folder")
     ev.add_argument("--workers", type=int, default=1, help="parallel processes")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ev.add_argument("--no-plots", action="store_true", help="do not write DIR/plots/*.png")
+    ev.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    rep = sub.add_parser(
+        "report", help="print the results table of an evaluation folder (and redraw its plots)"
+    )
+    rep.add_argument("dir", help="folder holding trials.jsonl, e.g. data/results/study")
+    rep.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    rep.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
     return parser
 
 
@@ -115,9 +163,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m reorient`` and the ``reorient`` script."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.command == "demo":
-        return _demo(args, parser)
-    return _evaluate(args, parser)
+    commands = {"demo": _demo, "evaluate": _evaluate, "report": _report}
+    return commands[args.command](args, parser)
 
 
 if __name__ == "__main__":

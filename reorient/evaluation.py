@@ -23,7 +23,7 @@ import numpy as np
 from reorient.metrics import FAILURE_REASONS
 from reorient.objects import OBJECT_KINDS
 from reorient.pivot import PIVOT_MODES
-from reorient.sampling import sample_scene, scene_rng
+from reorient.sampling import PlacedObject, sample_scene, scene_rng
 
 TRIAL_KEYS = (
     "object", "mode", "scene", "seed", "success", "failure", "tilt_deg", "position_error_m",
@@ -48,8 +48,22 @@ def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[f
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
-def run_one_scene(mode: str, objects: Sequence[str], seed: int, index: int) -> list[dict[str, Any]]:
-    """Run scene ``index`` of a run with ``seed`` and return its rows (one per object)."""
+def run_one_scene(
+    mode: str,
+    objects: Sequence[str],
+    seed: int,
+    index: int,
+    placed: Sequence[PlacedObject] | None = None,
+) -> list[dict[str, Any]]:
+    """Run scene ``index`` of a run with ``seed`` and return its rows (one per object).
+
+    Args:
+        mode: Grasp model.
+        objects: Object kinds of a random scene (ignored when ``placed`` is given).
+        seed: Run seed: draws the random scene with ``index`` and seeds the approach planner.
+        index: Scene index.
+        placed: An explicit scene (from a scene file) instead of the random one.
+    """
     global _IK
     from reorient.ik import PandaIK
     from reorient.trial import run_scene
@@ -57,7 +71,8 @@ def run_one_scene(mode: str, objects: Sequence[str], seed: int, index: int) -> l
     if _IK is None:
         _IK = PandaIK()
     t0 = time.perf_counter()
-    placed = sample_scene(objects, scene_rng(seed, index))
+    if placed is None:
+        placed = sample_scene(objects, scene_rng(seed, index))
     result = run_scene(placed, mode=mode, ik=_IK, seed=seed * 100_003 + index)
     rows = []
     for obj in result.objects:
@@ -69,7 +84,7 @@ def run_one_scene(mode: str, objects: Sequence[str], seed: int, index: int) -> l
     return rows
 
 
-def _star(args: tuple[str, Sequence[str], int, int]) -> list[dict[str, Any]]:
+def _star(args: tuple) -> list[dict[str, Any]]:
     return run_one_scene(*args)
 
 
@@ -133,50 +148,107 @@ def _pending(done: set[tuple[str, int]], modes: Sequence[str], trials: int) -> I
                 yield mode, index
 
 
+def _check_run(folder: Path, run: dict[str, Any]) -> None:
+    """Refuse to mix two different runs in one folder; record this run's arguments otherwise."""
+    path = folder / "run.json"
+    if path.exists():
+        old = json.loads(path.read_text())
+        diff = sorted(k for k in run if old.get(k) != run[k])
+        if diff:
+            raise ValueError(
+                f"{folder} holds results of a different run ({', '.join(diff)} differ: "
+                f"{ {k: old.get(k) for k in diff} } there, { {k: run[k] for k in diff} } now); "
+                "choose another output folder or delete that one"
+            )
+    else:
+        path.write_text(json.dumps(run, indent=2) + "\n")
+
+
 def evaluate(
     modes: Sequence[str],
-    objects: Sequence[str],
-    trials: int,
+    objects: Sequence[str] | None,
+    trials: int | None,
     seed: int,
     out: str | Path,
     workers: int = 1,
     progress: bool = True,
+    scene_file: str | Path | None = None,
+    plots: bool = True,
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
     Args:
         modes: Grasp models to run, each on the same scenes.
-        objects: Object kinds, one of each per scene.
-        trials: Number of scenes.
-        seed: Run seed; scene ``i`` is drawn from ``(seed, i)``.
-        out: Output folder.
+        objects: Object kinds, one of each per random scene (None with ``scene_file``).
+        trials: Number of scenes (with ``scene_file``: the first ``trials`` of the file, None for
+            all of them).
+        seed: Run seed; random scene ``i`` is drawn from ``(seed, i)``; also seeds the planner.
+        out: Output folder. It also gets ``run.json`` (the arguments that define the scenes, so
+            that a resume cannot mix two runs) and, with ``plots``, ``plots/*.png``.
         workers: Parallel processes (1: in this process).
-        progress: Show a progress bar on stderr.
+        progress: Show a progress bar (rate and time left) on stderr.
+        scene_file: Run the explicit scenes of this JSON file (:mod:`reorient.scene_file`)
+            instead of random ones.
+        plots: Write the evaluation's figures (:func:`reorient.plotting_eval.write_plots`).
 
     Returns:
         The summary (also written to ``out/summary.json``).
+
+    Raises:
+        ValueError: For an unknown mode or object kind, a bad count, a malformed scene file
+            (:class:`reorient.scene_file.SceneFileError`), or an output folder that holds a
+            different run.
     """
     bad = [m for m in modes if m not in PIVOT_MODES]
-    if bad:
-        raise ValueError(f"Unknown mode(s) {bad}; valid modes: {PIVOT_MODES}")
-    bad = [k for k in objects if k not in OBJECT_KINDS]
-    if bad or not objects:
-        raise ValueError(f"Unknown object kind(s) {bad or objects}; valid kinds: {OBJECT_KINDS}")
-    if trials < 1 or workers < 1:
-        raise ValueError("trials and workers must be at least 1")
+    if bad or not modes:
+        raise ValueError(f"Unknown mode(s) {bad or modes}; valid modes: {PIVOT_MODES}")
+    explicit: list[list[PlacedObject]] | None = None
+    if scene_file is not None:
+        from reorient.scene_file import file_digest, load_scene_file
+
+        if objects:
+            raise ValueError("give either object kinds (random scenes) or a scene file, not both")
+        explicit = load_scene_file(scene_file)
+        if trials is not None and not 1 <= trials <= len(explicit):
+            raise ValueError(
+                f"trials must be in [1, {len(explicit)}] for {scene_file}, got {trials}"
+            )
+        trials = len(explicit) if trials is None else trials
+        run = {"seed": seed, "objects": None, "scene_file": Path(scene_file).name,
+               "scene_file_sha256": file_digest(scene_file)}  # fmt: skip
+    else:
+        bad = [k for k in objects or () if k not in OBJECT_KINDS]
+        if bad or not objects:
+            raise ValueError(
+                f"Unknown object kind(s) {bad or objects}; valid kinds: {OBJECT_KINDS}"
+            )
+        if trials is None or trials < 1:
+            raise ValueError(f"trials must be at least 1, got {trials}")
+        run = {"seed": seed, "objects": list(objects), "scene_file": None,
+               "scene_file_sha256": None}  # fmt: skip
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
+    _check_run(folder, run)
     path = folder / "trials.jsonl"
     _drop_partial_line(path)
     rows = read_rows(path)
     done = {(r["mode"], r["scene"]) for r in rows if r.get("seed") == seed}
-    jobs = [(m, tuple(objects), seed, i) for m, i in _pending(done, modes, trials)]
+    kinds = tuple(objects or ())
+    jobs = [
+        (m, kinds, seed, i, None if explicit is None else explicit[i])
+        for m, i in _pending(done, modes, trials)
+    ]
     t0 = time.perf_counter()
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(jobs), unit="scene", file=sys.stderr, desc="evaluate")
+        bar = tqdm(
+            total=trials * len(modes), initial=trials * len(modes) - len(jobs), unit="scene",
+            file=sys.stderr, desc="evaluate", smoothing=0.1,
+        )  # fmt: skip
     with path.open("a") as fh:
         if workers == 1:
             results: Iterator = map(_star, jobs)
@@ -201,31 +273,54 @@ def evaluate(
                 bar.close()
     mine = [r for r in rows if r.get("seed") == seed and r["scene"] < trials and r["mode"] in modes]
     summary = summarize(mine, time.perf_counter() - t0)
+    summary["run"] = run
     (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    if plots:
+        from reorient.plotting_eval import write_plots
+
+        write_plots(mine, summary, folder / "plots")
     return summary
 
 
-def format_summary(summary: dict[str, Any]) -> str:
-    """A plain-text table of a summary: one row per mode and object class."""
-    lines = [
-        f"{'mode':6} {'object':9} {'trials':>6} {'success':>8} {'95% CI':>15} "
-        f"{'score':>6} {'tilt':>6} {'pos mm':>7}  failures"
-    ]
-    for mode, per in summary.items():
-        if not isinstance(per, dict):
-            continue
-        for kind, s in per.items():
+def format_summary(summary: dict[str, Any], markdown: bool = False) -> str:
+    """A table of a summary: one row per mode and object class.
+
+    Columns: trials, successes and rate with its Wilson 95% interval, the study's score (mean),
+    median tilt [deg], position error [mm] and yaw error [deg] over all trials, failure counts.
+
+    Args:
+        summary: As returned by :func:`summarize` or :func:`evaluate`.
+        markdown: A Markdown table (for the README) instead of aligned plain text.
+    """
+    head = ["mode", "object", "trials", "success", "95% CI", "score", "tilt deg", "pos mm",
+            "yaw deg", "failures"]  # fmt: skip
+    body = []
+    for mode in [m for m in PIVOT_MODES if m in summary]:
+        for kind, s in summary[mode].items():
             lo, hi = s["ci95"]
             fails = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items()))
-            tilt = s["tilt_deg_median"]
-            pos = s["position_error_m_median"]
-            lines.append(
-                f"{mode:6} {kind:9} {s['trials']:6d} {100 * s['success_rate']:7.1f}% "
-                f"[{100 * lo:5.1f}, {100 * hi:5.1f}] {s['seed_score_mean']:6.1f} "
-                f"{tilt if tilt is None else round(tilt, 2)!s:>6} "
-                f"{pos if pos is None else round(1e3 * pos, 1)!s:>7}  {fails or '-'}"
-            )
-    return "\n".join(lines)
+
+            def num(key: str, scale: float = 1.0, digits: int = 2, s: dict = s) -> str:
+                v = s.get(key)
+                return "-" if v is None else f"{scale * v:.{digits}f}"
+
+            body.append([
+                mode, kind, str(s["trials"]),
+                f"{s['successes']} ({100 * s['success_rate']:.1f}%)",
+                f"[{100 * lo:.1f}, {100 * hi:.1f}]", num("seed_score_mean", digits=1),
+                num("tilt_deg_median"), num("position_error_m_median", 1e3, 1),
+                num("yaw_error_deg_median"), fails or "-",
+            ])  # fmt: skip
+    if markdown:
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in body])
+    widths = [max(len(r[i]) for r in [head, *body]) for i in range(len(head))]
+    left = {0, 1, len(head) - 1}
+    return "\n".join(
+        "  ".join(c.ljust(w) if i in left else c.rjust(w) for i, (c, w) in
+                  enumerate(zip(r, widths, strict=True))).rstrip()
+        for r in [head, *body]
+    )  # fmt: skip
 
 
 __all__ = ["FAILURE_REASONS", "TRIAL_KEYS", "evaluate", "format_summary", "read_rows",

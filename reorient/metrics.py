@@ -47,6 +47,8 @@ FAILURE_DESCRIPTIONS: dict[str, str] = {
     "error": "an unexpected exception in this trial, recorded instead of crashing the evaluation",
 }
 FAILURE_REASONS: tuple[str, ...] = tuple(FAILURE_DESCRIPTIONS)
+#: The labels of a trial that never moved the object: no plan was found for it.
+PLANNING_FAILURES: tuple[str, ...] = ("no_edge", "grasp", "ik", "plan")
 
 #: Largest tilt of an upright axis from world +z that counts as upright [deg].
 UPRIGHT_TOL_DEG = 5.0

@@ -24,6 +24,7 @@ import numpy as np
 from reorient import metrics
 from reorient.execution import Controller, Trace
 from reorient.ik import PandaIK
+from reorient.objects import ObjectSpec
 from reorient.pivot import (
     DESCENT_DURATION,
     PIVOT_MODES,
@@ -135,6 +136,23 @@ class SceneResult:
     objects: list[ObjectResult]
     wall_s: float
     sim_s: float
+
+
+def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float]:
+    """Where and how an object lies before it is moved, for failure maps.
+
+    ``initial_x_m``, ``initial_y_m``: its origin on the table [m] (world, robot base at 0);
+    ``initial_heading_deg``: the direction in the table plane of its first upright axis (the axis
+    that should end up vertical), ``atan2(y, x)`` in (-180, 180] [deg] (0: pointing away from the
+    base along +x); ``initial_tilt_deg``: its tilt from upright [deg].
+    """
+    up = obj.upright_axes_W(X_WO)[0]
+    return {
+        "initial_x_m": float(X_WO[0, 3]),
+        "initial_y_m": float(X_WO[1, 3]),
+        "initial_heading_deg": float(np.degrees(np.arctan2(up[1], up[0]))),
+        "initial_tilt_deg": metrics.tilt_deg(obj, X_WO),
+    }
 
 
 def _check_pivot(plan: PivotPlan, trace: Trace, X_OG_closed: np.ndarray) -> tuple[str, str, dict]:
@@ -288,6 +306,7 @@ def run_scene(
         res = ObjectResult(
             i, p.spec.kind, p.spec.label(), mode, X_WO_initial=scene.object_pose(data, i)
         )
+        res.extras.update(initial_pose_stats(p.spec, res.X_WO_initial))
         t_sim, t_wall = data.time, time.perf_counter()
         try:
             if recorder is not None:

@@ -5,7 +5,14 @@ import json
 import pytest
 
 from reorient.cli import main
-from reorient.evaluation import TRIAL_KEYS, evaluate, read_rows, summarize, wilson_interval
+from reorient.evaluation import (
+    TRIAL_KEYS,
+    evaluate,
+    format_summary,
+    read_rows,
+    summarize,
+    wilson_interval,
+)
 from reorient.recording import verify_recording
 from reorient.sampling import sample_scene, scene_rng
 
@@ -29,7 +36,7 @@ def test_scene_draw_depends_only_on_seed_and_index():
 
 def test_evaluate_writes_rows_and_summary_and_resumes(tmp_path):
     out = tmp_path / "eval"
-    summary = evaluate(["rigid"], ["cuboid"], trials=2, seed=3, out=out, progress=False)
+    summary = evaluate(["rigid"], ["cuboid"], 2, seed=3, out=out, progress=False, plots=False)
     rows = read_rows(out / "trials.jsonl")
     assert len(rows) == 2 and [r["scene"] for r in rows] == [0, 1]
     for row in rows:
@@ -74,3 +81,94 @@ def test_cli_rejects_bad_input_with_the_valid_choices(capsys):
         main(["demo", "--mode", "stiff"])
     assert exit_.value.code == 2
     assert "choose from 'rigid', 'slip', 'both'" in capsys.readouterr().err
+
+
+def test_a_killed_evaluation_resumes_without_repeating_or_losing_a_scene(tmp_path):
+    """Kill a real ``evaluate`` process with SIGKILL after its first scene, then rerun it."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "killed"
+    args = ["evaluate", "--mode", "slip", "--objects", "cylinder", "--trials", "4", "--seed", "5",
+            "--out", str(out), "--no-progress", "--no-plots"]  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-m", "reorient", *args], env=os.environ.copy())
+    path = out / "trials.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if path.exists() and path.read_text().count("\n") >= 1:
+            proc.send_signal(signal.SIGKILL)
+            break
+        time.sleep(0.01)
+    assert proc.wait(timeout=30) == -signal.SIGKILL, "the run ended before it could be killed"
+    before = read_rows(path)
+    assert 1 <= len(before) < 4
+    assert main(args) == 0
+    after = read_rows(path)
+    assert sorted(r["scene"] for r in after) == [0, 1, 2, 3]  # each scene exactly once
+    assert after[: len(before)] == before  # finished scenes kept, not rerun
+
+
+def test_results_do_not_depend_on_the_number_of_workers(tmp_path):
+    timing = {"plan_s", "wall_s", "scene_wall_s"}
+
+    def rows(workers):
+        out = tmp_path / f"w{workers}"
+        evaluate(["slip"], ["cylinder"], 2, 4, out, workers=workers, progress=False, plots=False)
+        got = sorted(read_rows(out / "trials.jsonl"), key=lambda r: r["scene"])
+        return [{k: v for k, v in r.items() if k not in timing} for r in got]
+
+    assert rows(1) == rows(2)
+
+
+def test_scene_file_evaluation_plots_and_report(tmp_path, capsys):
+    scene = {"kind": "cylinder", "dimensions": [0.025, 0.12], "position": [0.5, 0.0],
+             "orientation": [0.7071068, 0.7071068, 0.0, 0.0]}  # fmt: skip
+    path = tmp_path / "scenes.json"
+    path.write_text(json.dumps({"scenes": [{"objects": [scene]}]}))
+    out = tmp_path / "file_run"
+    assert main(["evaluate", "--mode", "slip", "--scene", str(path), "--out", str(out),
+                 "--no-progress", "--markdown"]) == 0  # fmt: skip
+    printed = capsys.readouterr().out
+    assert printed.startswith("| mode | object | trials | success | 95% CI |")
+    (row,) = read_rows(out / "trials.jsonl")
+    assert row["object"] == "cylinder" and row["scene"] == 0
+    assert row["initial_x_m"] == pytest.approx(0.5, abs=0.01)
+    assert row["initial_tilt_deg"] == pytest.approx(90.0, abs=1.0)
+    assert sorted(p.name for p in (out / "plots").iterdir()) == [
+        "errors.png", "failure_map.png", "success.png"]  # fmt: skip
+    assert json.loads((out / "run.json").read_text())["scene_file"] == "scenes.json"
+    # The same folder refuses another run; report reprints the table from the rows.
+    with pytest.raises(ValueError, match="holds results of a different run"):
+        evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False, plots=False)
+    assert main(["report", str(out)]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[0].split()[:3] == ["mode", "object", "trials"]
+    assert table[1].split()[:3] == ["slip", "cylinder", "1"]
+
+
+def test_evaluate_cli_rejects_a_malformed_scene_file_and_mixed_inputs(tmp_path, capsys):
+    path = tmp_path / "bad.json"
+    path.write_text('{"scenes": [{"objects": [{"kind": "cone"}]}]}')
+    for extra in ([], ["--objects", "cuboid"]):
+        with pytest.raises(SystemExit) as exit_:
+            main(["evaluate", "--scene", str(path), "--out", str(tmp_path / "x"), *extra])
+        assert exit_.value.code == 2
+    err = capsys.readouterr().err
+    assert "bad.json: scenes[0].objects[0]: missing key(s) ['position', 'orientation']" in err
+    assert "--objects and --scene exclude each other" in err
+
+
+def test_format_summary_markdown_has_one_row_per_mode_and_class():
+    rows = [
+        {"mode": m, "object": k, "scene": i, "success": i % 2 == 0, "failure": "" if i % 2 == 0
+         else "ik", "seed_score": 50.0, "tilt_deg": 1.0, "position_error_m": 0.001,
+         "yaw_error_deg": 0.5, "sim_s": 1.0}
+        for m in ("rigid", "slip") for k in ("cuboid", "bottle") for i in range(4)
+    ]  # fmt: skip
+    table = format_summary(summarize(rows), markdown=True).splitlines()
+    assert len(table) == 2 + 4
+    assert table[2] == ("| rigid | cuboid | 4 | 2 (50.0%) | [15.0, 85.0] | 50.0 | 1.00 | 1.0 "
+                        "| 0.50 | ik 2 |")  # fmt: skip

@@ -1,0 +1,279 @@
+"""Figures of a success-rate evaluation, drawn from its ``trials.jsonl`` rows and summary.
+
+:func:`write_plots` is called by :func:`reorient.evaluation.evaluate` and writes
+``DIR/plots/{success,errors,failure_map}.png``; the notebook calls the same functions. They use
+:class:`matplotlib.figure.Figure` directly (no pyplot state), so worker processes and headless
+machines draw them without a display; in Jupyter a returned figure shows as an image.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from reorient.metrics import PLANNING_FAILURES, UPRIGHT_TOL_DEG
+from reorient.objects import OBJECT_KINDS
+from reorient.pivot import PIVOT_MODES
+from reorient.sampling import REGION_X, REGION_Y
+
+#: One colour per grasp model.
+MODE_COLORS = {"rigid": "tab:blue", "slip": "tab:orange"}
+#: One marker per object class.
+KIND_MARKERS = {"cuboid": "s", "cylinder": "o", "bottle": "^"}
+#: The study's targets for the median final errors (issue 5): 1 deg tilt, 5 mm, 3 deg yaw.
+MEDIAN_TARGETS = {"tilt_deg": 1.0, "position_error_m": 0.005, "yaw_error_deg": 3.0}
+#: Errors below this are drawn at it on the log axes (exact zeros have no logarithm).
+ERROR_FLOOR = {"tilt_deg": 1e-3, "position_error_m": 1e-5, "yaw_error_deg": 1e-3}
+
+
+def _modes(rows: Sequence[dict[str, Any]]) -> list[str]:
+    return [m for m in PIVOT_MODES if any(r["mode"] == m for r in rows)]
+
+
+def _kinds(rows: Sequence[dict[str, Any]]) -> list[str]:
+    return [k for k in OBJECT_KINDS if any(r["object"] == k for r in rows)]
+
+
+def plot_success(summary: dict[str, Any], fig: Figure | None = None) -> Figure:
+    """Binary success rate per object class and grasp model, with Wilson 95% intervals, and the
+    study's score (mean / 100) beside each as a hollow bar.
+
+    Args:
+        summary: As written to ``summary.json``.
+        fig: Draw into this figure (a new one if None).
+    """
+    fig = fig or Figure(figsize=(7.5, 3.8), layout="constrained")
+    ax = fig.add_subplot()
+    modes = [m for m in PIVOT_MODES if m in summary]
+    kinds = [k for k in OBJECT_KINDS if any(k in summary[m] for m in modes)]
+    width = 0.8 / max(1, len(modes))
+    for j, mode in enumerate(modes):
+        x = np.arange(len(kinds)) + (j - 0.5 * (len(modes) - 1)) * width
+        stats = [summary[mode].get(k) for k in kinds]
+        rate = np.array([s["success_rate"] if s else np.nan for s in stats])
+        lo = np.array([s["ci95"][0] if s else np.nan for s in stats])
+        hi = np.array([s["ci95"][1] if s else np.nan for s in stats])
+        score = np.array([s["seed_score_mean"] / 100 if s else np.nan for s in stats])
+        color = MODE_COLORS.get(mode, "0.5")
+        ax.bar(x - width / 4, rate, width / 2, color=color, label=f"{mode}: binary success")
+        ax.errorbar(
+            x - width / 4,
+            rate,
+            yerr=[rate - lo, hi - rate],
+            fmt="none",
+            ecolor="k",
+            capsize=3,
+            lw=1,
+        )
+        ax.bar(
+            x + width / 4,
+            score,
+            width / 2,
+            facecolor="none",
+            edgecolor=color,
+            hatch="//",
+            label=f"{mode}: study score / 100",
+        )
+        for xi, s in zip(x, stats, strict=True):
+            if s:
+                ax.text(
+                    xi - width / 4,
+                    0.02,
+                    f"{s['successes']}/{s['trials']}",
+                    rotation=90,
+                    ha="center",
+                    va="bottom",
+                    fontsize=7,
+                    color="w",
+                )
+    ax.set_xticks(np.arange(len(kinds)), kinds)
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("success rate")
+    ax.set_title("Success per class (bars: 95% Wilson interval) and the study's score")
+    ax.legend(fontsize=7, loc="lower right", ncols=max(1, len(modes)))
+    ax.grid(axis="y", alpha=0.3)
+    return fig
+
+
+def executed(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The rows of trials whose pivot was planned and executed (not a planning failure)."""
+    return [r for r in rows if r["success"] or r["failure"] not in PLANNING_FAILURES]
+
+
+def plot_errors(rows: Sequence[dict[str, Any]], fig: Figure | None = None) -> Figure:
+    """Cumulative distributions of the final tilt, position and yaw errors, per class and mode,
+    over the trials that were executed (an object never touched has no error worth plotting).
+
+    Args:
+        rows: ``trials.jsonl`` rows.
+        fig: Draw into this figure (a new one if None).
+    """
+    fig = fig or Figure(figsize=(11, 3.6), layout="constrained")
+    axes = fig.subplots(1, 3)
+    panels = [
+        ("tilt_deg", 1.0, "final tilt [deg]"),
+        ("position_error_m", 1e3, "position error [mm]"),
+        ("yaw_error_deg", 1.0, "yaw error [deg]"),
+    ]
+    styles = {"cuboid": "-", "cylinder": "--", "bottle": ":"}
+    done = executed(rows)
+    for ax, (key, scale, label) in zip(axes, panels, strict=True):
+        for mode in _modes(done):
+            for kind in _kinds(done):
+                vals = [
+                    r[key]
+                    for r in done
+                    if r["mode"] == mode and r["object"] == kind and r.get(key) is not None
+                ]
+                if not vals:
+                    continue
+                v = np.sort(np.maximum(np.asarray(vals, dtype=float), ERROR_FLOOR[key])) * scale
+                ax.step(
+                    v,
+                    np.arange(1, len(v) + 1) / len(v),
+                    where="post",
+                    ls=styles[kind],
+                    color=MODE_COLORS.get(mode, "0.5"),
+                    label=f"{mode} {kind} ({len(v)})",
+                )
+        ax.axvline(scale * MEDIAN_TARGETS[key], color="k", ls="-.", lw=0.8)
+        ax.axhline(0.5, color="k", lw=0.5, alpha=0.4)
+        ax.text(scale * MEDIAN_TARGETS[key], 0.52, " median target", fontsize=7)
+        if key == "tilt_deg":
+            ax.axvline(UPRIGHT_TOL_DEG, color="r", lw=0.8, alpha=0.6)
+            ax.text(UPRIGHT_TOL_DEG, 0.02, " upright limit", color="r", fontsize=7, rotation=90)
+        ax.set_xscale("log")
+        ax.set_xlabel(label)
+        ax.set_ylim(0, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("fraction of executed trials")
+    axes[-1].legend(fontsize=7, loc="lower right")
+    fig.suptitle(
+        "Final pose errors against the planned pose, over executed trials (values below "
+        "the floor drawn at it)",
+        fontsize=9,
+    )
+    return fig
+
+
+def plot_failure_map(rows: Sequence[dict[str, Any]], fig: Figure | None = None) -> Figure:
+    """Where on the table and at which heading trials fail, one column per grasp model.
+
+    Top row: initial object positions seen from above (robot base at the origin, x away from it),
+    successes in grey, failures coloured by reason, marker by class. Bottom row: the initial
+    heading of the object's up axis in the table plane, as polar histograms of all trials and of
+    the failures.
+
+    Args:
+        rows: ``trials.jsonl`` rows with ``initial_x_m``, ``initial_y_m``, ``initial_heading_deg``.
+        fig: Draw into this figure (a new one if None).
+    """
+    modes = _modes(rows)
+    fig = fig or Figure(figsize=(4.6 * len(modes), 8.4), layout="constrained")
+    reasons = sorted({r["failure"] for r in rows if not r["success"]})
+    cmap = {f: c for f, c in zip(reasons, _palette(len(reasons)), strict=True)}
+    for j, mode in enumerate(modes):
+        sel = [r for r in rows if r["mode"] == mode and r.get("initial_x_m") is not None]
+        ax = fig.add_subplot(2, len(modes), j + 1)
+        ax.add_patch(_region_patch())
+        ax.plot(0, 0, "k+", ms=10)
+        for kind in _kinds(sel):
+            ok = [r for r in sel if r["object"] == kind and r["success"]]
+            ax.scatter(
+                [r["initial_y_m"] for r in ok],
+                [r["initial_x_m"] for r in ok],
+                s=12,
+                marker=KIND_MARKERS[kind],
+                color="0.75",
+                label=f"{kind} success",
+            )
+            for reason in reasons:
+                bad = [
+                    r
+                    for r in sel
+                    if r["object"] == kind and not r["success"] and r["failure"] == reason
+                ]
+                if bad:
+                    ax.scatter(
+                        [r["initial_y_m"] for r in bad],
+                        [r["initial_x_m"] for r in bad],
+                        s=22,
+                        marker=KIND_MARKERS[kind],
+                        color=cmap[reason],
+                        edgecolor="k",
+                        lw=0.3,
+                        label=f"{kind} {reason}",
+                    )
+        ax.set_aspect("equal")
+        ax.invert_xaxis()  # seen from behind the robot: +y to the left
+        ax.set_xlabel("y [m]")
+        ax.set_ylabel("x [m] (away from the base)")
+        n_fail = sum(not r["success"] for r in sel)
+        ax.set_title(f"{mode}: {n_fail} of {len(sel)} trials failed", fontsize=9)
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+        pax = fig.add_subplot(2, len(modes), len(modes) + j + 1, projection="polar")
+        bins = np.linspace(-np.pi, np.pi, 13)
+        heading = np.radians([r["initial_heading_deg"] for r in sel])
+        failed = np.radians([r["initial_heading_deg"] for r in sel if not r["success"]])
+        for vals, kw in (
+            (heading, {"color": "0.8", "label": "all"}),
+            (failed, {"color": "tab:red", "label": "failed"}),
+        ):
+            counts, _ = np.histogram(vals, bins)
+            pax.bar(
+                bins[:-1],
+                counts,
+                width=np.diff(bins),
+                align="edge",
+                alpha=0.8,
+                edgecolor="k",
+                lw=0.3,
+                **kw,
+            )
+        pax.set_theta_zero_location("N")  # 0 deg (+x, away from the base) at the top
+        pax.set_title(f"{mode}: heading of the up axis (0: away from the base)", fontsize=9)
+        pax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15))
+    return fig
+
+
+def _palette(n: int) -> list[Any]:
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab10"]
+    return [cmap((i + 3) % 10) for i in range(n)]
+
+
+def _region_patch() -> Any:
+    from matplotlib.patches import Rectangle
+
+    (x0, x1), (y0, y1) = REGION_X, REGION_Y
+    return Rectangle((y0, x0), y1 - y0, x1 - x0, fill=False, ls="--", ec="0.5", lw=0.8)
+
+
+def write_plots(
+    rows: Sequence[dict[str, Any]], summary: dict[str, Any], folder: str | Path
+) -> list[Path]:
+    """Write ``success.png``, ``errors.png`` and ``failure_map.png`` into ``folder``.
+
+    Returns:
+        The paths written.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fig in (
+        ("success", plot_success(summary)),
+        ("errors", plot_errors(rows)),
+        ("failure_map", plot_failure_map(rows)),
+    ):
+        path = folder / f"{name}.png"
+        fig.savefig(path, dpi=120)
+        paths.append(path)
+    return paths
+
+
+__all__ = ["executed", "plot_errors", "plot_failure_map", "plot_success", "write_plots"]

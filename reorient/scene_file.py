@@ -1,0 +1,179 @@
+"""Explicit scenes from a JSON file, for ``python -m reorient evaluate --scene FILE``.
+
+The file holds a list of scenes, each a list of objects with their kind, dimensions, position and
+orientation::
+
+    {
+      "scenes": [
+        {"objects": [
+          {"kind": "cuboid", "dimensions": [0.05, 0.06, 0.15],
+           "position": [0.50, 0.10], "orientation": [0.7071068, 0.7071068, 0.0, 0.0]},
+          {"kind": "cylinder", "dimensions": [0.025, 0.14],
+           "position": [0.45, -0.20, 0.025], "orientation": [0.7071068, 0.0, 0.7071068, 0.0]},
+          {"kind": "bottle", "position": [0.55, 0.25], "orientation": [0.7071068, 0.7071068, 0, 0]}
+        ]}
+      ]
+    }
+
+Keys of an object:
+
+- ``kind``: ``cuboid``, ``cylinder`` or ``bottle``;
+- ``dimensions`` [m]: a cuboid's full side lengths ``[x, y, z]`` along its body axes, a cylinder's
+  ``[radius, height]`` (axis along body z); the bottle is the vendored scan and takes none;
+- ``position`` [m]: the body origin in the world frame (the robot base on the table top, see
+  ``docs/conventions.md``), either ``[x, y]``, and the object is lowered until its lowest point
+  touches the table, or ``[x, y, z]`` as given;
+- ``orientation``: the unit quaternion ``[w, x, y, z]`` (scalar first) of ``R_WO``.
+
+Each scene is settled under gravity before anything moves, as random scenes are, so a pose that is
+slightly off the table or not at rest is fine. :func:`write_scene_file` writes scenes in the same
+format (e.g. random ones from :func:`reorient.sampling.sample_scene`, to edit by hand).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from reorient.objects import OBJECT_KINDS, ObjectSpec
+from reorient.sampling import PlacedObject
+from reorient.scene import resting_pose_on_table
+
+#: Keys an object may have; ``dimensions`` is required except for the bottle.
+OBJECT_KEYS = ("kind", "dimensions", "position", "orientation")
+#: How far a quaternion's norm may be from 1 before the file is rejected (it is then normalised).
+QUATERNION_NORM_TOL = 1e-3
+_DIMENSIONS = {"cuboid": "[x, y, z]", "cylinder": "[radius, height]"}
+
+
+class SceneFileError(ValueError):
+    """A scene file that cannot be read; the message names the file, the place and the problem."""
+
+
+def _numbers(value: Any, where: str, lengths: Sequence[int], what: str) -> list[float]:
+    ok = isinstance(value, list) and len(value) in lengths
+    ok = ok and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+    if not ok or not all(math.isfinite(v) for v in value):
+        n = " or ".join(str(k) for k in lengths)
+        raise SceneFileError(
+            f"{where}: expected {what}, a list of {n} finite numbers, got {value!r}"
+        )
+    return [float(v) for v in value]
+
+
+def _object(entry: Any, where: str) -> PlacedObject:
+    if not isinstance(entry, dict):
+        raise SceneFileError(f"{where}: expected an object {{...}}, got {entry!r}")
+    unknown = sorted(set(entry) - set(OBJECT_KEYS))
+    if unknown:
+        raise SceneFileError(f"{where}: unknown key(s) {unknown}; valid keys: {list(OBJECT_KEYS)}")
+    missing = [k for k in ("kind", "position", "orientation") if k not in entry]
+    if missing:
+        raise SceneFileError(f"{where}: missing key(s) {missing}")
+    kind = entry["kind"]
+    if kind not in OBJECT_KINDS:
+        raise SceneFileError(f"{where}.kind: unknown kind {kind!r}; valid kinds: {OBJECT_KINDS}")
+    if kind == "bottle":
+        if entry.get("dimensions") is not None:
+            raise SceneFileError(
+                f"{where}.dimensions: the bottle is the vendored YCB scan and takes no dimensions"
+            )
+        spec = ObjectSpec.bottle()
+    else:
+        if "dimensions" not in entry:
+            raise SceneFileError(f"{where}: a {kind} needs dimensions {_DIMENSIONS[kind]} [m]")
+        n = 3 if kind == "cuboid" else 2
+        dims = _numbers(entry["dimensions"], f"{where}.dimensions", [n], _DIMENSIONS[kind] + " [m]")
+        if min(dims) <= 0.0:
+            raise SceneFileError(f"{where}.dimensions: sizes must be positive, got {dims}")
+        spec = ObjectSpec(kind, tuple(dims))
+    position = _numbers(entry["position"], f"{where}.position", [2, 3], "[x, y] or [x, y, z] [m]")
+    quat = np.array(_numbers(entry["orientation"], f"{where}.orientation", [4], "[w, x, y, z]"))
+    norm = float(np.linalg.norm(quat))
+    if abs(norm - 1.0) > QUATERNION_NORM_TOL:
+        raise SceneFileError(
+            f"{where}.orientation: a unit quaternion [w, x, y, z] has norm 1, this one {norm:.4f}"
+        )
+    R_WO = Rotation.from_quat(quat / norm, scalar_first=True).as_matrix()
+    if len(position) == 2:
+        X_WO = resting_pose_on_table(spec, R_WO, position)
+    else:
+        X_WO = np.eye(4)
+        X_WO[:3, :3], X_WO[:3, 3] = R_WO, position
+    return PlacedObject(spec, X_WO)
+
+
+def parse_scenes(doc: Any, source: str = "scene file") -> list[list[PlacedObject]]:
+    """Scenes from an already-parsed JSON document (see the module docstring for the format).
+
+    Raises:
+        SceneFileError: Naming ``source``, the scene and object index, and what is wrong.
+    """
+    if not isinstance(doc, dict) or "scenes" not in doc:
+        raise SceneFileError(f'{source}: expected a JSON object with a "scenes" list at the top')
+    scenes = doc["scenes"]
+    if not isinstance(scenes, list) or not scenes:
+        raise SceneFileError(f'{source}: "scenes" must be a non-empty list')
+    out = []
+    for i, scene in enumerate(scenes):
+        where = f"{source}: scenes[{i}]"
+        if not isinstance(scene, dict) or not isinstance(scene.get("objects"), list):
+            raise SceneFileError(f'{where}: expected {{"objects": [...]}}, got {scene!r}')
+        if not scene["objects"]:
+            raise SceneFileError(f"{where}.objects: a scene needs at least one object")
+        out.append([_object(o, f"{where}.objects[{j}]") for j, o in enumerate(scene["objects"])])
+    return out
+
+
+def load_scene_file(path: str | Path) -> list[list[PlacedObject]]:
+    """Read scenes from the JSON file at ``path``.
+
+    Raises:
+        SceneFileError: If the file is missing, not JSON, or not in the documented format.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise SceneFileError(f"{path}: cannot read the scene file ({err.strerror})") from None
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise SceneFileError(f"{path}: not valid JSON: {err}") from None
+    return parse_scenes(doc, str(path))
+
+
+def file_digest(path: str | Path) -> str:
+    """SHA-256 of a scene file's bytes, recorded with a run so that a resume uses the same file."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def scene_to_dict(placed: Sequence[PlacedObject]) -> dict[str, Any]:
+    """One scene in the file format, with full 3-D positions."""
+    objects = []
+    for p in placed:
+        quat = Rotation.from_matrix(p.X_WO[:3, :3]).as_quat(scalar_first=True)
+        entry: dict[str, Any] = {"kind": p.spec.kind}
+        if p.spec.kind != "bottle":
+            entry["dimensions"] = [round(float(v), 6) for v in p.spec.size]
+        entry["position"] = [round(float(v), 6) for v in p.X_WO[:3, 3]]
+        entry["orientation"] = [round(float(v), 8) for v in quat]
+        objects.append(entry)
+    return {"objects": objects}
+
+
+def write_scene_file(scenes: Sequence[Sequence[PlacedObject]], path: str | Path) -> None:
+    """Write scenes to ``path`` in the format :func:`load_scene_file` reads."""
+    doc = {"scenes": [scene_to_dict(s) for s in scenes]}
+    Path(path).write_text(json.dumps(doc, indent=1) + "\n")
+
+
+__all__ = ["OBJECT_KEYS", "SceneFileError", "file_digest", "load_scene_file", "parse_scenes",
+           "scene_to_dict", "write_scene_file"]  # fmt: skip
