@@ -30,6 +30,16 @@ TRIAL_KEYS = (
     "yaw_error_deg", "seed_score", "plan_s", "sim_s", "wall_s",
 )  # fmt: skip
 
+#: The targets of the full study (issue 5) for the slip grasp model, per object class: binary
+#: success rate, the lower end of its 95% interval, and the median final errors.
+TARGETS = {
+    "success_rate": 0.98,
+    "ci95_low": 0.96,
+    "tilt_deg_median": 1.0,
+    "position_error_m_median": 0.005,
+    "yaw_error_deg_median": 3.0,
+}
+
 _IK = None  # one IK solver per process (building it compiles the robot model)
 
 
@@ -323,5 +333,46 @@ def format_summary(summary: dict[str, Any], markdown: bool = False) -> str:
     )  # fmt: skip
 
 
-__all__ = ["FAILURE_REASONS", "TRIAL_KEYS", "evaluate", "format_summary", "read_rows",
-           "summarize", "wilson_interval"]  # fmt: skip
+def check_targets(summary: dict[str, Any], mode: str = "slip") -> list[dict[str, Any]]:
+    """Each of ``TARGETS`` for each object class of ``mode``: the measured value and whether it
+    meets the target (rates: at least the target; errors: at most the target).
+
+    Returns:
+        Rows ``{object, target, limit, measured, met}``.
+
+    Raises:
+        ValueError: If the summary holds no results for ``mode``.
+    """
+    if mode not in summary:
+        modes = [m for m in PIVOT_MODES if m in summary]
+        raise ValueError(f"the summary holds no {mode!r} results; it holds {modes}")
+    out = []
+    for kind, s in summary[mode].items():
+        for key, limit in TARGETS.items():
+            value = s["ci95"][0] if key == "ci95_low" else s.get(key)
+            at_least = key in ("success_rate", "ci95_low")
+            met = value is not None and (value >= limit if at_least else value <= limit)
+            out.append({"object": kind, "target": key, "limit": limit, "measured": value,
+                        "met": bool(met)})  # fmt: skip
+    return out
+
+
+def format_targets(summary: dict[str, Any], mode: str = "slip") -> str:
+    """:func:`check_targets` as a text table, with the margin of every missed target."""
+    lines = [f"{'object':9} {'target':24} {'limit':>8} {'measured':>9}  verdict"]
+    for t in check_targets(summary, mode):
+        scale, unit = (1e3, " mm") if t["target"].startswith("position") else (1.0, "")
+        v = t["measured"]
+        shown = "-" if v is None else f"{scale * v:.4g}{unit}"
+        verdict = "met" if t["met"] else "MISSED"
+        if not t["met"] and v is not None:
+            verdict += f" by {scale * abs(v - t['limit']):.3g}{unit}"
+        lines.append(
+            f"{t['object']:9} {t['target']:24} {scale * t['limit']:>8.4g} {shown:>9}  {verdict}"
+        )
+    return "\n".join(lines)
+
+
+__all__ = ["FAILURE_REASONS", "TARGETS", "TRIAL_KEYS", "check_targets", "evaluate",
+           "format_summary", "format_targets", "read_rows", "summarize",
+           "wilson_interval"]  # fmt: skip
