@@ -9,9 +9,18 @@ The public API, by concept (one module each):
 - pivot planning and execution: :mod:`reorient.pivot`, :mod:`reorient.execution`,
   :mod:`reorient.trial`
 - metrics and evaluation: :mod:`reorient.metrics`, :mod:`reorient.evaluation`
+- rigid grasp against rotational slippage, hand clearance: :mod:`reorient.compare`
 - Rerun recordings and video: :mod:`reorient.recording`, :mod:`reorient.video`
 """
 
+from reorient.compare import (
+    Comparison,
+    ModeStats,
+    compare_modes,
+    format_comparison,
+    hand_clearance,
+    paired_rows,
+)
 from reorient.config import smoke_test
 from reorient.edges import (
     GRIPPER_MAX_OPENING,
@@ -55,10 +64,12 @@ __all__ = [
     "TABLE_Z",
     "TIME_SCALINGS",
     "CollisionChecker",
+    "Comparison",
     "Grasp",
     "GraspError",
     "IKResult",
     "JointTrajectory",
+    "ModeStats",
     "ObjectResult",
     "ObjectSpec",
     "OrientedBox",
@@ -76,14 +87,18 @@ __all__ = [
     "build_scene",
     "candidate_edges",
     "choose_pivot_edge",
+    "compare_modes",
     "dual_quaternion_from_screw",
     "dual_quaternion_to_pose",
     "evaluate",
+    "format_comparison",
     "grasp_candidates",
     "grasp_width",
     "ground_edges",
+    "hand_clearance",
     "judge",
     "object_box",
+    "paired_rows",
     "pivot_screw",
     "plan_pivot",
     "plan_rrtconnect",

@@ -155,6 +155,28 @@ def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float]:
     }
 
 
+def _hand_clearance(plan: PivotPlan) -> dict[str, float]:
+    """Height of the lowest point of the hand and finger collision geoms above the table along
+    the planned pivot [m]: its minimum (``hand_clearance_m``) and at the end of the pivot
+    (``hand_clearance_end_m``), see :func:`reorient.compare.hand_lowest_z`.
+
+    The minimum is usually where the fingers close on the object, before anything has turned, so
+    it is the same for both grasp models; the end value shows where the turned hand has gone.
+    The planned configurations stand in for the executed ones (the trace holds poses, not joint
+    positions; tracking error is about 0.2 mm), checked at every third waypoint with
+    ``mj_kinematics`` on a scratch ``MjData``: a few ms per trial. Every scene has its table top
+    at ``TABLE_Z``.
+    """
+    from reorient.compare import CLEARANCE_EVERY, hand_lowest_z
+    from reorient.scene import TABLE_Z
+
+    _, z = hand_lowest_z(plan, CLEARANCE_EVERY)
+    return {
+        "hand_clearance_m": float(z.min() - TABLE_Z),
+        "hand_clearance_end_m": float(z[-1] - TABLE_Z),
+    }
+
+
 def _check_pivot(plan: PivotPlan, trace: Trace, X_OG_closed: np.ndarray) -> tuple[str, str, dict]:
     """Label slip or edge slide from the executed pivot; also return path statistics."""
     _, X_WG, X_WO = trace.arrays()
@@ -174,6 +196,7 @@ def _check_pivot(plan: PivotPlan, trace: Trace, X_OG_closed: np.ndarray) -> tupl
         "manipulability_min": float(np.nanmin(plan.pivot_ik.manipulability)),
         "wrist_rotation_deg": float(np.degrees(np.abs(np.diff(q[:, 6])).sum())),
         "joint_travel_deg": float(np.degrees(np.abs(np.diff(q, axis=0)).sum())),
+        **_hand_clearance(plan),
     }
     if drift.max() > SLIP_DISTANCE or (plan.mode == "rigid" and turn.max() > SLIP_ANGLE):
         return (
