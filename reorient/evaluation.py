@@ -224,7 +224,7 @@ def evaluate(
                 f"trials must be in [1, {len(explicit)}] for {scene_file}, got {trials}"
             )
         trials = len(explicit) if trials is None else trials
-        run = {"seed": seed, "objects": None, "scene_file": Path(scene_file).name,
+        run: dict[str, Any] = {"seed": seed, "objects": None, "scene_file": Path(scene_file).name,
                "scene_file_sha256": file_digest(scene_file)}  # fmt: skip
     else:
         bad = [k for k in objects or () if k not in OBJECT_KINDS]

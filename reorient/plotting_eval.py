@@ -232,9 +232,9 @@ def plot_failure_map(rows: Sequence[dict[str, Any]], fig: Figure | None = None) 
                 alpha=0.8,
                 edgecolor="k",
                 lw=0.3,
-                **kw,
+                **kw,  # type: ignore[arg-type]
             )
-        pax.set_theta_zero_location("N")  # 0 deg (+x, away from the base) at the top
+        pax.set_theta_zero_location("N")  # type: ignore[attr-defined]  # a PolarAxes  # 0 deg (+x, away from the base) at the top
         pax.set_title(f"{mode}: heading of the up axis (0: away from the base)", fontsize=9)
         pax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15))
     return fig
