@@ -44,8 +44,23 @@ class Trace:
         return np.array(self.t), np.array(self.X_WG), np.array(self.X_WO)
 
 
+def _index(ids: np.ndarray) -> slice | np.ndarray:
+    """``ids`` as a slice when they are consecutive and ascending (a cheap contiguous write into
+    ``data.ctrl``), else the index array itself."""
+    ids = np.asarray(ids, dtype=int)
+    if len(ids) and np.array_equal(ids, np.arange(ids[0], ids[0] + len(ids))):
+        return slice(int(ids[0]), int(ids[0]) + len(ids))
+    return ids
+
+
 class Controller:
     """Steps a scene while tracking joint trajectories and driving the gripper.
+
+    Every physics step commands ``ctrl = q_ref + (kv / kp) qd_ref`` to the arm servos (plain
+    ``q_ref`` while holding) and the current gripper command. The loops precompute the commands
+    of a whole trajectory; while holding with no callbacks the reference does not change, so the
+    steps between two trace samples run as one ``mj_step(..., nstep=k)`` call, which is the same
+    physics as k single steps.
 
     Args:
         scene: The scene.
@@ -66,6 +81,8 @@ class Controller:
         self.gripper_ctrl = float(data.ctrl[scene.gripper_actuator_id])
         self.q_hold = scene.arm_q(data)
         self.steps = 0
+        self._arm = _index(ids)
+        self._gripper = int(scene.gripper_actuator_id)
 
     @property
     def dt(self) -> float:
@@ -75,13 +92,62 @@ class Controller:
     def step(self, q_ref: np.ndarray, qd_ref: np.ndarray | None = None) -> None:
         """One physics step toward ``q_ref`` [rad] with velocity feed-forward ``qd_ref``."""
         d = self.data
-        ctrl = q_ref if qd_ref is None else q_ref + self.feedforward * qd_ref
-        d.ctrl[self.scene.arm_actuator_ids] = ctrl
-        d.ctrl[self.scene.gripper_actuator_id] = self.gripper_ctrl
+        ctrl = d.ctrl
+        ctrl[self._arm] = q_ref if qd_ref is None else q_ref + self.feedforward * qd_ref
+        ctrl[self._gripper] = self.gripper_ctrl
         mujoco.mj_step(self.scene.model, d)
         self.steps += 1
         for callback in self.callbacks:
             callback(d)
+
+    def _run(
+        self,
+        arm: np.ndarray,
+        sample: np.ndarray,
+        trace: Trace,
+        watch: int | None,
+        gripper: list[float] | None = None,
+    ) -> None:
+        """Step once per row of ``arm`` (arm commands, (n, 7) or (1, 7) for a constant one).
+
+        Args:
+            arm: Arm commands per step, shape (n, 7); one row is repeated for ``len(sample)``
+                steps.
+            sample: Whether to trace after each step, shape (n,) of bool.
+            trace: Where samples go.
+            watch: Object index to trace, or None.
+            gripper: Gripper command per step (sets ``gripper_ctrl``), or None to keep it.
+        """
+        m, d = self.scene.model, self.data
+        ctrl, a, g = d.ctrl, self._arm, self._gripper
+        step, callbacks = mujoco.mj_step, self.callbacks
+        n = len(sample)
+        if len(arm) == 1 and gripper is None and not callbacks:
+            # Constant reference, nothing to call per step: run the steps between two samples as
+            # one mj_step call (ctrl is written once; nothing else writes it in between).
+            ctrl[a] = arm[0]
+            ctrl[g] = self.gripper_ctrl
+            done = 0
+            for after in (np.flatnonzero(sample) + 1).tolist():  # steps done at each sample
+                step(m, d, after - done)
+                done = after
+                self._sample(trace, watch)
+            if n > done:
+                step(m, d, n - done)
+            self.steps += n
+            return
+        constant = len(arm) == 1
+        for k in range(n):
+            ctrl[a] = arm[0] if constant else arm[k]
+            if gripper is not None:
+                self.gripper_ctrl = gripper[k]
+            ctrl[g] = self.gripper_ctrl
+            step(m, d)
+            self.steps += 1
+            for callback in callbacks:
+                callback(d)
+            if sample[k]:
+                self._sample(trace, watch)
 
     def follow(
         self, traj: JointTrajectory, watch: int | None = None, trace_every: int = 10
@@ -94,20 +160,18 @@ class Controller:
             trace_every: Trace every k-th step.
         """
         trace = Trace()
-        for k in range(len(traj.t)):
-            self.step(traj.q[k], traj.qd[k])
-            if k % trace_every == 0 or k == len(traj.t) - 1:
-                self._sample(trace, watch)
+        n = len(traj.t)
+        sample = np.arange(n) % trace_every == 0
+        sample[-1] = True
+        self._run(traj.q + self.feedforward * traj.qd, sample, trace, watch)
         self.q_hold = traj.q[-1].copy()
         return trace
 
     def hold(self, duration: float, watch: int | None = None, trace_every: int = 10) -> Trace:
         """Hold the arm at its last commanded configuration for ``duration`` [s]."""
         trace = Trace()
-        for k in range(round(duration / self.dt)):
-            self.step(self.q_hold)
-            if k % trace_every == 0:
-                self._sample(trace, watch)
+        n = round(duration / self.dt)
+        self._run(self.q_hold[None], np.arange(n) % trace_every == 0, trace, watch)
         return trace
 
     def gripper(self, close: bool, watch: int | None = None) -> Trace:
@@ -116,11 +180,8 @@ class Controller:
         end = GRIPPER_CLOSED if close else GRIPPER_OPEN
         n = round(GRIPPER_RAMP / self.dt)
         trace = Trace()
-        for k in range(n):
-            self.gripper_ctrl = start + (end - start) * (k + 1) / n
-            self.step(self.q_hold)
-            if k % 10 == 0:
-                self._sample(trace, watch)
+        ramp = [start + (end - start) * (k + 1) / n for k in range(n)]
+        self._run(self.q_hold[None], np.arange(n) % 10 == 0, trace, watch, gripper=ramp)
         self.gripper_ctrl = end
         self.hold(GRIPPER_SETTLE)
         return trace

@@ -2,7 +2,8 @@
 
 Joint-space paths come from OMPL's RRTConnect (Kuffner and LaValle 2000) with the state validity
 given by ``CollisionChecker.is_free`` (``mj_kinematics`` + ``mj_collision`` on a private copy of the
-scene's data), then shortcut by OMPL's path simplifier. Ruckig times them: one rest-to-rest,
+scene's data), then shortcut by OMPL's path simplifier; when the straight joint-space segment from
+start to goal is free, it is the path and no tree is grown. Ruckig times them: one rest-to-rest,
 straight-line (so the checked segments are the executed ones) segment per waypoint
 pair, within the Franka datasheet limits times ``speed_scale``.
 """
@@ -143,6 +144,22 @@ class CollisionChecker:
         return float(min(dist, default=0.2))
 
 
+def _shortcut(simplifier: og.PathSimplifier, path: og.PathGeometric) -> None:
+    """Remove waypoints, then pull the path taut; every change passes ``checkMotion``.
+
+    The first steps of OMPL's ``PathSimplifier::simplify`` (reduce, collapse, reduce up to five
+    more times), then one rope shortcut instead of its shortcut rounds and B-spline smoothing.
+    Deterministic given OMPL's seed.
+    """
+    more = simplifier.reduceVertices(path)
+    simplifier.collapseCloseVertices(path)
+    for _ in range(5):
+        if not more:
+            break
+        more = simplifier.reduceVertices(path)
+    simplifier.ropeShortcutPath(path)
+
+
 def plan_rrtconnect(
     checker: CollisionChecker,
     q_start: npt.ArrayLike,
@@ -152,8 +169,20 @@ def plan_rrtconnect(
     simplify: bool = True,
     max_step: float = 0.01,
     gripper_opening: float = 0.04,
+    direct: bool = True,
 ) -> np.ndarray | None:
     """Plan a collision-free joint-space path with OMPL's RRTConnect.
+
+    The path is checked at the same resolution however it is found: every motion between two
+    waypoints passes OMPL's ``checkMotion`` (states ``max_step`` apart along it). With ``direct``,
+    the straight segment from start to goal is tried first and returned when free (the shortest
+    joint-space path, and what shortcutting converges to when nothing is in the way; about 3 in 4
+    of a trial's approaches). Otherwise RRTConnect searches, and the simplifier removes
+    waypoints (``reduceVertices``, ``collapseCloseVertices``) and pulls the path taut
+    (``ropeShortcutPath``). That is about a sixth of the collision checks of OMPL's
+    ``simplifyMax`` (which adds B-spline smoothing and repeated shortcut rounds) for paths as
+    short and about as long to execute: ruckig stops at every waypoint anyway, so smoothing the
+    corners of a path buys nothing here.
 
     Args:
         checker: The collision checker (its ``ignore_objects`` apply).
@@ -161,10 +190,11 @@ def plan_rrtconnect(
         q_goal: Goal configuration, shape (7,) [rad].
         timeout: Planning time limit [s].
         seed: Seed of OMPL's random number generator (reproducible paths).
-        simplify: Shortcut and smooth the path with OMPL's simplifier.
+        simplify: Shortcut the path with OMPL's simplifier.
         max_step: Largest joint-space step between collision checks along a motion [rad]
             (0.01 rad moves the hand about 1 cm at full reach).
         gripper_opening: Opening of each finger during the motion [m].
+        direct: Return the straight segment from start to goal when it is free.
 
     Returns:
         The waypoints from ``q_start`` to ``q_goal``, shape (k, 7) [rad], or None if no path was
@@ -201,12 +231,16 @@ def plan_rrtconnect(
             start[i], goal[i] = float(ends["q_start"][i]), float(ends["q_goal"][i])
         setup.setStartAndGoalStates(start, goal)
         setup.setPlanner(og.RRTConnect(si))
+        if direct:
+            setup.setup()  # checkMotion needs the space information set up
+            if si.checkMotion(start, goal):
+                return np.array([ends["q_start"], ends["q_goal"]])
         setup.solve(float(timeout))
         if not setup.haveExactSolutionPath():
             return None
-        if simplify:
-            setup.simplifySolution()  # duration 0: simplifyMax, deterministic
         path = setup.getSolutionPath()
+        if simplify:
+            _shortcut(og.PathSimplifier(si), path)
         return np.array(
             [[path.getState(k)[i] for i in range(7)] for k in range(path.getStateCount())]
         )

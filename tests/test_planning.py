@@ -101,6 +101,38 @@ def test_rrtconnect_goes_around_the_box(checker, either_side):
     np.testing.assert_array_equal(path, plan_rrtconnect(checker, q_a, q_b, seed=3))
 
 
+def _length(path: np.ndarray) -> float:
+    return float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+
+
+def _free_along(checker: CollisionChecker, path: np.ndarray, step: float = 0.004) -> bool:
+    return all(
+        checker.is_free(q)
+        for p0, p1 in itertools.pairwise(path)
+        for q in np.linspace(p0, p1, int(np.ceil(np.max(np.abs(p1 - p0)) / step)) + 1)
+    )
+
+
+def test_rrtconnect_takes_the_straight_segment_when_it_is_free(checker, either_side):
+    q_a, _ = either_side
+    q_b = HOME_Q.copy()
+    assert all(checker.is_free(q) for q in np.linspace(q_a, q_b, 200))
+    path = plan_rrtconnect(checker, q_a, q_b, seed=1)
+    np.testing.assert_array_equal(path, np.array([q_a, q_b]))
+    searched = plan_rrtconnect(checker, q_a, q_b, seed=1, direct=False)
+    assert searched is not None and _free_along(checker, searched)
+    assert _length(searched) >= _length(path) - 1e-9
+
+
+def test_simplified_path_is_free_and_shorter_than_the_raw_one(checker, either_side):
+    q_a, q_b = either_side
+    raw = plan_rrtconnect(checker, q_a, q_b, seed=5, simplify=False)
+    short = plan_rrtconnect(checker, q_a, q_b, seed=5)
+    assert raw is not None and short is not None
+    assert _free_along(checker, short)
+    assert _length(short) <= _length(raw) + 1e-9  # (the rope shortcut may add waypoints)
+
+
 def test_rrtconnect_without_time_returns_none(checker, either_side):
     assert plan_rrtconnect(checker, *either_side, timeout=1e-5) is None
 
