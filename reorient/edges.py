@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 from reorient.obb import OrientedBox
@@ -30,6 +31,120 @@ OBJECT_KINDS = ("cuboid", "cube", "cylinder", "bottle")
 _Z = np.array([0.0, 0.0, 1.0])
 
 
+def _turn_about(point: np.ndarray, u: np.ndarray, theta: float) -> np.ndarray:
+    """Rotation by ``theta`` [rad] about the line through ``point`` along ``u``, shape (4, 4)."""
+    T = np.eye(4)
+    T[:3, :3] = rotation_about(u, theta)
+    T[:3, 3] = point - T[:3, :3] @ point
+    return T
+
+
+@dataclass(frozen=True, eq=False)
+class RollingContact:
+    """An object rolling without slip on the table while it turns about the horizontal ``u``.
+
+    Seen along ``u`` the object is a convex polygon (the hull of its points); turning it by
+    ``phi`` about ``u`` while its lowest point stays on the table and does not slide rolls that
+    polygon over its vertices, each one the pivot until the next touches the table:
+
+    .. math:: D(\\phi) = T(p_k, \\phi - \\phi_k)\\, D(\\phi_k), \\qquad
+        \\phi_k \\le \\phi < \\phi_{k+1}
+
+    with :math:`T(p, \\alpha)` the rotation by :math:`\\alpha` about the line through the contact
+    point :math:`p_k` along ``u``. A box rolls about its edge until the next face lands, so for
+    it this is the plain pivot; the bottle's base rim is rounded (about 8 mm radius in the scan),
+    and rolling over it moves the bottle by several millimetres against a pivot about its box edge.
+
+    Attributes:
+        u: Unit axis of the rotation, horizontal, shape (3,).
+        theta: Total rotation [rad].
+        breaks: Angle at which each contact starts, increasing from 0, shape (k,) [rad].
+        pivots: Contact point on the table during each interval, shape (k, 3) [m].
+        starts: Displacement at the start of each interval, ``D(breaks[j])``, shape (k, 4, 4).
+    """
+
+    u: np.ndarray
+    theta: float
+    breaks: np.ndarray
+    pivots: np.ndarray
+    starts: np.ndarray
+
+    def displacement(self, phi: float) -> np.ndarray:
+        """World displacement after rolling by ``phi`` [rad] (clipped to [0, theta]), (4, 4)."""
+        phi = float(np.clip(phi, 0.0, self.theta))
+        k = int(np.searchsorted(self.breaks, phi, side="right")) - 1
+        return _turn_about(self.pivots[k], self.u, phi - self.breaks[k]) @ self.starts[k]
+
+    def axis_point(self, near: npt.ArrayLike) -> np.ndarray:
+        """The point nearest ``near`` on the axis of the screw with the roll's net displacement.
+
+        ``D(theta)`` turns by ``theta`` about ``u`` and translates perpendicular to it, so it is a
+        pure rotation about a parallel line: the points ``r`` with ``(I - R) r = t``.
+        """
+        D = self.displacement(self.theta)
+        r0 = np.asarray(near, dtype=float)
+        A = np.eye(3) - D[:3, :3]
+        return r0 + np.linalg.lstsq(A, D[:3, 3] - A @ r0, rcond=None)[0]
+
+
+def rolling_contact(
+    points_W: npt.ArrayLike, u: npt.ArrayLike, theta: float, tol: float = 1e-6
+) -> RollingContact:
+    """Roll the convex hull of ``points_W`` on the plane of its lowest point by ``theta`` about
+    ``u`` (see :class:`RollingContact`).
+
+    In the plane perpendicular to ``u``, with ``h = u x z``, a point at ``(x, y)`` (along ``h``
+    and up) turns to ``(x cos a + y sin a, y cos a - x sin a)``, so points on the ``-h`` side of
+    the contact rise and the object lifts over its ``+h`` end. The first contact is the lowest
+    hull vertex farthest along ``+h``; a hull vertex ``(x, y)`` relative to it (``x > 0``) reaches
+    the table after ``atan2(y, x)``, and the first to do so is the next contact.
+
+    Args:
+        points_W: Object points in world, shape (k, 3) [m].
+        u: Horizontal rotation axis, shape (3,) (normalised here).
+        theta: Total rotation [rad], positive.
+        tol: Height difference below which hull vertices count as touching together [m].
+    """
+    u = np.asarray(u, dtype=float)
+    u = u / np.linalg.norm(u)
+    if abs(u[2]) > 1e-9:
+        raise ValueError(f"rolling needs a horizontal axis, got u = {u}")
+    h = np.cross(u, _Z)
+    pts = np.asarray(points_W, dtype=float)
+    xy = np.column_stack([pts @ h, pts @ _Z])
+    hull = xy[ConvexHull(xy).vertices]
+    along = float(pts[np.argmin(pts[:, 2])] @ u)  # contact points sit at this offset along u
+
+    def to_world(v: np.ndarray) -> np.ndarray:
+        return v[0] * h + v[1] * _Z + along * u
+
+    low = hull[:, 1] <= hull[:, 1].min() + tol
+    k = int(np.flatnonzero(low)[np.argmax(hull[low, 0])])
+    done, D = 0.0, np.eye(4)
+    breaks, pivots, starts = [], [], []
+    while True:
+        breaks.append(done)
+        pivots.append(to_world(hull[k]))
+        starts.append(D.copy())
+        rel = hull - hull[k]
+        ahead = rel[:, 0] > tol
+        ahead[k] = False
+        if not np.any(ahead) or done >= theta:
+            break
+        angles = np.arctan2(np.maximum(rel[ahead, 1], 0.0), rel[ahead, 0])
+        step = float(angles.min())
+        if done + step >= theta:
+            break
+        # Several vertices landing together: the object now lies on a side, pivot on its far end.
+        landed = np.flatnonzero(ahead)[angles <= step + 1e-12]
+        c, s_ = np.cos(step), np.sin(step)
+        hull = hull[k] + rel @ np.array([[c, -s_], [s_, c]])
+        D = _turn_about(pivots[-1], u, step) @ D
+        done += step
+        k = int(landed[np.argmax(rel[landed, 0])])
+    return RollingContact(u, float(theta), np.array(breaks), np.array(pivots), np.array(starts))
+
+
 @dataclass(frozen=True, eq=False)
 class PivotScrew:
     """A pure rotation about an OBB edge, in Plücker form (Lynch and Park, Modern Robotics, 3.3).
@@ -40,11 +155,15 @@ class PivotScrew:
         d: Translation along the axis, 0.0 for a pivot [m].
         u: Unit axis along the edge, shape (3,); its sign makes ``theta > 0`` (right-hand rule).
         m: Moment ``r x u`` of the axis, shape (3,) [m].
-        point: A point ``r`` on the axis, the edge midpoint, shape (3,) [m].
+        point: A point ``r`` on the axis, shape (3,) [m]: the edge midpoint, or for an object
+            that rolls on a rounded rim the axis of the roll's net displacement (see
+            :func:`pivot_screw`).
         up_axis_W: Object axis (world, unit) that ends vertical, shape (3,).
         grasp_width: Object width across the grasp, along ``u`` [m].
         residual_tilt: Angle between the rotated up axis and +z [rad].
         base_distance: Horizontal distance from the edge midpoint to the robot base [m].
+        rolling: How the object rolls on the table along the way, when its shape is known
+            (``None``: it turns about the edge itself).
     """
 
     edge_index: int
@@ -57,6 +176,7 @@ class PivotScrew:
     grasp_width: float
     residual_tilt: float
     base_distance: float = 0.0
+    rolling: RollingContact | None = None
 
     def displacement(self, s: float = 1.0) -> np.ndarray:
         """World displacement after a fraction ``s`` of the pivot, shape (4, 4).
@@ -64,11 +184,15 @@ class PivotScrew:
         .. math:: T(s) = \\begin{bmatrix} R(u, s\\theta) & (I - R) r \\\\ 0 & 1 \\end{bmatrix},
             \\qquad X_{WO}(s) = T(s) X_{WO}(0)
         """
-        R = rotation_about(self.u, s * self.theta)
-        T = np.eye(4)
-        T[:3, :3] = R
-        T[:3, 3] = self.point - R @ self.point
-        return T
+        return _turn_about(self.point, self.u, s * self.theta)
+
+    def path_displacement(self, s: float) -> np.ndarray:
+        """World displacement of the object after a fraction ``s`` of the pivot as it really
+        moves, shape (4, 4): the roll on the table (:attr:`rolling`) if known, else
+        :meth:`displacement`. Both are the same at ``s = 0`` and ``s = 1``."""
+        if self.rolling is None:
+            return self.displacement(s)
+        return self.rolling.displacement(s * self.theta)
 
 
 def rotation_about(u: npt.ArrayLike, theta: float) -> np.ndarray:
@@ -157,6 +281,17 @@ def pivot_screw(
     the pivot and the residual tilt is below :data:`MAX_RESIDUAL_TILT`; of those the smallest
     ``|theta|`` wins. ``u`` is then signed so that ``theta > 0``.
 
+    If the box carries the object's points (the bottle), the object does not turn about the box
+    edge: its base rim is rounded, about 8 mm radius, so the edge lies outside the object, and a
+    pivot about it lifts the bottle off the table by up to 3.1-3.6 mm half way (the rim's offset
+    from the corner of its box). The bottle rolls on its rim without slipping instead (friction
+    1.0 on the table): the rolled goal is 3.1-3.4 mm from the goal of a pivot about the box edge,
+    and after such a pivot the bottle stood 0.7-1.3 mm from the rolled goal, not at its own. So
+    the screw is taken about the axis of the roll's net displacement (:func:`rolling_contact`,
+    :meth:`RollingContact.axis_point`, nearest the edge midpoint), 1.7 mm above the table and
+    1.6-1.7 mm inside the box edge, and :attr:`PivotScrew.rolling` keeps the roll for the path; the
+    goal pose ``displacement(1)`` is where the rolled bottle stands.
+
     Args:
         box: The object's box.
         edge_index: OBB edge 0..11 (see :mod:`reorient.obb` for the numbering).
@@ -210,7 +345,13 @@ def pivot_screw(
     u = u0 if theta >= 0.0 else -u0
     dist = float(np.linalg.norm(r[:2] - np.asarray(base_xy, dtype=float)))
     width = grasp_width(box, edge_index)
-    return PivotScrew(edge_index, abs(theta), 0.0, u, np.cross(r, u), r, a, width, tilt, dist)
+    rolling = None
+    if box.points_W is not None:
+        rolling = rolling_contact(box.points_W, u, abs(theta))
+        r = rolling.axis_point(r)
+    return PivotScrew(
+        edge_index, abs(theta), 0.0, u, np.cross(r, u), r, a, width, tilt, dist, rolling
+    )
 
 
 def edge_report(

@@ -5,7 +5,9 @@ the unit axis ``u`` through ``r`` (moment ``m = r x u``). With a rigid grasp the
 the object, ``X_WG(s) = D(s) X_WG(0)``: its start and end poses are written as unit dual
 quaternions and interpolated with ScLERP, ``D(s) = D_1 D_12^s`` (:mod:`reorient.screw`), the path
 parameter following the chosen time scaling. Each waypoint is solved by IK, warm-started from the
-previous one.
+previous one. With rotational slippage only the grasp point's position is prescribed, and it
+follows the object as it really moves: for the bottle that is a roll on its rounded base rim
+(:attr:`reorient.edges.PivotScrew.rolling`), whose net displacement is the screw.
 
 A failure is raised as :class:`PlanningFailure` with a reason from
 :data:`reorient.metrics.FAILURE_REASONS`; the scene runner turns it into a labelled result.
@@ -44,6 +46,15 @@ RETREAT_DISTANCE = 0.08  # [m] back along -z_G
 RETREAT_LIFT = 0.06  # [m] up along world +z
 RETREAT_DURATION = 1.2
 LINE_WAYPOINTS = 20
+#: An object is planned from rest: it must stay below both speeds [m/s], [rad/s] for
+#: ``REST_WINDOW`` [s], waited for at most ``REST_TIMEOUT`` [s]. A bottle dropped on its side is
+#: balanced for an instant on landing, where ``scene.settle`` already stops, then rolls 18-48 deg
+#: about its axis onto its resting side within about 3 s (a plan from the landing pose missed it by
+#: up to 38 deg); a pivot can also set a neighbour moving.
+REST_SPEED = 0.002
+REST_ANG_SPEED = 0.02
+REST_WINDOW = 0.3
+REST_TIMEOUT = 5.0
 
 
 class PlanningFailure(Exception):
@@ -98,6 +109,27 @@ class PivotPlan:
         """The pivot's joint trajectory sampled at ``dt`` [s]."""
         return dense_trajectory(self.pivot_ik.q, self.duration, dt)
 
+    def planned_poses_at(self, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """The planned tcp and object poses at the times ``t`` (k,) [s] of an executed pivot.
+
+        The first time is the pivot's start, so :math:`\\tau = (t - t_0) / T` with ``T`` the
+        duration, the path parameter :math:`s = \\sigma(\\tau)` and the poses
+        :math:`X(s) = D(s)\\, X(0)`: rigid, the constant screw that hand and object share; slip,
+        the object's path (:meth:`PivotScrew.path_displacement`, the roll for the bottle) with
+        the hand keeping its initial orientation (:func:`slip_tcp_path`).
+
+        Returns:
+            ``X_WG`` and ``X_WO``, each shape (k, 4, 4).
+        """
+        t = np.asarray(t, dtype=float)
+        tau = np.clip((t - t[0]) / self.duration, 0.0, 1.0)
+        move = self.screw.path_displacement if self.mode == "slip" else self.screw.displacement
+        D = np.array([move(s) for s in time_scaling(tau, self.timing)])
+        X_WG = D @ self.X_WG_path[0]
+        if self.mode == "slip":
+            X_WG[:, :3, :3] = self.X_WG_path[0, :3, :3]
+        return X_WG, D @ self.X_WO_start
+
 
 def object_box(obj: ObjectSpec, X_WO: npt.ArrayLike) -> OrientedBox:
     """The oriented box used for planning.
@@ -106,7 +138,9 @@ def object_box(obj: ObjectSpec, X_WO: npt.ArrayLike) -> OrientedBox:
     its minimum-volume box is flat on the table and none of its edges touches it; its box is taken
     aligned with the table instead: one axis vertical, one along the horizontal projection of its
     cap axis, extents from the mesh points, so the bottom face lies on the table and its bottom
-    edges are the support lines about which it can pivot.
+    edge at the base end says which side it pivots over. That edge is the corner of the box, about
+    8 mm outside the bottle's rounded base rim; the box keeps the mesh points, and
+    :func:`reorient.edges.pivot_screw` rolls them over the rim for the real motion.
     """
     X = np.asarray(X_WO, dtype=float)
     if obj.kind == "cuboid":
@@ -139,7 +173,11 @@ def pivot_duration(theta: float) -> float:
 
 
 def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> np.ndarray:
-    """Tcp poses of a rigid pivot: ScLERP from ``X_WG0`` to ``D(1) X_WG0``, shape (n, 4, 4)."""
+    """Tcp poses of a rigid pivot: ScLERP from ``X_WG0`` to ``D(1) X_WG0``, shape (n, 4, 4).
+
+    The hand carries the object, so it follows the constant screw even where a rolling object
+    would not (the bottle is lifted up to 2.4 mm off the table half way, and lands where it rolls).
+    """
     dq = sclerp_path(
         pose_to_dual_quaternion(X_WG0),
         pose_to_dual_quaternion(screw.displacement(1.0) @ X_WG0),
@@ -152,22 +190,32 @@ def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) ->
 def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> np.ndarray:
     """Tcp poses of a pivot with rotational slippage, shape (n, 4, 4).
 
-    The grasp point follows its circular arc about the edge, ``p(s) = r + R(u, s theta)(p_0 - r)``,
+    The grasp point moves with the object, ``p(s) = D(s) p_0`` with ``D(s)`` the object's path
+    (:meth:`PivotScrew.path_displacement`: its arc about the edge, or the roll on a rounded rim),
     while the hand keeps its orientation ``R_WG(0)``; the object turns in the grasp about the
     closing axis (the pad hinges and the virtual joint), which is parallel to the edge.
+
+    Nothing but the table contact and gravity sets the object's angle in such a grasp, so the path
+    must not lift it: on the arc about its box edge the bottle had to rise 3.1-3.6 mm half way, and
+    near the top of the arc, where its centre of mass passes under the grasp, it lost the table in
+    3 of 25 such scenes and swung on the pad hinges (up to 14 deg past upright, 28-42 mm final
+    error); the constant screw about the rolled axis still lifts it 2.4 mm, and 2 of them still
+    swung. Following the roll keeps its rim on the table all the way (the planned lowest point
+    stays at its starting height).
     """
     s = time_scaling(np.linspace(0.0, 1.0, n), timing)
     Xs = np.repeat(X_WG0[None], n, axis=0)
     for k, sk in enumerate(s):
-        D = screw.displacement(sk)
+        D = screw.path_displacement(sk)
         Xs[k, :3, 3] = D[:3, :3] @ X_WG0[:3, 3] + D[:3, 3]
     return Xs
 
 
 def object_path(screw: PivotScrew, X_WO: np.ndarray, n: int, timing: str) -> np.ndarray:
-    """Planned object poses along the pivot, shape (n, 4, 4)."""
+    """Planned object poses along the pivot, ``D(s) X_WO`` with ``D(s)`` the object's path
+    (:meth:`PivotScrew.path_displacement`), shape (n, 4, 4)."""
     s = time_scaling(np.linspace(0.0, 1.0, n), timing)
-    return np.array([screw.displacement(si) @ X_WO for si in s])
+    return np.array([screw.path_displacement(si) @ X_WO for si in s])
 
 
 def straight_line(X_a: np.ndarray, X_b: np.ndarray, n: int, timing: str = "quintic") -> np.ndarray:
@@ -318,7 +366,12 @@ def plan_pivot(
                 grasp=grasp,
                 X_WO_start=X_WO,
                 X_WO_goal=screw.displacement(1.0) @ X_WO,
-                X_WO_path=object_path(screw, X_WO, PIVOT_WAYPOINTS, timing),
+                # The rigid grasp carries the object along the screw; in the slip grasp it rolls.
+                X_WO_path=(
+                    object_path(screw, X_WO, PIVOT_WAYPOINTS, timing)
+                    if mode == "slip"
+                    else X_WG_path @ np.linalg.inv(grasp.X_OG)
+                ),
                 X_WG_path=X_WG_path,
                 pivot_ik=pivot,
                 q_pregrasp=q_pre,

@@ -24,7 +24,6 @@ from reorient.edges import PivotScrew
 from reorient.objects import ObjectSpec
 from reorient.pivot import PivotPlan, object_box
 from reorient.plotting import COLORS, draw_box, draw_cuboid, set_equal_3d
-from reorient.screw import time_scaling
 
 #: Colours of the frame axes x, y, z.
 AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")
@@ -113,24 +112,9 @@ def draw_screw_axis(ax: Any, screw: PivotScrew, length: float = 0.08) -> None:
 
 
 def planned_poses_at(plan: PivotPlan, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    """The planned tcp and object poses at the times ``t`` (k,) [s] of an executed pivot trace.
-
-    The trace's first sample is taken one step after the pivot starts, when the reference is at
-    time 0, so the normalised time is :math:`\\tau = (t - t_0) / T` with ``T = plan.duration``,
-    the path parameter :math:`s = \\sigma(\\tau)` and the planned poses
-    :math:`X(s) = D(s)\\, X(0)`. In slip mode only the tcp's position follows :math:`D(s)`; the
-    hand keeps its initial orientation (:func:`reorient.pivot.slip_tcp_path`).
-
-    Returns:
-        ``X_WG`` and ``X_WO``, each shape (k, 4, 4).
-    """
-    t = np.asarray(t, dtype=float)
-    tau = np.clip((t - t[0]) / plan.duration, 0.0, 1.0)
-    D = np.array([plan.screw.displacement(s) for s in time_scaling(tau, plan.timing)])
-    X_WG = D @ plan.X_WG_path[0]
-    if plan.mode == "slip":
-        X_WG[:, :3, :3] = plan.X_WG_path[0, :3, :3]
-    return X_WG, D @ plan.X_WO_start
+    """The planned tcp and object poses at the times ``t`` [s] of an executed pivot trace
+    (:meth:`reorient.pivot.PivotPlan.planned_poses_at`)."""
+    return plan.planned_poses_at(t)
 
 
 def plot_xyz(

@@ -78,6 +78,10 @@ OBJECT_RGBA = {
 PAD_HINGE_DAMPING = 1e-4
 PAD_HINGE_ARMATURE = 1e-5
 VIRTUAL_JOINT_DAMPING = 1e-4
+#: The slip joints have no limits. They would otherwise inherit the Menagerie default range of
+#: +-166 deg, and the pads keep the turn of every object pivoted before: after a cuboid and a
+#: cylinder they sat at +-160 deg, and the third object (the bottle) jammed them at the limit after
+#: 66-72 deg of its 90 deg pivot, hung off the table and landed 45 mm from its goal.
 #: Passive joints the slip variant adds (none is actuated).
 SLIP_JOINTS = ("left_finger_pad_hinge", "right_finger_pad_hinge", "virtual_grasp_hinge")
 
@@ -104,6 +108,7 @@ def add_slippage_joints(spec: mujoco.MjSpec) -> mujoco.MjSpec:
             axis=[0.0, 1.0, 0.0],
             damping=PAD_HINGE_DAMPING,
             armature=PAD_HINGE_ARMATURE,
+            limited=mujoco.mjtLimited.mjLIMITED_FALSE,
         )
         for k, g in enumerate(pads):
             pad_body.add_geom(
@@ -124,6 +129,7 @@ def add_slippage_joints(spec: mujoco.MjSpec) -> mujoco.MjSpec:
         axis=[0.0, 1.0, 0.0],
         damping=VIRTUAL_JOINT_DAMPING,
         armature=PAD_HINGE_ARMATURE,
+        limited=mujoco.mjtLimited.mjLIMITED_FALSE,
     )
     virtual.add_site(name="virtual_grasp", size=[0.004, 0, 0], rgba=[0, 0.6, 1, 1])
     virtual.mass = 0.001

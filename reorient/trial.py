@@ -28,6 +28,10 @@ from reorient.objects import ObjectSpec
 from reorient.pivot import (
     DESCENT_DURATION,
     PIVOT_MODES,
+    REST_ANG_SPEED,
+    REST_SPEED,
+    REST_TIMEOUT,
+    REST_WINDOW,
     RETREAT_DURATION,
     PivotPlan,
     PlanningFailure,
@@ -38,7 +42,6 @@ from reorient.pivot import (
 from reorient.planning import CollisionChecker, plan_rrtconnect, time_parameterize
 from reorient.sampling import PlacedObject
 from reorient.scene import HOME_Q, Scene, build_scene, settle
-from reorient.screw import time_scaling
 
 #: Simulated time after the whole scene before judging [s] (at least 1 s, as the metric requires).
 FINAL_HOLD = 1.0
@@ -225,6 +228,19 @@ def _approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int) -> 
     ctrl.follow(time_parameterize(path, ctrl.dt))
 
 
+def _wait_for_rest(scene: Scene, ctrl: Controller, i: int, step: float = 0.05) -> float:
+    """Hold the arm until object ``i`` has stayed at rest for ``REST_WINDOW`` (at most
+    ``REST_TIMEOUT``; see :mod:`reorient.pivot`). Returns the simulated time waited [s]."""
+    data = ctrl.data
+    calm, t_start = 0.0, data.time
+    while calm < REST_WINDOW and data.time - t_start < REST_TIMEOUT:
+        ctrl.hold(step)
+        v, w = scene.object_velocity(data, i)
+        still = np.linalg.norm(v) < REST_SPEED and np.linalg.norm(w) < REST_ANG_SPEED
+        calm = calm + step if still else 0.0
+    return float(data.time - t_start)
+
+
 def _reorient_one(
     scene: Scene,
     ctrl: Controller,
@@ -237,6 +253,10 @@ def _reorient_one(
 ) -> None:
     i = res.index
     data = ctrl.data
+    # Plan from rest: a bottle planned on its landing pose had rolled up to 38 deg away from it by
+    # the time the fingers closed, which rolled it back, in full or in part: final yaw errors of
+    # 19-31 deg in 6 of 30 scenes, about 2 deg in the others.
+    _wait_for_rest(scene, ctrl, i)
     t0 = time.perf_counter()
     X_WO = scene.object_pose(data, i)
     try:
@@ -417,26 +437,14 @@ def _log_plan_result(recorder: Any, res: ObjectResult) -> None:
         t, X_WG, X_WO = res.pivot_trace.arrays()
         recorder.log_path(f"{name}/actual_tcp", X_WG[:, :3, 3], color=(0, 120, 0))
         recorder.log_path(f"{name}/actual_object", X_WO[:, :3, 3], color=(160, 60, 0))
-        s = np.linspace(0.0, 1.0, len(t))
-        planned = [
-            plan.screw.displacement(v) @ plan.X_WO_start for v in time_scaling(s, plan.timing)
-        ]
+        X_WG_plan, X_WO_plan = plan.planned_poses_at(t)
+        err_O = np.linalg.norm(X_WO[:, :3, 3] - X_WO_plan[:, :3, 3], axis=1)
+        err_G = np.linalg.norm(X_WG[:, :3, 3] - X_WG_plan[:, :3, 3], axis=1)
         for k in range(len(t)):
             recorder.set_time(float(t[k]))
             recorder.log_scalars(
                 {
-                    f"object_{res.index}/position_error_m": float(
-                        np.linalg.norm(X_WO[k, :3, 3] - planned[k][:3, 3])
-                    ),
-                    f"object_{res.index}/tcp_error_m": float(
-                        np.linalg.norm(
-                            X_WG[k, :3, 3]
-                            - plan.X_WG_path[
-                                min(
-                                    len(plan.X_WG_path) - 1, round(s[k] * (len(plan.X_WG_path) - 1))
-                                )
-                            ][:3, 3]
-                        )
-                    ),
+                    f"object_{res.index}/position_error_m": float(err_O[k]),
+                    f"object_{res.index}/tcp_error_m": float(err_G[k]),
                 }
             )

@@ -17,6 +17,7 @@ from reorient.edges import (
     ground_edges,
     object_up_axes,
     pivot_screw,
+    rolling_contact,
     rotation_about,
 )
 from reorient.obb import OrientedBox
@@ -119,6 +120,32 @@ def bottle_lying(mesh: trimesh.Trimesh, yaw: float, down_axis: int, sign: float)
     return OrientedBox.from_mesh(mesh, X_WB @ np.linalg.inv(ref.X_WB))
 
 
+def lowest(points: np.ndarray, T: np.ndarray) -> float:
+    return float(np.min(points @ T[2, :3] + T[2, 3]))
+
+
+def check_bottle_roll(box: OrientedBox, screw: PivotScrew, cap_W: np.ndarray) -> None:
+    """The bottle rolls on its rounded base rim: always on the table, never into it, cap up at
+    the end, and the screw is the roll's net displacement, about an axis next to the box edge."""
+    np.testing.assert_allclose(screw.m, np.cross(screw.point, screw.u))
+    assert screw.rolling is not None and screw.theta > 0.0
+    pts, z0 = box.points_W, lowest(box.points_W, np.eye(4))
+    for s in np.linspace(0.0, 1.0, 21):
+        assert lowest(pts, screw.path_displacement(s)) == pytest.approx(z0, abs=1e-9)
+    np.testing.assert_allclose(screw.path_displacement(1.0), screw.displacement(1.0), atol=1e-12)
+    np.testing.assert_allclose(screw.displacement()[:3, :3] @ cap_W, [0, 0, 1], atol=1e-9)
+    assert moved(box, screw, 0.1).center[2] > box.center[2]
+    edge = box.edges[screw.edge_index].mean(axis=0)
+    assert 0.0 < screw.point[2] - TABLE_Z < 0.005  # just above the table, inside the rim
+    assert np.linalg.norm(np.cross(screw.point - edge, screw.u)) < 0.005
+    # The rim is rounded: turning about the box edge would lift the bottle off the table.
+    about_edge = PivotScrew(
+        screw.edge_index, screw.theta, 0.0, screw.u, np.cross(edge, screw.u), edge,
+        screw.up_axis_W, screw.grasp_width, screw.residual_tilt,
+    )  # fmt: skip
+    assert max(lowest(pts, about_edge.displacement(s)) for s in (0.4, 0.5, 0.6)) > z0 + 0.002
+
+
 @pytest.mark.parametrize(("down_axis", "sign"), [(0, 1.0), (1, -1.0), (1, 1.0)])
 def test_bottle_only_bottom_end_edges(bottle_mesh, rng, down_axis, sign) -> None:
     box = bottle_lying(bottle_mesh, rng.uniform(-np.pi, np.pi), down_axis, sign)
@@ -130,7 +157,7 @@ def test_bottle_only_bottom_end_edges(bottle_mesh, rng, down_axis, sign) -> None
     assert len(cands) == 1
     (c,) = cands
     assert (c.point - box.center) @ cap < 0.0  # bottom end
-    check_pivot(box, c, cap)
+    check_bottle_roll(box, c, cap)
     assert c.grasp_width < box.extents[box.edge_axis[c.edge_index]]  # narrow cap
     assert c.grasp_width <= GRIPPER_MAX_OPENING - GRASP_MARGIN
     T = c.displacement()
@@ -153,6 +180,38 @@ def test_grasp_width_slab_is_narrower_at_cap(bottle_mesh) -> None:
     assert widths[cap_end] > 0.08  # grasp at the wide bottom
     primitive = OrientedBox(box.X_WB, box.extents)
     assert grasp_width(primitive, bottom) == pytest.approx(box.extents[0])
+
+
+def test_rolling_a_box_is_the_pivot_about_its_edge(rng: np.random.Generator) -> None:
+    box = lying_cuboid(rng)
+    screw = pivot_screw(box, 4, object_up_axes(box, "cuboid"), TABLE_Z)
+    roll = rolling_contact(box.vertices, screw.u, screw.theta)
+    assert len(roll.breaks) == 1  # one pivot, the edge, all the way to the end face
+    for s in np.linspace(0.0, 1.0, 11):
+        np.testing.assert_allclose(
+            roll.displacement(s * screw.theta), screw.displacement(s), atol=1e-12
+        )
+    edge = box.edges[4]
+    np.testing.assert_allclose(
+        np.cross(roll.axis_point(box.center) - edge[0], screw.u), 0, atol=1e-12
+    )
+
+
+def test_a_disc_rolls_without_slipping() -> None:
+    """A cylinder lying along y turned about +y rolls toward +x (u x z) by its radius per radian."""
+    rho, n = 0.02, 2000
+    a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    ring = np.column_stack([rho * np.cos(a), np.zeros(n), TABLE_Z + rho + rho * np.sin(a)])
+    pts = np.concatenate([ring + np.array([0.0, y, 0.0]) for y in (-0.05, 0.05)])
+    u = np.array([0.0, 1.0, 0.0])
+    roll = rolling_contact(pts, u, np.pi / 2)
+    D = roll.displacement(np.pi / 2)
+    centre = D[:3, :3] @ [0.0, 0.0, TABLE_Z + rho] + D[:3, 3]
+    np.testing.assert_allclose(centre, [rho * np.pi / 2, 0.0, TABLE_Z + rho], atol=1e-6)
+    for phi in np.linspace(0.0, np.pi / 2, 7):
+        assert lowest(pts, roll.displacement(phi)) == pytest.approx(TABLE_Z, abs=1e-6)
+    with pytest.raises(ValueError, match="horizontal axis"):
+        rolling_contact(pts, [0.0, 0.6, 0.8], 1.0)
 
 
 def test_cylinder_on_its_side(rng: np.random.Generator) -> None:

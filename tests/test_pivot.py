@@ -1,4 +1,4 @@
-"""Pivot planning and one-object rollouts with the rigid grasp."""
+"""Pivot planning and one-object rollouts (rigid grasp, and the bottle with slippage)."""
 
 import numpy as np
 import pytest
@@ -8,13 +8,14 @@ from reorient.edges import GRIPPER_MAX_OPENING
 from reorient.grasp import GraspError, grasp_candidates
 from reorient.ik import PandaIK
 from reorient.metrics import FAILURE_REASONS
-from reorient.objects import ObjectSpec
+from reorient.objects import ObjectSpec, bottle_mesh
 from reorient.pivot import PlanningFailure, object_box, plan_pivot
 from reorient.sampling import PlacedObject, lying_pose
 from reorient.scene import HOME_Q, TABLE_Z, resting_pose_on_table
 from reorient.trial import run_scene
 
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
+BOTTLE = ObjectSpec.bottle()
 
 
 @pytest.fixture(scope="module")
@@ -114,3 +115,29 @@ def test_rollout_failure_does_not_raise(ik):
     (obj,) = run_scene([far], "rigid", ik=ik).objects
     assert not obj.metrics.success
     assert obj.metrics.failure in FAILURE_REASONS and obj.detail
+
+
+def test_slip_plan_rolls_the_bottle_on_its_rim(ik):
+    X = lying_pose(BOTTLE, 30, [0.5, 0.1])
+    plan = plan_pivot(BOTTLE, X, 0, ik, HOME_Q, TABLE_Z, mode="slip")
+    assert plan.screw.rolling is not None
+    pts = np.asarray(bottle_mesh().vertices)
+    low = [np.min(pts @ Xo[2, :3] + Xo[2, 3]) for Xo in plan.X_WO_path]
+    np.testing.assert_allclose(low, low[0], atol=1e-9)  # the rim stays on the table
+    np.testing.assert_allclose(plan.X_WO_path[-1], plan.X_WO_goal, atol=1e-9)
+    np.testing.assert_allclose(plan.X_WO_goal, plan.screw.displacement(1.0) @ X, atol=1e-12)
+    p_O = np.append(plan.grasp.X_OG[:3, 3], 1.0)
+    for X_WO, X_WG in zip(plan.X_WO_path, plan.X_WG_path, strict=True):
+        np.testing.assert_allclose(X_WG[:3, 3], (X_WO @ p_O)[:3], atol=1e-9)  # grasp point
+        np.testing.assert_allclose(X_WG[:3, :3], plan.grasp.X_WG[:3, :3])  # hand orientation
+
+
+def test_slip_rollout_stands_the_bottle_where_planned(ik):
+    """``lying_pose`` balances the bottle on a side, from which it rolls onto its resting side
+    after the scene has settled; it is planned once at rest and rolls on its rim as planned."""
+    placed = PlacedObject(BOTTLE, lying_pose(BOTTLE, 30, [0.5, 0.1]))
+    (obj,) = run_scene([placed], "slip", ik=ik).objects
+    assert obj.metrics.success, obj.detail
+    assert obj.metrics.position_error_m < 0.003
+    assert obj.metrics.yaw_error_deg < 1.0
+    assert obj.extras["edge_slide_m"] < 0.005
