@@ -108,6 +108,13 @@ def _report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         summary["wall_s"], summary["run"] = old.get("wall_s"), old.get("run")
     print(format_summary(summary, markdown=args.markdown))
     print(f"{summary['scenes']} scene rollouts, {summary['sim_s']} s simulated")
+    if args.compare:
+        from reorient.compare import compare_modes, format_comparison
+
+        try:
+            print(format_comparison(compare_modes(rows)))
+        except ValueError as err:  # e.g. one grasp model only
+            parser.error(f"--compare: {err}")
     if args.plots:
         from reorient.plotting_eval import write_plots
 
@@ -156,6 +163,10 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("dir", help="folder holding trials.jsonl, e.g. data/results/study")
     rep.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     rep.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
+    rep.add_argument(
+        "--compare", action="store_true",
+        help="also compare the grasp models pose for pose (a --mode both run)",
+    )  # fmt: skip
     return parser
 
 

@@ -172,3 +172,21 @@ def test_format_summary_markdown_has_one_row_per_mode_and_class():
     assert len(table) == 2 + 4
     assert table[2] == ("| rigid | cuboid | 4 | 2 (50.0%) | [15.0, 85.0] | 50.0 | 1.00 | 1.0 "
                         "| 0.50 | ik 2 |")  # fmt: skip
+
+
+def test_the_committed_study_matches_its_rows_and_size():
+    """data/results/study is what `evaluate --trials 300 --mode both` wrote: its summary is the
+    summary of its rows, every class has at least 300 trials per grasp model, and the run is the
+    documented one (regenerate with the command in the README)."""
+    from reorient.assets import DATA_DIR
+
+    folder = DATA_DIR / "results" / "study"
+    rows = read_rows(folder / "trials.jsonl")
+    stored = json.loads((folder / "summary.json").read_text())
+    again = summarize(rows)
+    for mode in ("rigid", "slip"):
+        assert again[mode] == stored[mode]
+        for kind in ("cuboid", "cylinder", "bottle"):
+            assert stored[mode][kind]["trials"] >= 300
+    assert json.loads((folder / "run.json").read_text())["seed"] == stored["run"]["seed"] == 0
+    assert len({(r["mode"], r["scene"], r["object_index"]) for r in rows}) == len(rows)
