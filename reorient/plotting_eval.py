@@ -1,9 +1,10 @@
 """Figures of a success-rate evaluation, drawn from its ``trials.jsonl`` rows and summary.
 
 :func:`write_plots` is called by :func:`reorient.evaluation.evaluate` and writes
-``DIR/plots/{success,errors,failure_map}.png``; the notebook calls the same functions. They use
-:class:`matplotlib.figure.Figure` directly (no pyplot state), so worker processes and headless
-machines draw them without a display; in Jupyter a returned figure shows as an image.
+``DIR/plots/{success,errors,failure_map,radial_angle}.png``; the notebook calls the same
+functions. They use :class:`matplotlib.figure.Figure` directly (no pyplot state), so worker
+processes and headless machines draw them without a display; in Jupyter, once pyplot is imported
+(it installs the inline backend), a returned figure shows as an image.
 """
 
 from __future__ import annotations
@@ -240,6 +241,71 @@ def plot_failure_map(rows: Sequence[dict[str, Any]], fig: Figure | None = None) 
     return fig
 
 
+def radial_angle_deg(row: dict[str, Any]) -> float:
+    """Angle between an object's initial up axis and the horizontal direction from the robot base
+    to the object [deg], from a ``trials.jsonl`` row.
+
+    0 means the up axis points straight away from the base, 90 across. A cuboid or a cylinder is
+    upright either way up, so its angle is folded into [0, 90]; the bottle's (cap up only) is in
+    [0, 180] (180: the cap points at the base).
+    """
+    azimuth = np.degrees(np.arctan2(row["initial_y_m"], row["initial_x_m"]))
+    rel = abs((row["initial_heading_deg"] - azimuth + 180.0) % 360.0 - 180.0)
+    return float(rel if row["object"] == "bottle" else min(rel, 180.0 - rel))
+
+
+def plot_success_by_radial_angle(
+    rows: Sequence[dict[str, Any]], fig: Figure | None = None, bin_deg: float = 15.0
+) -> Figure:
+    """Success rate against the angle between the object's up axis and the radial direction from
+    the base (:func:`radial_angle_deg`), per class, one panel per grasp model, with Wilson 95%
+    intervals per bin.
+
+    Args:
+        rows: ``trials.jsonl`` rows with the initial pose keys.
+        fig: Draw into this figure (a new one if None).
+        bin_deg: Bin width [deg].
+    """
+    from reorient.evaluation import wilson_interval
+
+    modes = _modes(rows)
+    fig = fig or Figure(figsize=(5.2 * len(modes), 3.6), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(modes), sharey=True))
+    colors = {"cuboid": "tab:red", "cylinder": "tab:blue", "bottle": "goldenrod"}
+    for ax, mode in zip(axes, modes, strict=True):
+        for kind in _kinds(rows):
+            sel = [r for r in rows if r["mode"] == mode and r["object"] == kind
+                   and r.get("initial_x_m") is not None]  # fmt: skip
+            if not sel:
+                continue
+            angle = np.array([radial_angle_deg(r) for r in sel])
+            ok = np.array([bool(r["success"]) for r in sel])
+            top = 180.0 if kind == "bottle" else 90.0
+            edges = np.arange(0.0, top + bin_deg, bin_deg)
+            idx = np.clip(np.digitize(angle, edges) - 1, 0, len(edges) - 2)
+            centre, rate, lo, hi = [], [], [], []
+            for b in range(len(edges) - 1):
+                n, k = int(np.sum(idx == b)), int(np.sum(ok[idx == b]))
+                if n:
+                    interval = wilson_interval(k, n)
+                    centre.append(0.5 * (edges[b] + edges[b + 1]))
+                    rate.append(k / n)
+                    lo.append(max(0.0, k / n - interval[0]))
+                    hi.append(max(0.0, interval[1] - k / n))
+            ax.errorbar(centre, rate, yerr=[lo, hi], marker=KIND_MARKERS[kind], ms=4, capsize=2,
+                        color=colors[kind], label=f"{kind} ({len(sel)})")  # fmt: skip
+        ax.set_xlabel("angle of the up axis from the radial direction [deg]")
+        ax.set_title(f"{mode}", fontsize=9)
+        ax.set_xticks(np.arange(0, 181, 30))
+        ax.set_ylim(-0.03, 1.05)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("success rate")
+    axes[-1].legend(fontsize=7, loc="lower right")
+    fig.suptitle("Success against how the object lies relative to the base (0: up axis pointing "
+                 "away from the base; bottle: 180 = cap toward the base)", fontsize=9)  # fmt: skip
+    return fig
+
+
 def _palette(n: int) -> list[Any]:
     import matplotlib
 
@@ -257,7 +323,8 @@ def _region_patch() -> Any:
 def write_plots(
     rows: Sequence[dict[str, Any]], summary: dict[str, Any], folder: str | Path
 ) -> list[Path]:
-    """Write ``success.png``, ``errors.png`` and ``failure_map.png`` into ``folder``.
+    """Write ``success.png``, ``errors.png``, ``failure_map.png`` and ``radial_angle.png`` into
+    ``folder``.
 
     Returns:
         The paths written.
@@ -269,6 +336,7 @@ def write_plots(
         ("success", plot_success(summary)),
         ("errors", plot_errors(rows)),
         ("failure_map", plot_failure_map(rows)),
+        ("radial_angle", plot_success_by_radial_angle(rows)),
     ):
         path = folder / f"{name}.png"
         fig.savefig(path, dpi=120)
@@ -276,4 +344,5 @@ def write_plots(
     return paths
 
 
-__all__ = ["executed", "plot_errors", "plot_failure_map", "plot_success", "write_plots"]
+__all__ = ["executed", "plot_errors", "plot_failure_map", "plot_success",
+           "plot_success_by_radial_angle", "radial_angle_deg", "write_plots"]  # fmt: skip
