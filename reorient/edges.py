@@ -261,6 +261,11 @@ def grasp_width(box: OrientedBox, edge_index: int, slab: float = GRASP_SLAB_DEPT
     return float(np.ptp(pts[near_far] @ u))
 
 
+def _axis_name(a: np.ndarray) -> str:
+    """An up axis as printed in the reasons (formatted only for a reason: array2string is slow)."""
+    return np.array2string(np.round(a, 2) + 0.0, precision=2, suppress_small=True)
+
+
 def pivot_screw(
     box: OrientedBox,
     edge_index: int,
@@ -311,12 +316,12 @@ def pivot_screw(
     z_p = _Z - (_Z @ u0) * u0
     best: tuple[float, np.ndarray, float] | None = None
     reasons = []
+    rel_vertices = box.vertices - r  # a property computed at each access: once here
     for a in ups:
         a = a / np.linalg.norm(a)
         a_p = a - (a @ u0) * u0
-        name = np.array2string(np.round(a, 2) + 0.0, precision=2, suppress_small=True)
         if np.linalg.norm(a_p) < 1e-6 or np.linalg.norm(z_p) < 1e-6:
-            reasons.append(f"up axis {name} is parallel to the edge")
+            reasons.append(f"up axis {_axis_name(a)} is parallel to the edge")
             continue
         theta = float(np.arctan2(u0 @ np.cross(a_p, z_p), a_p @ z_p))
         a_rot = rotation_about(u0, theta) @ a
@@ -324,18 +329,22 @@ def pivot_screw(
         lift = float(np.cross(theta * u0, box.center - r) @ _Z)
         if lift <= 1e-9:
             why = "would push the object into the table" if lift < 0.0 else "is zero"
-            reasons.append(f"up axis {name}: its {np.rad2deg(abs(theta)):.1f} deg pivot {why}")
+            reasons.append(
+                f"up axis {_axis_name(a)}: its {np.rad2deg(abs(theta)):.1f} deg pivot {why}"
+            )
             continue
         if tilt > MAX_RESIDUAL_TILT:
             limit = np.rad2deg(MAX_RESIDUAL_TILT)
-            reasons.append(f"up axis {name}: residual tilt {np.rad2deg(tilt):.1f} > {limit} deg")
+            reasons.append(
+                f"up axis {_axis_name(a)}: residual tilt {np.rad2deg(tilt):.1f} > {limit} deg"
+            )
             continue
-        below = min(
-            float(np.min((box.vertices - r) @ rotation_about(u0, s * theta)[2] + r[2]))
-            for s in np.linspace(0.125, 1.0, 8)
-        )
+        # The eight rotations rotation_about(u0, s * theta) in one SciPy call: the same rotation
+        # vectors (s theta) u0, and SciPy converts each row of a stack as it does a single one.
+        turns = Rotation.from_rotvec((np.linspace(0.125, 1.0, 8) * theta)[:, None] * u0)
+        below = min(float(np.min(rel_vertices @ R[2] + r[2])) for R in turns.as_matrix())
         if below < table_z - tol:
-            reasons.append(f"up axis {name}: goes {table_z - below:.3f} m into the table")
+            reasons.append(f"up axis {_axis_name(a)}: goes {table_z - below:.3f} m into the table")
             continue
         if best is None or abs(theta) < abs(best[0]):
             best = (theta, a, tilt)
@@ -389,6 +398,9 @@ def edge_report(
     return report
 
 
+EdgeReport = list[tuple[PivotScrew | None, str]]
+
+
 def candidate_edges(
     box: OrientedBox,
     up_axes_W: npt.ArrayLike,
@@ -397,10 +409,28 @@ def candidate_edges(
     max_opening: float = GRIPPER_MAX_OPENING,
     margin: float = GRASP_MARGIN,
     base_xy: npt.ArrayLike = (0.0, 0.0),
+    report: EdgeReport | None = None,
 ) -> list[PivotScrew]:
-    """Screws of the admissible edges (see :func:`edge_report`), in increasing edge index."""
-    report = edge_report(box, up_axes_W, table_z, tol, max_opening, margin, base_xy)
+    """Screws of the admissible edges (see :func:`edge_report`), in increasing edge index.
+
+    ``report``, if given, is :func:`edge_report` of the same arguments, computed already.
+    """
+    if report is None:
+        report = edge_report(box, up_axes_W, table_z, tol, max_opening, margin, base_xy)
     return [s for s, _ in report if s is not None]
+
+
+def check_tilted(up_axes_W: npt.ArrayLike) -> np.ndarray:
+    """The up axes, shape (k, 3); raises ValueError if the object is already upright (an up
+    axis within :data:`MAX_RESIDUAL_TILT` of +z)."""
+    ups = np.atleast_2d(np.asarray(up_axes_W, dtype=float))
+    tilt = float(np.min(np.arccos(np.clip(ups @ _Z / np.linalg.norm(ups, axis=1), -1.0, 1.0))))
+    if tilt <= MAX_RESIDUAL_TILT:
+        raise ValueError(
+            f"object is already upright: an up axis is {np.rad2deg(tilt):.1f} deg from +z "
+            f"(tolerance {np.rad2deg(MAX_RESIDUAL_TILT):.1f} deg)"
+        )
+    return ups
 
 
 def choose_pivot_edge(
@@ -412,24 +442,22 @@ def choose_pivot_edge(
     tol: float = 0.005,
     max_opening: float = GRIPPER_MAX_OPENING,
     margin: float = GRASP_MARGIN,
+    report: EdgeReport | None = None,
 ) -> PivotScrew:
     """The pivot edge: ``edge`` if given and admissible, else the admissible edge farthest from
     the base (horizontal distance of the edge midpoint to ``base_xy`` [m]).
+
+    ``report``, if given, is :func:`edge_report` of the same arguments, computed already.
 
     Raises:
         ValueError: If ``edge`` is out of 0..11 or not admissible (the message lists the
             admissible edges and says why), if the object is already upright, or if no edge fits.
     """
-    ups = np.atleast_2d(np.asarray(up_axes_W, dtype=float))
-    tilt = float(np.min(np.arccos(np.clip(ups @ _Z / np.linalg.norm(ups, axis=1), -1.0, 1.0))))
-    if tilt <= MAX_RESIDUAL_TILT:
-        raise ValueError(
-            f"object is already upright: an up axis is {np.rad2deg(tilt):.1f} deg from +z "
-            f"(tolerance {np.rad2deg(MAX_RESIDUAL_TILT):.1f} deg)"
-        )
+    ups = check_tilted(up_axes_W)
     if edge is not None:
         edge = _check_edge(edge)
-    report = edge_report(box, ups, table_z, tol, max_opening, margin, base_xy)
+    if report is None:
+        report = edge_report(box, ups, table_z, tol, max_opening, margin, base_xy)
     screws = [s for s, _ in report if s is not None]
     admissible = [s.edge_index for s in screws]
     if edge is not None:

@@ -18,6 +18,8 @@ Each iteration solves the differential IK quadratic program
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 
 import mink
@@ -85,7 +87,10 @@ def _pose(X: npt.ArrayLike, name: str) -> np.ndarray:
 
 
 def _rotation_angle(R: np.ndarray) -> float:
-    return float(np.arccos(np.clip(0.5 * (np.trace(R) - 1.0), -1.0, 1.0)))
+    c = 0.5 * (np.trace(R) - 1.0)
+    # np.clip(c, -1, 1) of a scalar without its dispatch (a third of the cost of _errors); a NaN
+    # stays NaN as with np.clip (min and max return their first argument when it is NaN).
+    return float(np.arccos(min(max(c, -1.0), 1.0)))
 
 
 class PandaIK:
@@ -140,15 +145,16 @@ class PandaIK:
 
     def _full_q(self, q: npt.ArrayLike) -> np.ndarray:
         q = np.asarray(q, dtype=float)
-        if q.shape != (7,) or not np.all(np.isfinite(q)):
+        if q.shape != (7,) or not np.isfinite(q).all():
             raise ValueError(f"Expected 7 finite arm joint positions, got shape {q.shape}")
         full = self._q0.copy()
-        full[self._qadr] = np.clip(q, self.lower, self.upper)
+        full[self._qadr] = q.clip(self.lower, self.upper)  # np.clip, without its dispatch
         return full
 
     def _errors(self, X_WG: np.ndarray) -> tuple[float, float]:
         d = self.configuration.data
-        p_err = float(np.linalg.norm(d.site_xpos[self._site] - X_WG[:3, 3]))
+        diff = d.site_xpos[self._site] - X_WG[:3, 3]
+        p_err = math.sqrt(diff.dot(diff))  # np.linalg.norm of a vector is sqrt(x . x)
         R = d.site_xmat[self._site].reshape(3, 3)
         return p_err, _rotation_angle(X_WG[:3, :3].T @ R)
 
@@ -165,7 +171,10 @@ class PandaIK:
         Returns:
             The result; ``success`` False (never an exception) when no solution was found.
         """
-        X_WG = _pose(X_WG, "X_WG")
+        return self._solve(_pose(X_WG, "X_WG"), q_seed)
+
+    def _solve(self, X_WG: np.ndarray, q_seed: npt.ArrayLike) -> IKResult:
+        """:meth:`solve` of a pose already checked to be a finite (4, 4) array."""
         q_full = self._full_q(q_seed)
         cfg = self.configuration
         cfg.update(q_full)
@@ -207,7 +216,9 @@ class PandaIK:
             results.append(res)
         return min(results, key=lambda r: r.position_error + 0.1 * r.rotation_error)
 
-    def solve_path(self, X_WG_path: npt.ArrayLike, q_seed: npt.ArrayLike) -> PathIKResult:
+    def solve_path(
+        self, X_WG_path: npt.ArrayLike, q_seed: npt.ArrayLike, manipulability: bool = True
+    ) -> PathIKResult:
         """Solve a dense path of tcp poses, each waypoint warm-started at the previous solution.
 
         Fails (without raising) at the first waypoint that does not converge, that lies within
@@ -217,6 +228,8 @@ class PandaIK:
         Args:
             X_WG_path: Tcp poses in world, shape (n, 4, 4).
             q_seed: Seed for the first waypoint, shape (7,) [rad].
+            manipulability: Whether to compute the manipulability (left NaN if not; it does not
+                change the solution, and :meth:`path_manipulability` gives it afterwards).
 
         Returns:
             Per-waypoint configurations, errors and manipulability, with the failure reason.
@@ -224,14 +237,20 @@ class PandaIK:
         Xs = np.asarray(X_WG_path, dtype=float)
         if Xs.ndim != 3 or Xs.shape[1:] != (4, 4) or len(Xs) == 0:
             raise ValueError(f"Expected X_WG_path of shape (n, 4, 4), got {Xs.shape}")
+        if not np.isfinite(Xs).all():  # checked for all waypoints at once, not in each solve
+            k = int(np.argmin(np.isfinite(Xs).all(axis=(1, 2))))
+            raise ValueError(f"Expected finite poses in X_WG_path, waypoint {k} is not")
         n = len(Xs)
         q = np.full((n, 7), np.nan)
         pe, re, mu = np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan)
         q_prev = np.asarray(q_seed, dtype=float)
         for i, X in enumerate(Xs):
-            res = self.solve(X, q_prev)
+            res = self._solve(X, q_prev)
             q[i], pe[i], re[i] = res.q, res.position_error, res.rotation_error
-            mu[i] = self.manipulability(res.q)
+            if manipulability:
+                mu[i] = self.manipulability(res.q)
+            elif not np.isfinite(res.q).all():  # what manipulability would have raised
+                raise ValueError(f"Expected 7 finite arm joint positions, got shape {res.q.shape}")
             reason = ""
             near = np.minimum(res.q - self.lower, self.upper - res.q) < self.limit_margin
             jump = np.abs(res.q - q_prev)
@@ -251,19 +270,33 @@ class PandaIK:
             q_prev = res.q
         return PathIKResult(q, pe, re, mu, True, None, "")
 
-    def fk(self, q: npt.ArrayLike) -> np.ndarray:
-        """Tcp pose ``X_WG`` at arm configuration ``q`` (7,) [rad], shape (4, 4)."""
+    def _kinematics(self, q: npt.ArrayLike) -> mujoco.MjData:
         d = self._data
         d.qpos[:] = self._full_q(q)
         mujoco.mj_kinematics(self.model, d)
+        return d
+
+    def fk(self, q: npt.ArrayLike) -> np.ndarray:
+        """Tcp pose ``X_WG`` at arm configuration ``q`` (7,) [rad], shape (4, 4)."""
+        d = self._kinematics(q)
         X = np.eye(4)
         X[:3, :3] = d.site_xmat[self._site].reshape(3, 3)
         X[:3, 3] = d.site_xpos[self._site]
         return X
 
+    def path_manipulability(self, path: PathIKResult) -> PathIKResult:
+        """``path`` with its manipulability computed, as :meth:`solve_path` would have: the
+        same values, since :meth:`manipulability` depends on the configuration alone (it runs
+        on its own ``MjData``, not on the solver's)."""
+        mu = np.full(len(path.q), np.nan)
+        for i, qi in enumerate(path.q):
+            if not np.isnan(qi).any():  # solved rows; rows after a failure stay NaN
+                mu[i] = self.manipulability(qi)
+        return dataclasses.replace(path, manipulability=mu)
+
     def manipulability(self, q: npt.ArrayLike) -> float:
         """Yoshikawa index :math:`\\sqrt{\\det(J J^T)}` of the 6x7 tcp Jacobian at ``q`` (7,)."""
-        self.fk(q)
+        self._kinematics(q)  # what fk computes, without building the pose
         mujoco.mj_comPos(self.model, self._data)
         mujoco.mj_jacSite(self.model, self._data, self._jac[:3], self._jac[3:], self._site)
         J = self._jac[:, self._dadr]

@@ -15,20 +15,27 @@ A failure is raised as :class:`PlanningFailure` with a reason from
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
 
-from reorient.edges import PivotScrew, candidate_edges, choose_pivot_edge
+from reorient.edges import (
+    PivotScrew,
+    candidate_edges,
+    check_tilted,
+    choose_pivot_edge,
+    edge_report,
+)
 from reorient.grasp import Grasp, GraspError, grasp_candidates
 from reorient.ik import FINGER_OPEN, PandaIK, PathIKResult, seeds_toward
 from reorient.obb import OrientedBox
 from reorient.objects import ObjectSpec, bottle_mesh
 from reorient.planning import CollisionChecker, JointTrajectory
 from reorient.screw import (
-    dual_quaternion_to_pose,
+    dual_quaternions_to_poses,
     pose_to_dual_quaternion,
     sclerp_path,
     time_scaling,
@@ -184,7 +191,7 @@ def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) ->
         n,
         timing,
     )
-    return np.array([dual_quaternion_to_pose(q) for q in dq])
+    return dual_quaternions_to_poses(dq)
 
 
 def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> np.ndarray:
@@ -251,7 +258,7 @@ def _retreat(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray
     ):
         X_to = X_WG_end.copy()
         X_to[:3, 3] += offset
-        res = ik.solve_path(straight_line(X_WG_end, X_to, LINE_WAYPOINTS), q_end)
+        res = ik.solve_path(straight_line(X_WG_end, X_to, LINE_WAYPOINTS), q_end, False)
         if res.success:
             return res.q
         reasons.append(res.reason)
@@ -281,16 +288,20 @@ def _plan_with_grasp(
     checker: CollisionChecker | None,
     object_index: int,
 ) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    tcp_path = slip_tcp_path if mode == "slip" else rigid_tcp_path
-    X_WG_path = tcp_path(screw, grasp.X_WG, PIVOT_WAYPOINTS, timing)
     seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3])]
     start = ik.solve_with_seeds(grasp.X_WG, seeds)
     if not start.success:
         raise PlanningFailure("ik", f"grasp pose unreachable ({1e3 * start.position_error:.1f} mm)")
-    pivot = ik.solve_path(X_WG_path, start.q)
+    # The path only once the grasp is reachable (a pure function of its inputs: the same path).
+    tcp_path = slip_tcp_path if mode == "slip" else rigid_tcp_path
+    X_WG_path = tcp_path(screw, grasp.X_WG, PIVOT_WAYPOINTS, timing)
+    # Manipulability only for a pivot that is kept (most paths tried fail, and the descent's
+    # and retreat's are not used): computed afterwards from the same configurations.
+    pivot = ik.solve_path(X_WG_path, start.q, manipulability=False)
     if not pivot.success:
         raise PlanningFailure("ik", f"pivot path: {pivot.reason}")
-    down = ik.solve_path(straight_line(grasp.X_WG, grasp.X_WG_pregrasp, LINE_WAYPOINTS), start.q)
+    line = straight_line(grasp.X_WG, grasp.X_WG_pregrasp, LINE_WAYPOINTS)
+    down = ik.solve_path(line, start.q, manipulability=False)
     if not down.success:
         raise PlanningFailure("ik", f"descent: {down.reason}")
     retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1])
@@ -298,6 +309,7 @@ def _plan_with_grasp(
     _check_free(checker, pivot.q, closed, object_index, "pivot path")
     _check_free(checker, down.q, FINGER_OPEN, object_index, "descent")
     _check_free(checker, retreat, FINGER_OPEN, object_index, "retreat")
+    pivot = ik.path_manipulability(pivot)
     return pivot, down.q[::-1].copy(), down.q[-1].copy(), retreat, X_WG_path
 
 
@@ -331,17 +343,29 @@ def plan_pivot(
     box = object_box(obj, X_WO)
     ups = obj.upright_axes_W(X_WO)
     if edge is not None:
-        screws = [choose_pivot_edge(box, ups, table_z, edge=edge)]
+        first = choose_pivot_edge(box, ups, table_z, edge=edge)
+        screws: Iterable[PivotScrew] = [first]
     else:
         try:
-            first = choose_pivot_edge(box, ups, table_z)
+            # One edge report for the choice and the fallbacks (each call computed its own: the
+            # same screws, 2-4 ms each), after the same "already upright" check as before.
+            report = edge_report(box, check_tilted(ups), table_z)
+            first = choose_pivot_edge(box, ups, table_z, report=report)
         except ValueError as err:
             raise PlanningFailure("no_edge", str(err)) from None
-        others = sorted(
-            (s for s in candidate_edges(box, ups, table_z) if s.edge_index != first.edge_index),
-            key=lambda s: -s.base_distance,
-        )
-        screws = [first, *others]
+
+        def fallbacks() -> Iterator[PivotScrew]:  # listed only if the first edge fails
+            yield first
+            yield from sorted(
+                (
+                    s
+                    for s in candidate_edges(box, ups, table_z, report=report)
+                    if s.edge_index != first.edge_index
+                ),
+                key=lambda s: -s.base_distance,
+            )
+
+        screws = fallbacks()
     failures: list[PlanningFailure] = []
     for screw in screws:
         try:
@@ -383,4 +407,4 @@ def plan_pivot(
             )
     last = failures[-1]
     detail = "; ".join(f.detail for f in failures)
-    raise PlanningFailure(last.reason, detail, screws[0])
+    raise PlanningFailure(last.reason, detail, first)

@@ -282,3 +282,23 @@ def test_errors_name_the_valid_choices(rng: np.random.Generator) -> None:
     floating = OrientedBox(pose(np.eye(3), [0.5, 0.0, TABLE_Z + 0.3]), SIZE)
     with pytest.raises(ValueError, match="no OBB edge lies on the table"):
         choose_pivot_edge(floating, [[1.0, 0.0, 0.0]], TABLE_Z)
+
+
+def test_a_precomputed_report_gives_the_same_screws(rng: np.random.Generator) -> None:
+    from reorient.edges import check_tilted, edge_report
+
+    box = lying_cuboid(rng)
+    ups = object_up_axes(box, "cuboid")
+    report = edge_report(box, ups, TABLE_Z)
+    for a, b in zip(
+        candidate_edges(box, ups, TABLE_Z),
+        candidate_edges(box, ups, TABLE_Z, report=report),
+        strict=True,
+    ):
+        assert a.edge_index == b.edge_index and np.array_equal(a.m, b.m) and a.theta == b.theta
+    chosen = choose_pivot_edge(box, ups, TABLE_Z, report=report)
+    assert chosen.edge_index == choose_pivot_edge(box, ups, TABLE_Z).edge_index
+    assert check_tilted(ups).shape == (2, 3)
+    upright = OrientedBox.from_box(SIZE[[1, 2, 0]], pose(rot_z(0.4), [0.5, 0.0, TABLE_Z + 0.1]))
+    with pytest.raises(ValueError, match="object is already upright"):
+        check_tilted(object_up_axes(upright, "cuboid"))

@@ -104,3 +104,28 @@ def test_bad_inputs_raise_clear_errors(ik):
         seeds_toward([0.1, 0.2])
     with pytest.raises(ValueError, match="pos_tol"):
         PandaIK(pos_tol=0.0)
+
+
+def test_path_manipulability_afterwards_is_the_same(ik):
+    X0 = ik.fk(HOME_Q)
+    path = np.repeat(X0[None], 30, axis=0)
+    path[:, 0, 3] = np.linspace(X0[0, 3], X0[0, 3] + 0.9, 30)  # fails part way
+    for p in (path[:8], path):
+        full = ik.solve_path(p, HOME_Q)
+        lean = ik.solve_path(p, HOME_Q, manipulability=False)
+        assert np.all(np.isnan(lean.manipulability))
+        later = ik.path_manipulability(lean)
+        for name in ("q", "position_error", "rotation_error", "manipulability"):
+            assert np.array_equal(getattr(later, name), getattr(full, name), equal_nan=True)
+        assert (later.success, later.failure_index, later.reason) == (
+            full.success,
+            full.failure_index,
+            full.reason,
+        )
+
+
+def test_non_finite_path_is_refused(ik):
+    path = np.repeat(ik.fk(HOME_Q)[None], 5, axis=0)
+    path[3, 0, 3] = np.nan
+    with pytest.raises(ValueError, match="waypoint 3 is not"):
+        ik.solve_path(path, HOME_Q)

@@ -11,6 +11,7 @@ from reorient.screw import (
     ScrewParameters,
     dual_quaternion_from_screw,
     dual_quaternion_to_pose,
+    dual_quaternions_to_poses,
     pose_to_dual_quaternion,
     sclerp,
     sclerp_path,
@@ -193,3 +194,31 @@ def test_errors() -> None:
         ScrewParameters.from_axis_point(np.zeros(3), np.zeros(3), 1.0)
     with pytest.raises(ValueError, match="n >= 2"):
         sclerp_path(np.r_[1.0, np.zeros(7)], np.r_[1.0, np.zeros(7)], 1)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_batched_path_is_sclerp_point_by_point(seed: int) -> None:
+    """sclerp_path and dual_quaternions_to_poses agree with sclerp and dual_quaternion_to_pose."""
+    rng = np.random.default_rng(seed)
+    X1 = random_transform(rng)
+    shifted = X1.copy()
+    shifted[:3, 3] += rng.normal(size=3)
+    for X2 in (random_transform(rng), shifted, X1):  # a screw, a pure translation, no motion
+        d1, d2 = pose_to_dual_quaternion(X1), pose_to_dual_quaternion(X2)
+        for timing in TIME_SCALINGS:
+            path = sclerp_path(d1, d2, 17, timing)
+            s = time_scaling(np.linspace(0.0, 1.0, 17), timing)
+            expected = np.array([sclerp(d1, d2, float(si)) for si in s])
+            np.testing.assert_allclose(path, expected, atol=1e-12)
+            poses = dual_quaternions_to_poses(path)
+            np.testing.assert_allclose(
+                poses, [dual_quaternion_to_pose(dq) for dq in path], atol=1e-12
+            )
+
+
+def test_batched_poses_refuse_a_non_unit_dual_quaternion() -> None:
+    good, bad = np.r_[1.0, np.zeros(7)], np.r_[1.0, np.zeros(3), 0.5, 0.0, 0.0, 0.0]
+    with pytest.raises(ValueError, match="Expected unit dual quaternion"):
+        dual_quaternions_to_poses(np.array([good, bad]))
+    with pytest.raises(ValueError, match=r"shape \(n, 8\)"):
+        dual_quaternions_to_poses(good)
