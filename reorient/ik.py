@@ -205,16 +205,32 @@ class PandaIK:
         return IKResult(cfg.q[self._qadr].copy(), False, p_err, r_err, it)
 
     def solve_with_seeds(self, X_WG: npt.ArrayLike, seeds: list[np.ndarray]) -> IKResult:
-        """Try ``seeds`` in order; return the first success, else the one with least error."""
+        """Try ``seeds`` in order; return the first success that keeps ``limit_margin`` from
+        every joint limit (the margin :meth:`solve_path` demands of each waypoint), else the first
+        success, else the one with least error.
+
+        A start within the margin is a certain failure of the path that begins there: warm-started
+        from the arm's current configuration, one bottle's grasp converged to joint 1 = 2.894 rad
+        (limit 2.897) and both of its grasps failed "joint limit at waypoint 0", while every other
+        seed gave a solution about 1 rad from all limits.
+        """
         if not seeds:
             raise ValueError("Expected at least one seed")
         results = []
         for seed in seeds:
             res = self.solve(X_WG, seed)
-            if res.success:
+            if res.success and self.clear_of_limits(res.q):
                 return res
             results.append(res)
+        good = [r for r in results if r.success]
+        if good:
+            return good[0]
         return min(results, key=lambda r: r.position_error + 0.1 * r.rotation_error)
+
+    def clear_of_limits(self, q: npt.ArrayLike) -> bool:
+        """Whether every joint of ``q`` (7,) [rad] is at least ``limit_margin`` from its limits."""
+        q = np.asarray(q, dtype=float)
+        return bool(np.all(np.minimum(q - self.lower, self.upper - q) >= self.limit_margin))
 
     def solve_path(
         self, X_WG_path: npt.ArrayLike, q_seed: npt.ArrayLike, manipulability: bool = True

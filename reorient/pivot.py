@@ -247,14 +247,33 @@ def dense_trajectory(q: np.ndarray, duration: float, dt: float) -> JointTrajecto
 
 
 def _retreat(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray:
-    """IK of a retreat from the released object: back and up, else back, else up."""
+    """IK of a retreat from the released object: back and up, else back, else up, else sideways
+    toward the robot base along the hand's x axis (the open fingers straddle the object along the
+    closing axis y, so a move along x slides them off it), with and without the lift.
+
+    The sideways moves are for a tcp at the edge of the workspace: after a slip pivot far from the
+    base (0.82 m from the shoulder, elbow nearly straight, hand pointing down) the hand could rise
+    only 40 mm, less than any of the first three retreats asks.
+    """
     z = np.array([0.0, 0.0, 1.0])
     back = -X_WG_end[:3, 2]
+    side = X_WG_end[:3, 0] - (X_WG_end[:3, 0] @ z) * z
+    if np.linalg.norm(side) > 0.5:  # x_G is mostly horizontal: slide off sideways
+        side /= np.linalg.norm(side)
+        if side @ X_WG_end[:3, 3] > 0.0:  # toward the base (at the world origin)
+            side = -side
+        sideways: tuple[np.ndarray, ...] = (
+            RETREAT_DISTANCE * side + RETREAT_LIFT * z,
+            RETREAT_DISTANCE * side,
+        )
+    else:
+        sideways = ()
     reasons = []
     for offset in (
         RETREAT_DISTANCE * back + RETREAT_LIFT * z,
         RETREAT_DISTANCE * back,
         RETREAT_LIFT * z,
+        *sideways,
     ):
         X_to = X_WG_end.copy()
         X_to[:3, 3] += offset

@@ -129,3 +129,17 @@ def test_non_finite_path_is_refused(ik):
     path[3, 0, 3] = np.nan
     with pytest.raises(ValueError, match="waypoint 3 is not"):
         ik.solve_path(path, HOME_Q)
+
+
+def test_seeds_skip_a_start_at_a_joint_limit(ik, monkeypatch):
+    """A start within ``limit_margin`` of a limit fails the path at waypoint 0, so the next seed's
+    solution is taken when it is clear of the limits; with none clear, the first success."""
+    at_limit = HOME_Q.copy()
+    at_limit[0] = ik.upper[0] - 0.5 * ik.limit_margin
+    clear = HOME_Q.copy()
+    answers = iter([IKResult(at_limit, True, 0.0, 0.0, 1), IKResult(clear, True, 0.0, 0.0, 1)])
+    monkeypatch.setattr(ik, "solve", lambda X, seed: next(answers))
+    assert not ik.clear_of_limits(at_limit) and ik.clear_of_limits(clear)
+    np.testing.assert_array_equal(ik.solve_with_seeds(np.eye(4), [HOME_Q, HOME_Q]).q, clear)
+    answers = iter([IKResult(at_limit, True, 0.0, 0.0, 1), IKResult(at_limit, True, 0.0, 0.0, 1)])
+    np.testing.assert_array_equal(ik.solve_with_seeds(np.eye(4), [HOME_Q, HOME_Q]).q, at_limit)
