@@ -363,6 +363,10 @@ def pivot_screw(
     )
 
 
+#: Per edge, its screw if admissible (else None) and the reason, as :func:`edge_report` gives.
+EdgeReport = list[tuple[PivotScrew | None, str]]
+
+
 def edge_report(
     box: OrientedBox,
     up_axes_W: npt.ArrayLike,
@@ -371,14 +375,14 @@ def edge_report(
     max_opening: float = GRIPPER_MAX_OPENING,
     margin: float = GRASP_MARGIN,
     base_xy: npt.ArrayLike = (0.0, 0.0),
-) -> list[tuple[PivotScrew | None, str]]:
+) -> EdgeReport:
     """For each of the 12 edges, its screw if admissible (else ``None``) and the reason.
 
     An edge is admissible if it lies on the table (:func:`ground_edges`), pivoting about it
     stands the object up (:func:`pivot_screw`) and its grasp width is at most
     ``max_opening - margin`` [m]; the checks run in that order and the first failure is reported.
     """
-    report: list[tuple[PivotScrew | None, str]] = []
+    report: EdgeReport = []
     for i in range(12):
         z = box.edges[i, :, 2] - table_z
         if np.any(np.abs(z) > tol):
@@ -396,9 +400,6 @@ def edge_report(
         else:
             report.append((screw, "admissible"))
     return report
-
-
-EdgeReport = list[tuple[PivotScrew | None, str]]
 
 
 def candidate_edges(

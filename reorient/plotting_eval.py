@@ -16,7 +16,8 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from reorient.metrics import PLANNING_FAILURES, UPRIGHT_TOL_DEG
+from reorient.compare import is_plannable
+from reorient.metrics import UPRIGHT_TOL_DEG
 from reorient.objects import OBJECT_KINDS
 from reorient.pivot import PIVOT_MODES
 from reorient.sampling import REGION_X, REGION_Y
@@ -102,7 +103,7 @@ def plot_success(summary: dict[str, Any], fig: Figure | None = None) -> Figure:
 
 def executed(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """The rows of trials whose pivot was planned and executed (not a planning failure)."""
-    return [r for r in rows if r["success"] or r["failure"] not in PLANNING_FAILURES]
+    return [r for r in rows if is_plannable(r)]
 
 
 def plot_errors(rows: Sequence[dict[str, Any]], fig: Figure | None = None) -> Figure:

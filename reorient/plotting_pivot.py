@@ -1,11 +1,11 @@
 """Matplotlib drawings of planned and executed pivots (notebooks 03, 04) and the numbers they need.
 
-Only presentation lives here, plus small read-outs the plots need: the planned poses at the times
-of an executed trace (:func:`planned_poses_at`), rotation angles about the pivot axis
-(:func:`rotation_about_axis_deg`), text tables of trial metrics (:func:`metrics_table`) and of a
-model's joints (:func:`joint_table`). The lowest point of the robot along a joint path
+Only presentation lives here, plus small read-outs the plots need: rotation angles about the
+pivot axis (:func:`rotation_about_axis_deg`), text tables of trial metrics (:func:`metrics_table`)
+and of a model's joints (:func:`joint_table`). The lowest point of the robot along a joint path
 (:func:`robot_lowest_points`) and the rigid-vs-slip comparison live in :mod:`reorient.compare`;
-what is drawn is computed there and in :mod:`reorient.pivot` and :mod:`reorient.trial`.
+what is drawn is computed there and in :mod:`reorient.pivot` (the planned poses at the times of an
+executed trace: :meth:`~reorient.pivot.PivotPlan.planned_poses_at`) and :mod:`reorient.trial`.
 """
 
 from __future__ import annotations
@@ -111,12 +111,6 @@ def draw_screw_axis(ax: Any, screw: PivotScrew, length: float = 0.08) -> None:
     ax.quiver(*p, *(length * u), color=COLORS["axis"], lw=2.0, label="screw axis $u$")
 
 
-def planned_poses_at(plan: PivotPlan, t: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
-    """The planned tcp and object poses at the times ``t`` [s] of an executed pivot trace
-    (:meth:`reorient.pivot.PivotPlan.planned_poses_at`)."""
-    return plan.planned_poses_at(t)
-
-
 def plot_xyz(
     axes: Sequence[Any],
     t: npt.ArrayLike,
@@ -213,7 +207,7 @@ def plot_rotations(ax: Any, plan: PivotPlan, trace: Any) -> dict[str, np.ndarray
         ``object_actual``, ``hand_planned``, ``hand_actual`` and ``in_hand``, each shape (k,).
     """
     t, X_WG, X_WO = trace.arrays()
-    X_WG_p, X_WO_p = planned_poses_at(plan, t)
+    X_WG_p, X_WO_p = plan.planned_poses_at(t)
     u = plan.screw.u
     out = {
         "t": t - t[0],

@@ -22,7 +22,6 @@ from reorient.plotting_pivot import (
     joint_table,
     metrics_table,
     outcome,
-    planned_poses_at,
     plot_mode_bars,
     plot_mode_distributions,
     plot_paired_scatter,
@@ -93,7 +92,7 @@ def test_rotation_angles():
 def test_planned_poses_at_matches_the_plan_at_both_ends(plans, mode):
     plan = plans[mode]
     t = np.linspace(3.0, 3.0 + plan.duration, 50)
-    X_WG, X_WO = planned_poses_at(plan, t)
+    X_WG, X_WO = plan.planned_poses_at(t)
     np.testing.assert_allclose(X_WG[0], plan.X_WG_path[0], atol=1e-12)
     np.testing.assert_allclose(X_WG[-1], plan.X_WG_path[-1], atol=1e-9)  # slip: hand not turned
     np.testing.assert_allclose(X_WO[-1], plan.X_WO_goal, atol=1e-9)
@@ -102,7 +101,7 @@ def test_planned_poses_at_matches_the_plan_at_both_ends(plans, mode):
 def test_plot_rotations_of_a_synthetic_slip_trace(ax, plans):
     plan = plans["slip"]
     t = np.linspace(0.0, plan.duration, 40)
-    _, X_WO = planned_poses_at(plan, t)
+    _, X_WO = plan.planned_poses_at(t)
     X_WG = np.repeat(plan.X_WG_path[:1], len(t), axis=0)  # the hand keeps its orientation
     trace = Trace(list(t), list(X_WG), list(X_WO))
     c = plot_rotations(ax, plan, trace)
