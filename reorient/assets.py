@@ -1,11 +1,27 @@
-"""Paths to the vendored assets in ``data/`` (nothing is downloaded at run time)."""
+"""Paths to the vendored assets (nothing is downloaded at run time; standard library only).
+
+The assets live in the repository's top-level ``data/`` folder, which the wheel installs as the
+package ``reorient.data`` (``package-dir`` in ``pyproject.toml``), so the same files are found
+from an editable install, a plain ``pip install .`` and a source checkout on ``sys.path``.
+"""
 
 from __future__ import annotations
 
+from importlib import resources
+from importlib.util import find_spec
 from pathlib import Path
 
-#: Repository data folder. The package is used from a source checkout (``pip install -e .``).
-DATA_DIR = Path(__file__).resolve().parents[1] / "data"
+
+def _data_dir() -> Path:
+    """The folder holding ``franka_emika_panda/`` and ``ycb_mustard_bottle/``."""
+    if find_spec("reorient.data") is not None:  # installed, editable or not
+        return Path(str(resources.files("reorient.data")))
+    # A checkout used from sys.path without installing: data/ beside the package folder.
+    return Path(__file__).resolve().parents[1] / "data"
+
+
+#: Folder of the vendored assets.
+DATA_DIR = _data_dir()
 
 #: MuJoCo Menagerie Franka Panda (Apache-2.0), unmodified.
 PANDA_DIR = DATA_DIR / "franka_emika_panda"
@@ -25,10 +41,3 @@ def bottle_collision_parts() -> list[Path]:
             f"no collision parts in {BOTTLE_DIR}; run scripts/prepare_bottle.py"
         )
     return parts
-
-
-def load_bottle_mesh():  # -> trimesh.Trimesh (import kept local: trimesh is slow to import)
-    """Load the bottle's watertight visual mesh in its body frame O (origin at the box centre)."""
-    import trimesh
-
-    return trimesh.load(BOTTLE_MESH, force="mesh", process=False)

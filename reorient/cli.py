@@ -3,14 +3,22 @@
 from __future__ import annotations
 
 import argparse
-import os
+import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # offscreen video; set before MuJoCo opens a context
-
-from reorient.objects import OBJECT_KINDS
-from reorient.pivot import PIVOT_MODES
+from reorient.evaluation.compare import compare_modes
+from reorient.evaluation.report import format_comparison, format_summary
+from reorient.evaluation.runner import evaluate, read_rows, select_rows
+from reorient.evaluation.stats import summarize
+from reorient.geometry.objects import OBJECT_KINDS
+from reorient.planning.pivot import PIVOT_MODES
+from reorient.rollout.episode import run_scene
+from reorient.rollout.recording import verify_recording
+from reorient.sim.sampling import sample_scene, scene_rng
+from reorient.sim.scene_file import load_scene_file
+from reorient.viz.evaluation import write_plots
 
 MODE_CHOICES = (*PIVOT_MODES, "both")  # "both": the two grasp models on the same scenes
 
@@ -31,10 +39,6 @@ def _objects(text: str) -> list[str]:
 
 
 def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from reorient.recording import verify_recording
-    from reorient.sampling import sample_scene, scene_rng
-    from reorient.trial import run_scene
-
     placed = sample_scene(args.objects or list(OBJECT_KINDS), scene_rng(args.seed, 0))
     modes = _modes(args.mode)
     print(
@@ -71,8 +75,6 @@ def _per_mode(path: str | None, mode: str, modes: list[str]) -> str | None:
 
 
 def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    from reorient.evaluation import evaluate, format_summary
-
     if args.scene is not None and args.objects is not None:
         parser.error("--objects and --scene exclude each other: a scene file names its objects")
     objects = None if args.scene is not None else (args.objects or list(OBJECT_KINDS))
@@ -80,10 +82,15 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     try:
         summary = evaluate(
             _modes(args.mode), objects, trials, args.seed, args.out, workers=args.workers,
-            progress=not args.no_progress, scene_file=args.scene, plots=not args.no_plots,
+            progress=not args.no_progress, scene_file=args.scene,
         )  # fmt: skip
     except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
         parser.error(str(err))
+    if not args.no_plots:
+        out = Path(args.out)
+        n = trials if trials is not None else len(load_scene_file(args.scene))
+        rows = select_rows(read_rows(out / "trials.jsonl"), args.seed, n, _modes(args.mode))
+        write_plots(rows, summary, out / "plots")
     print(format_summary(summary, markdown=args.markdown))
     print(f"scenes {summary['scenes']}, wall {summary['wall_s']} s, simulated {summary['sim_s']} s")
     plots = "" if args.no_plots else f", {args.out}/plots/*.png"
@@ -92,11 +99,6 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 
 def _report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
-    import json
-    from pathlib import Path
-
-    from reorient.evaluation import format_summary, read_rows, summarize
-
     folder = Path(args.dir)
     rows = read_rows(folder / "trials.jsonl")
     if not rows:
@@ -109,15 +111,11 @@ def _report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     print(format_summary(summary, markdown=args.markdown))
     print(f"{summary['scenes']} scene rollouts, {summary['sim_s']} s simulated")
     if args.compare:
-        from reorient.compare import compare_modes, format_comparison
-
         try:
             print(format_comparison(compare_modes(rows)))
         except ValueError as err:  # e.g. one grasp model only
             parser.error(f"--compare: {err}")
     if args.plots:
-        from reorient.plotting_eval import write_plots
-
         paths = write_plots(rows, summary, folder / "plots")
         print("wrote " + ", ".join(str(p) for p in paths))
     return 0

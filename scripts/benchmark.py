@@ -11,11 +11,11 @@ Prints, in one run:
 3. the ratio of trial wall time to its pure physics time, read two ways: wall time over the wall
    time spent inside ``mj_step`` for the same trial, and wall time over simulated time;
 4. evaluation throughput (trials per minute, a trial being one object) for 1 and 2 workers, from
-   :func:`reorient.evaluation.evaluate` into a temporary folder.
+   :func:`reorient.evaluation.runner.evaluate` into a temporary folder.
 
 The split of part 2 is non-invasive: the benchmark wraps module-level functions and methods with
-timing wrappers where they are looked up (``reorient.trial.plan_rrtconnect``,
-``reorient.pivot.grasp_candidates``, ``reorient.ik.PandaIK.solve_path``, ``mujoco.mj_step``, ...)
+timing wrappers where they are looked up (``reorient.rollout.episode.plan_rrtconnect``,
+``reorient.planning.pivot.grasp_candidates``, ``reorient.planning.ik.PandaIK.solve_path``, ``mujoco.mj_step``, ...)
 and restores them afterwards; nothing in the package changes. Time is attributed exclusively:
 a wrapped call nested in another (IK inside pivot planning, collision checks inside RRTConnect)
 is taken out of its parent, so the rows add up to the wall time, and "other" is what no wrapper
@@ -50,20 +50,20 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import reorient  # noqa: E402
-import reorient.execution  # noqa: E402
-import reorient.ik  # noqa: E402
-import reorient.metrics  # noqa: E402
-import reorient.pivot  # noqa: E402
-import reorient.planning  # noqa: E402
-import reorient.recording  # noqa: E402
-import reorient.trial  # noqa: E402
-from reorient.evaluation import evaluate  # noqa: E402
-from reorient.ik import PandaIK  # noqa: E402
-from reorient.objects import OBJECT_KINDS  # noqa: E402
-from reorient.pivot import PIVOT_MODES  # noqa: E402
-from reorient.sampling import PlacedObject, sample_scene, scene_rng  # noqa: E402
-from reorient.scene import build_scene, settle  # noqa: E402
-from reorient.trial import run_scene  # noqa: E402
+import reorient.rollout.controller  # noqa: E402
+import reorient.planning.ik  # noqa: E402
+import reorient.rollout.judge  # noqa: E402
+import reorient.planning.pivot  # noqa: E402
+import reorient.planning.motion  # noqa: E402
+import reorient.rollout.recording  # noqa: E402
+import reorient.rollout.episode  # noqa: E402
+from reorient.evaluation.runner import evaluate  # noqa: E402
+from reorient.planning.ik import PandaIK  # noqa: E402
+from reorient.geometry.objects import OBJECT_KINDS  # noqa: E402
+from reorient.planning.pivot import PIVOT_MODES  # noqa: E402
+from reorient.sim.sampling import PlacedObject, sample_scene, scene_rng  # noqa: E402
+from reorient.sim.scene import build_scene, settle  # noqa: E402
+from reorient.rollout.episode import run_scene  # noqa: E402
 
 SECTIONS = ("steps", "trial", "eval")
 OTHER = "other"
@@ -150,7 +150,7 @@ def machine_report() -> str:
 class ControlRecording:
     """The state after a trial's first controlled step and every control applied afterwards.
 
-    Used as a per-step callback of :func:`reorient.trial.run_scene`; replaying ``ctrl`` from the
+    Used as a per-step callback of :func:`reorient.rollout.episode.run_scene`; replaying ``ctrl`` from the
     recorded state repeats the trial's physics (arm moving, objects grasped and pushed) without
     any planning or Python control.
     """
@@ -271,7 +271,7 @@ def step_rates(
 def controller_overhead(
     placed: Sequence[PlacedObject], modes: Sequence[str], steps: int = 1000, repeats: int = 5
 ) -> list[str]:
-    """Per-step cost of :class:`reorient.execution.Controller` over a bare ``mj_step`` loop.
+    """Per-step cost of :class:`reorient.rollout.controller.Controller` over a bare ``mj_step`` loop.
 
     Each reading runs the same physics twice from the same state: once through the controller
     (``follow`` of a smooth 7-joint motion, ``hold``), once as a plain loop that writes the same
@@ -282,8 +282,8 @@ def controller_overhead(
     Returns:
         The printed lines.
     """
-    from reorient.execution import Controller
-    from reorient.planning import JointTrajectory
+    from reorient.rollout.controller import Controller
+    from reorient.planning.motion import JointTrajectory
 
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     lines = [
@@ -454,7 +454,7 @@ def _collision(parent: str) -> str:
 
 def instrument(prof: Profiler) -> None:
     """Install the timing wrappers of part 2 (see the module docstring)."""
-    tr, pv, pl = reorient.trial, reorient.pivot, reorient.planning
+    tr, pv, pl = reorient.rollout.episode, reorient.planning.pivot, reorient.planning.motion
     for name in (
         "object_box", "choose_pivot_edge", "candidate_edges", "grasp_candidates", "seeds_toward",
         "rigid_tcp_path", "slip_tcp_path", "object_path", "straight_line",
@@ -469,7 +469,7 @@ def instrument(prof: Profiler) -> None:
     prof.wrap(pl.CollisionChecker, "__init__", "plan: collision checker copy")
 
     # OMPL's classes are compiled: time SimpleSetup.solve (the tree search) and the simplifier
-    # through a subclass, handed to reorient.planning by a stand-in for its ``og`` module.
+    # through a subclass, handed to reorient.planning.motion by a stand-in for its ``og`` module.
     og: Any = pl.og
 
     class TimedSetup(og.SimpleSetup):
@@ -489,9 +489,9 @@ def instrument(prof: Profiler) -> None:
     prof.wrap(tr, "time_parameterize", "plan: timing (ruckig, splines)")
     prof.wrap_mj_step()
     for name in ("step", "follow", "hold", "gripper", "finger_opening"):
-        prof.wrap(reorient.execution.Controller, name, "controller overhead")
-    prof.wrap(reorient.execution.Controller, "_sample", "controller: pose sampling")
-    rec = reorient.recording.RolloutRecorder
+        prof.wrap(reorient.rollout.controller.Controller, name, "controller overhead")
+    prof.wrap(reorient.rollout.controller.Controller, "_sample", "controller: pose sampling")
+    rec = reorient.rollout.recording.RolloutRecorder
     for name in [n for n in vars(rec) if not n.startswith("__") and callable(vars(rec)[n])]:
         prof.wrap(rec, name, "logging (Rerun)")
     prof.wrap(rec, "__init__", "logging (Rerun)")
@@ -499,7 +499,7 @@ def instrument(prof: Profiler) -> None:
         prof.wrap(tr, name, "logging (Rerun)")
     prof.wrap(tr, "build_scene", "scene build")
     prof.wrap(tr, "settle", "settle (python)")
-    prof.wrap(reorient.metrics, "judge", "metrics / checks")
+    prof.wrap(reorient.rollout.judge, "judge", "metrics / checks")
     prof.wrap(tr, "_check_pivot", "metrics / checks")
 
 
@@ -653,7 +653,7 @@ def ratio_lines(runs: dict[str, list[SceneTiming]]) -> list[str]:
 def throughput_lines(
     modes: Sequence[str], objects: Sequence[str], scenes: int, seed: int, workers: Sequence[int]
 ) -> list[str]:
-    """Trials per minute of :func:`reorient.evaluation.evaluate` for each worker count.
+    """Trials per minute of :func:`reorient.evaluation.runner.evaluate` for each worker count.
 
     Each run starts from an empty temporary folder, so it includes process start-up (imports and
     the IK model compile in each worker) and the pool's tail, as a real evaluation does once.
@@ -667,7 +667,7 @@ def throughput_lines(
             t0 = time.perf_counter()
             summary = evaluate(modes, objects, scenes, seed, tmp, workers=k, progress=False)
             wall = time.perf_counter() - t0
-            rows = reorient.evaluation.read_rows(Path(tmp) / "trials.jsonl")
+            rows = reorient.evaluation.runner.read_rows(Path(tmp) / "trials.jsonl")
         trials = len(rows)
         per_scene = {(r["mode"], r["scene"]): r["scene_wall_s"] for r in rows}
         rate = 60.0 * trials / wall

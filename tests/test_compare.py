@@ -4,7 +4,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from reorient.compare import (
+from reorient.evaluation.compare import (
     body_collision_geoms,
     compare_modes,
     format_comparison,
@@ -16,11 +16,11 @@ from reorient.compare import (
     robot_lowest_points,
     scene_objects,
 )
-from reorient.ik import PandaIK
-from reorient.objects import ObjectSpec
-from reorient.pivot import plan_pivot
-from reorient.sampling import lying_pose
-from reorient.scene import HOME_Q, TABLE_Z, panda_spec
+from reorient.planning.ik import PandaIK
+from reorient.geometry.objects import ObjectSpec
+from reorient.planning.pivot import plan_pivot
+from reorient.sim.sampling import lying_pose
+from reorient.sim.scene import HOME_Q, TABLE_Z, panda_spec
 
 
 def row(mode, scene, index, kind, success, failure="", **extras):
@@ -112,7 +112,7 @@ def test_mismatched_objects_and_duplicates_are_refused(rows):
 
 
 def test_scene_objects_are_drawn_again_from_the_seed(rows):
-    from reorient.sampling import sample_scene, scene_rng
+    from reorient.sim.sampling import sample_scene, scene_rng
 
     placed = scene_objects(rows)
     again = sample_scene(["cuboid", "cylinder"], scene_rng(0, 1))

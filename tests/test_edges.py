@@ -1,4 +1,4 @@
-"""Tests for reorient.edges: ground edges, gripper filter, pivot screws and the default choice."""
+"""Tests for reorient.geometry.edges: ground edges, gripper filter, pivot screws and the default choice."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 import trimesh
 
 from reorient.assets import load_bottle_mesh
-from reorient.edges import (
+from reorient.geometry.edges import (
     GRASP_MARGIN,
     GRIPPER_MAX_OPENING,
     PivotScrew,
@@ -20,7 +20,7 @@ from reorient.edges import (
     rolling_contact,
     rotation_about,
 )
-from reorient.obb import OrientedBox
+from reorient.geometry.obb import OrientedBox
 
 TABLE_Z = 0.4
 SIZE = np.array([0.2, 0.05, 0.04])  # cuboid: long along body x
@@ -285,7 +285,7 @@ def test_errors_name_the_valid_choices(rng: np.random.Generator) -> None:
 
 
 def test_a_precomputed_report_gives_the_same_screws(rng: np.random.Generator) -> None:
-    from reorient.edges import check_tilted, edge_report
+    from reorient.geometry.edges import check_tilted, edge_report
 
     box = lying_cuboid(rng)
     ups = object_up_axes(box, "cuboid")

@@ -5,7 +5,7 @@ import json
 import pytest
 
 from reorient.cli import main
-from reorient.evaluation import (
+from reorient.evaluation.runner import (
     TRIAL_KEYS,
     evaluate,
     format_summary,
@@ -13,8 +13,8 @@ from reorient.evaluation import (
     summarize,
     wilson_interval,
 )
-from reorient.recording import verify_recording
-from reorient.sampling import sample_scene, scene_rng
+from reorient.rollout.recording import verify_recording
+from reorient.sim.sampling import sample_scene, scene_rng
 
 
 def test_wilson_interval_known_values():

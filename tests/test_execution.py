@@ -9,11 +9,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from reorient.execution import GRIPPER_RAMP, GRIPPER_SETTLE, Controller, _index
-from reorient.objects import ObjectSpec
-from reorient.planning import JointTrajectory
-from reorient.sampling import lying_pose
-from reorient.scene import GRIPPER_CLOSED, build_scene, settle
+from reorient.rollout.controller import GRIPPER_RAMP, GRIPPER_SETTLE, Controller, _index
+from reorient.geometry.objects import ObjectSpec
+from reorient.planning.motion import JointTrajectory
+from reorient.sim.sampling import lying_pose
+from reorient.sim.scene import GRIPPER_CLOSED, build_scene, settle
 
 
 @pytest.fixture(scope="module")

@@ -5,8 +5,8 @@ import time
 import numpy as np
 import pytest
 
-from reorient.ik import IKResult, PandaIK, PathIKResult, seeds_toward
-from reorient.scene import HOME_Q
+from reorient.planning.ik import IKResult, PandaIK, PathIKResult, seeds_toward
+from reorient.sim.scene import HOME_Q
 
 
 @pytest.fixture(scope="session")

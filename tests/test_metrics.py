@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from reorient.metrics import (
+from reorient.rollout.judge import (
     FAILURE_REASONS,
     TrialMetrics,
     judge,
@@ -17,8 +17,8 @@ from reorient.metrics import (
     tilt_deg,
     yaw_error_deg,
 )
-from reorient.objects import ObjectSpec
-from reorient.scene import build_scene, resting_pose_on_table, settle
+from reorient.geometry.objects import ObjectSpec
+from reorient.sim.scene import build_scene, resting_pose_on_table, settle
 
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
 CYLINDER = ObjectSpec.cylinder(0.03, 0.14)

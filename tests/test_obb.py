@@ -1,4 +1,4 @@
-"""Tests for reorient.obb: numbering, validation and the explicit axis order of from_mesh."""
+"""Tests for reorient.geometry.obb: numbering, validation and the explicit axis order of from_mesh."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import trimesh
 from scipy.spatial.transform import Rotation
 
 from reorient.assets import load_bottle_mesh
-from reorient.obb import EDGE_INDICES, OrientedBox, match_axes
+from reorient.geometry.obb import EDGE_INDICES, OrientedBox, match_axes
 
 
 @pytest.fixture

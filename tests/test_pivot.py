@@ -4,15 +4,15 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from reorient.edges import GRIPPER_MAX_OPENING
-from reorient.grasp import GraspError, grasp_candidates
-from reorient.ik import PandaIK
-from reorient.metrics import FAILURE_REASONS
-from reorient.objects import ObjectSpec, bottle_mesh
-from reorient.pivot import PlanningFailure, object_box, plan_pivot
-from reorient.sampling import PlacedObject, lying_pose
-from reorient.scene import HOME_Q, TABLE_Z, resting_pose_on_table
-from reorient.trial import run_scene
+from reorient.geometry.edges import GRIPPER_MAX_OPENING
+from reorient.planning.grasp import GraspError, grasp_candidates
+from reorient.planning.ik import PandaIK
+from reorient.rollout.judge import FAILURE_REASONS
+from reorient.geometry.objects import ObjectSpec, bottle_mesh
+from reorient.planning.pivot import PlanningFailure, object_box, plan_pivot
+from reorient.sim.sampling import PlacedObject, lying_pose
+from reorient.sim.scene import HOME_Q, TABLE_Z, resting_pose_on_table
+from reorient.rollout.episode import run_scene
 
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
 BOTTLE = ObjectSpec.bottle()
@@ -70,7 +70,7 @@ def test_bad_choices_raise_clear_errors(ik):
 
 
 def test_too_wide_object_has_no_grasp():
-    from reorient.edges import ground_edges, pivot_screw
+    from reorient.geometry.edges import ground_edges, pivot_screw
 
     wide = ObjectSpec.cuboid(0.09, 0.095, 0.2)
     X = lying_pose(wide, 0, [0.5, 0.0])
@@ -94,7 +94,7 @@ def test_lying_bottle_has_a_box_on_the_table():
     )
     box = object_box(bottle, X)
     assert abs(box.vertices[:, 2].min() - TABLE_Z) < 1e-3
-    from reorient.edges import candidate_edges
+    from reorient.geometry.edges import candidate_edges
 
     (only,) = candidate_edges(box, bottle.upright_axes_W(X), TABLE_Z)
     # The admissible edge is at the bottom end: pivoting about it turns the cap (+z) up.

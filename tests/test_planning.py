@@ -5,9 +5,9 @@ import itertools
 import numpy as np
 import pytest
 
-from reorient.ik import PandaIK
-from reorient.objects import ObjectSpec
-from reorient.planning import (
+from reorient.planning.ik import PandaIK
+from reorient.geometry.objects import ObjectSpec
+from reorient.planning.motion import (
     PANDA_ACCELERATION_LIMITS,
     PANDA_VELOCITY_LIMITS,
     CollisionChecker,
@@ -17,7 +17,7 @@ from reorient.planning import (
     trajectory_from_samples,
     within_limits,
 )
-from reorient.scene import HOME_Q, build_scene, resting_pose_on_table
+from reorient.sim.scene import HOME_Q, build_scene, resting_pose_on_table
 
 BOX = ObjectSpec.cuboid(0.1, 0.1, 0.3)  # a tall box standing on the table in front of the robot
 

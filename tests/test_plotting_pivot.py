@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from reorient.compare import compare_modes, paired_rows, scene_objects
-from reorient.execution import Trace
-from reorient.ik import PandaIK
-from reorient.metrics import TrialMetrics
-from reorient.objects import ObjectSpec
-from reorient.pivot import plan_pivot
-from reorient.plotting_pivot import (
+from reorient.evaluation.compare import compare_modes, paired_rows, scene_objects
+from reorient.rollout.controller import Trace
+from reorient.planning.ik import PandaIK
+from reorient.rollout.judge import TrialMetrics
+from reorient.geometry.objects import ObjectSpec
+from reorient.planning.pivot import plan_pivot
+from reorient.viz.pivot import (
     draw_frame,
     draw_gripper,
     draw_gripper_joints,
@@ -32,9 +32,9 @@ from reorient.plotting_pivot import (
     rotation_angle_deg,
     view_along_axis,
 )
-from reorient.sampling import lying_pose
-from reorient.scene import HOME_Q, SLIP_JOINTS, TABLE_Z, panda_spec
-from reorient.trial import ObjectResult
+from reorient.sim.sampling import lying_pose
+from reorient.sim.scene import HOME_Q, SLIP_JOINTS, TABLE_Z, panda_spec
+from reorient.rollout.episode import ObjectResult
 
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
 

@@ -11,17 +11,17 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from reorient.objects import ObjectSpec
-from reorient.recording import RolloutRecorder, _xyzw_from_wxyz, verify_recording
-from reorient.scene import build_scene, resting_pose_on_table
+from reorient.geometry.objects import ObjectSpec
+from reorient.rollout.recording import RolloutRecorder, _xyzw_from_wxyz, verify_recording
+from reorient.sim.scene import build_scene, resting_pose_on_table
 
 SIZE = (0.05, 0.06, 0.16)
 
 
 def _box(X_WO: np.ndarray):
-    """An OBB of the cuboid: ``reorient.obb`` if it imports, else the same box built here."""
+    """An OBB of the cuboid: ``reorient.geometry.obb`` if it imports, else the same box built here."""
     try:
-        from reorient.obb import OrientedBox
+        from reorient.geometry.obb import OrientedBox
 
         return OrientedBox.from_box(SIZE, X_WO)
     except ImportError:

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from reorient.objects import ObjectSpec
-from reorient.scene import TABLE_Z, build_scene, resting_pose_on_table, settle
+from reorient.geometry.objects import ObjectSpec
+from reorient.sim.scene import TABLE_Z, build_scene, resting_pose_on_table, settle
 
 LYING = Rotation.from_euler("x", 90, degrees=True).as_matrix()
 

@@ -1,4 +1,4 @@
-"""Property tests for reorient.screw: dual quaternions, screw parameters, ScLERP, time scaling."""
+"""Property tests for reorient.geometry.screw: dual quaternions, screw parameters, ScLERP, time scaling."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from pytransform3d.transformations import random_transform
 
-from reorient.screw import (
+from reorient.geometry.screw import (
     TIME_SCALINGS,
     ScrewParameters,
     dual_quaternion_from_screw,

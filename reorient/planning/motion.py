@@ -22,9 +22,9 @@ import ompl.base as ob
 import ompl.geometric as og
 import ompl.util as ou
 import ruckig
-from scipy.interpolate import CubicSpline
 
-from reorient.scene import ARM_JOINTS, Scene
+from reorient.sim.panda import FINGER_OPEN, arm_joint_limits, finger_qpos_adr
+from reorient.sim.scene import Scene
 
 #: Franka Panda joint velocity limits [rad/s] (datasheet).
 PANDA_VELOCITY_LIMITS = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
@@ -83,8 +83,8 @@ class CollisionChecker:
         for i, b in enumerate(scene.body_ids):
             self._object[m.geom_bodyid == b] = i
         self._masks: dict[frozenset[int], np.ndarray] = {}
-        self._fingers = [m.joint(f"finger_joint{k}").qposadr[0] for k in (1, 2)]
-        self.lower, self.upper = m.jnt_range[[m.joint(n).id for n in ARM_JOINTS]].T.copy()
+        self._fingers = finger_qpos_adr(m)
+        self.lower, self.upper = arm_joint_limits(m)
 
     def _collide(self, q: np.ndarray, gripper_opening: float) -> None:
         self.data.qpos[self.scene.arm_qpos_adr] = q
@@ -108,13 +108,13 @@ class CollisionChecker:
         return g[self._pair_mask(ignore_objects)[g[:, 0], g[:, 1]]] if len(g) else g
 
     def is_free(
-        self, q: npt.ArrayLike, gripper_opening: float = 0.04, ignore_objects: Ignore = None
+        self, q: npt.ArrayLike, gripper_opening: float = FINGER_OPEN, ignore_objects: Ignore = None
     ) -> bool:
         """Whether the robot at ``q`` touches nothing (the base on the table excepted).
 
         Args:
             q: Arm configuration, shape (7,) [rad].
-            gripper_opening: Opening of each finger [m], 0 (closed) to 0.04 (open).
+            gripper_opening: Opening of each finger [m], 0 (closed) to ``FINGER_OPEN`` (open).
             ignore_objects: Object indices to ignore; None uses the checker's own set.
         """
         self._collide(_arm_q(q, "q"), gripper_opening)
@@ -126,14 +126,14 @@ class CollisionChecker:
         return f"{m.body(m.geom_bodyid[g]).name}/{name}"
 
     def contacts(
-        self, q: npt.ArrayLike, gripper_opening: float = 0.04, ignore_objects: Ignore = None
+        self, q: npt.ArrayLike, gripper_opening: float = FINGER_OPEN, ignore_objects: Ignore = None
     ) -> list[tuple[str, str]]:
         """The colliding pairs at ``q`` as ``("body/geom", "body/geom")`` labels, for debugging."""
         self._collide(_arm_q(q, "q"), gripper_opening)
         return [(self._label(a), self._label(b)) for a, b in self._colliding_pairs(ignore_objects)]
 
     def min_distance_to(
-        self, q: npt.ArrayLike, geom_ids: Collection[int], gripper_opening: float = 0.04
+        self, q: npt.ArrayLike, geom_ids: Collection[int], gripper_opening: float = FINGER_OPEN
     ) -> float:
         """Smallest signed distance from a robot collision geom to any of ``geom_ids`` [m],
         capped at 0.2 m."""
@@ -168,7 +168,7 @@ def plan_rrtconnect(
     seed: int = 0,
     simplify: bool = True,
     max_step: float = 0.01,
-    gripper_opening: float = 0.04,
+    gripper_opening: float = FINGER_OPEN,
     direct: bool = True,
 ) -> np.ndarray | None:
     """Plan a collision-free joint-space path with OMPL's RRTConnect.
@@ -324,56 +324,3 @@ def time_parameterize(
         if np.max(np.abs(q1 - q0)) > 1e-12:
             traj = traj.concatenate(_segment(q0, q1, dt, scale))
     return traj
-
-
-def _min_jerk(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    s = tau**3 * (10 - 15 * tau + 6 * tau**2)
-    return s, 30 * tau**2 * (1 - tau) ** 2, 60 * tau * (1 - tau) * (1 - 2 * tau)
-
-
-def trajectory_from_samples(
-    q: npt.ArrayLike, duration: float | None = None, dt: float = 0.002, speed_scale: float = 0.5
-) -> JointTrajectory:
-    """Time a dense joint path (e.g. IK along a screw) with a minimum-jerk time law.
-
-    The samples, uniform in the path parameter :math:`s \\in [0, 1]`, are joined by a cubic
-    spline and traversed with :math:`s(\\tau) = 10\\tau^3 - 15\\tau^4 + 6\\tau^5`,
-    :math:`\\tau = t / T`, so the motion starts and ends at rest.
-
-    Args:
-        q: Joint positions along the path, shape (n, 7) [rad], n >= 2.
-        duration: Duration T [s], rounded up to a multiple of ``dt``; None picks the shortest
-            within the limits. A given one is used as is: check it with ``within_limits``.
-        dt: Sample timestep [s].
-        speed_scale: Fraction of the datasheet limits used when ``duration`` is None.
-    """
-    Q = _path(q, "q", 2, dt)
-    if duration is not None and duration <= 0:
-        raise ValueError(f"duration must be positive, got {duration}")
-    spline = CubicSpline(np.linspace(0.0, 1.0, len(Q)), Q, axis=0)
-    if duration is None:
-        scale = _scale(speed_scale)
-        s, sd, sdd = _min_jerk(np.linspace(0.0, 1.0, 4001))
-        vel = spline(s, 1) * sd[:, None]  # times 1/T
-        acc = spline(s, 2) * sd[:, None] ** 2 + spline(s, 1) * sdd[:, None]  # times 1/T^2
-        T_v = np.max(np.abs(vel) / (scale * PANDA_VELOCITY_LIMITS))
-        T_a = np.sqrt(np.max(np.abs(acc) / (scale * PANDA_ACCELERATION_LIMITS)))
-        duration = max(1.02 * max(T_v, T_a), dt)
-    n = int(np.ceil(duration / dt - 1e-9))
-    t = dt * np.arange(n + 1)
-    s, sd, _ = _min_jerk(np.clip(t / (n * dt), 0.0, 1.0))
-    return JointTrajectory(t, spline(s), spline(s, 1) * (sd / (n * dt))[:, None])
-
-
-def within_limits(traj: JointTrajectory, speed_scale: float = 0.5, rtol: float = 1e-6) -> bool:
-    """Whether velocities (sampled and by finite differences) and finite-difference accelerations
-    stay within the datasheet limits times ``speed_scale``."""
-    scale = _scale(speed_scale)
-    v_max = scale * PANDA_VELOCITY_LIMITS * (1 + rtol)
-    a_max = scale * PANDA_ACCELERATION_LIMITS * (1 + rtol)
-    h = np.diff(traj.t)[:, None]
-    return bool(
-        np.all(np.abs(traj.qd) <= v_max)
-        and np.all(np.abs(np.diff(traj.q, axis=0) / h) <= v_max)
-        and np.all(np.abs(np.diff(traj.qd, axis=0) / h) <= a_max)
-    )

@@ -1,23 +1,28 @@
-"""Offscreen MP4 rendering of a rollout (MuJoCo's EGL renderer, no screen needed)."""
+"""Offscreen MP4 rendering of a rollout with ``mujoco.Renderer``.
+
+MuJoCo chooses its OpenGL backend from ``MUJOCO_GL`` when it is first imported; on a machine
+without a display that must be ``egl`` (or ``osmesa``), which ``python -m reorient`` sets before
+importing anything else (:func:`reorient.config.select_offscreen_gl`). Other programs (a
+notebook, a script) call that function first, or set the variable themselves.
+"""
 
 from __future__ import annotations
 
 import os
 from pathlib import Path
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo creates a GL context
-
+import imageio_ffmpeg
 import mujoco
 import numpy as np
 
-from reorient.scene import Scene
+from reorient.sim.scene import Scene
 
 
 class VideoRecorder:
     """A per-step callback that renders a frame every ``1 / fps`` of simulated time.
 
     Shadows and reflections are off: with them llvmpipe renders about 4 frames/s at 640x480,
-    without them about 20 (``shared/FACTS.md``).
+    without them about 20 (measured on a 2-core CI machine).
 
     Args:
         scene: The scene.
@@ -30,13 +35,18 @@ class VideoRecorder:
     def __init__(
         self, scene: Scene, path: str | Path, fps: int = 30, width: int = 640, height: int = 480
     ) -> None:
-        import imageio_ffmpeg
-
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.period = 1.0 / fps
         self.next_time = 0.0
-        self.renderer = mujoco.Renderer(scene.model, height, width)
+        try:
+            self.renderer = mujoco.Renderer(scene.model, height, width)
+        except Exception as err:  # no GL context: say how to get one, not just what failed
+            raise RuntimeError(
+                f"cannot render offscreen with MUJOCO_GL={os.environ.get('MUJOCO_GL', '')!r} "
+                f"({type(err).__name__}: {err}); set MUJOCO_GL=egl (or osmesa) before the first "
+                "'import mujoco', e.g. with reorient.config.select_offscreen_gl()"
+            ) from err
         for flag in (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION):
             self.renderer.scene.flags[flag] = 0
         self.camera = mujoco.MjvCamera()

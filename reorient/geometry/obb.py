@@ -4,7 +4,7 @@ The box frame ``Bx`` (``X_WB`` below) sits at the box centre; its axis ``i`` is 
 object's body axis ``i`` (see ``docs/conventions.md``), so ``extents[2]`` of the bottle is always
 its cap axis, whatever order the OBB fitter returned its sides in.
 
-Numbering (fixed, used by :mod:`reorient.edges` and the notebooks):
+Numbering (fixed, used by :mod:`reorient.geometry.edges` and the notebooks):
 
 - vertex ``k`` (0..7) has the sign bits of ``k`` along box axes 0, 1, 2: bit ``i`` of ``k`` set
   means ``+extents[i] / 2`` along axis ``i``, clear means ``-extents[i] / 2``;

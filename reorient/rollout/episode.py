@@ -1,11 +1,11 @@
 """Running one scene: each object pivoted in turn, then every object judged at the end.
 
-Per object: plan the pivot (:mod:`reorient.pivot`), plan a collision-free approach to the pregrasp
-with RRTConnect (:mod:`reorient.planning`), then execute in MuJoCo: approach, straight descent,
+Per object: plan the pivot (:mod:`reorient.planning.pivot`), plan a collision-free approach to the pregrasp
+with RRTConnect (:mod:`reorient.planning.motion`), then execute in MuJoCo: approach, straight descent,
 close, pivot, open, retreat, and hold 1 s. A failure (no edge, no IK, no path, slip, edge slide)
 is recorded with its label and the scene goes on with the next object. When all are done the arm
 returns home, the scene is simulated 1 s more, and each object is judged by
-:func:`reorient.metrics.judge`; an object that was upright after its own pivot but fails at the
+:func:`reorient.rollout.judge.judge`; an object that was upright after its own pivot but fails at the
 end is labelled ``disturbed``.
 """
 
@@ -21,38 +21,40 @@ from typing import Any
 
 import numpy as np
 
-from reorient import metrics
-from reorient.execution import Controller, Trace
-from reorient.ik import PandaIK
-from reorient.objects import ObjectSpec
-from reorient.pivot import (
+from reorient.geometry.objects import ObjectSpec
+from reorient.planning.ik import PandaIK
+from reorient.planning.motion import CollisionChecker, plan_rrtconnect, time_parameterize
+from reorient.planning.pivot import (
     DESCENT_DURATION,
     PIVOT_MODES,
-    REST_ANG_SPEED,
-    REST_SPEED,
-    REST_TIMEOUT,
-    REST_WINDOW,
     RETREAT_DURATION,
     PivotPlan,
     PlanningFailure,
     dense_trajectory,
-    object_box,
     plan_pivot,
 )
-from reorient.planning import CollisionChecker, plan_rrtconnect, time_parameterize
-from reorient.sampling import PlacedObject
-from reorient.scene import HOME_Q, Scene, build_scene, settle
+from reorient.rollout.controller import Controller, Trace, settle
+from reorient.rollout.judge import (
+    PLAN_REST_ANG_SPEED,
+    PLAN_REST_SPEED,
+    PLAN_REST_TIMEOUT,
+    PLAN_REST_WINDOW,
+    TrialMetrics,
+    judge,
+    judge_pivot,
+    tilt_deg,
+)
+from reorient.rollout.recording import RolloutRecorder
+from reorient.rollout.video import VideoRecorder
+from reorient.sim.clearance import CLEARANCE_EVERY
+from reorient.sim.panda import FINGER_JOINTS, HOME_Q
+from reorient.sim.sampling import PlacedObject
+from reorient.sim.scene import Scene, build_scene
 
 #: Simulated time after the whole scene before judging [s] (at least 1 s, as the metric requires).
 FINAL_HOLD = 1.0
 #: Hold after each retreat before the interim check [s].
 OBJECT_HOLD = 1.0
-#: Slip: the grasp point moves more than this in the object frame during the pivot [m] ...
-SLIP_DISTANCE = 0.015
-#: ... or (rigid grasp) the object turns in the hand by more than this [rad].
-SLIP_ANGLE = np.deg2rad(10.0)
-#: Edge slide: the pivot edge's midpoint moves more than this on the table [m].
-EDGE_SLIDE_DISTANCE = 0.02
 RRT_TIMEOUT = 2.0
 
 
@@ -84,7 +86,7 @@ class ObjectResult:
     kind: str
     label: str
     mode: str
-    metrics: metrics.TrialMetrics | None = None
+    metrics: TrialMetrics | None = None
     edge: int = -1
     theta_deg: float = float("nan")
     detail: str = ""
@@ -97,38 +99,6 @@ class ObjectResult:
     failure: str = ""
     X_WO_initial: np.ndarray | None = None
     interim_success: bool = False
-
-    def row(self) -> dict[str, Any]:
-        """A flat, JSON-ready record (the keys of ``trials.jsonl``)."""
-        m = self.metrics
-        assert m is not None
-        return {
-            "object": self.kind,
-            "mode": self.mode,
-            "object_index": self.index,
-            "label": self.label,
-            "edge": self.edge,
-            "theta_deg": _num(self.theta_deg),
-            "success": m.success,
-            "failure": m.failure,
-            "detail": self.detail,
-            "tilt_deg": _num(m.tilt_deg),
-            "position_error_m": _num(m.position_error_m),
-            "yaw_error_deg": _num(m.yaw_error_deg),
-            "seed_score": _num(m.seed_score),
-            "plan_s": round(self.plan_s, 4),
-            "sim_s": round(self.sim_s, 4),
-            "wall_s": round(self.wall_s, 4),
-            **{k: _num(v) for k, v in self.extras.items()},
-        }
-
-
-def _num(x: Any) -> Any:
-    if isinstance(x, (float, np.floating)):
-        return None if not np.isfinite(x) else round(float(x), 6)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    return x
 
 
 @dataclass
@@ -154,65 +124,26 @@ def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float]:
         "initial_x_m": float(X_WO[0, 3]),
         "initial_y_m": float(X_WO[1, 3]),
         "initial_heading_deg": float(np.degrees(np.arctan2(up[1], up[0]))),
-        "initial_tilt_deg": metrics.tilt_deg(obj, X_WO),
+        "initial_tilt_deg": tilt_deg(obj, X_WO),
     }
 
 
-def _hand_clearance(plan: PivotPlan) -> dict[str, float]:
+def _hand_clearance(plan: PivotPlan, table_z: float) -> dict[str, float]:
     """Height of the lowest point of the hand and finger collision geoms above the table along
     the planned pivot [m]: its minimum (``hand_clearance_m``) and at the end of the pivot
-    (``hand_clearance_end_m``), see :func:`reorient.compare.hand_lowest_z`.
+    (``hand_clearance_end_m``), see :meth:`reorient.planning.pivot.PivotPlan.hand_lowest_z`.
 
     The minimum is usually where the fingers close on the object, before anything has turned, so
     it is the same for both grasp models; the end value shows where the turned hand has gone.
     The planned configurations stand in for the executed ones (the trace holds poses, not joint
-    positions; tracking error is about 0.2 mm), checked at every third waypoint with
-    ``mj_kinematics`` on a scratch ``MjData``: a few ms per trial. Every scene has its table top
-    at ``TABLE_Z``.
+    positions; tracking error is about 0.2 mm), checked at every third waypoint: a few ms per
+    trial.
     """
-    from reorient.compare import CLEARANCE_EVERY, hand_lowest_z
-    from reorient.scene import TABLE_Z
-
-    _, z = hand_lowest_z(plan, CLEARANCE_EVERY)
+    _, z = plan.hand_lowest_z(CLEARANCE_EVERY)
     return {
-        "hand_clearance_m": float(z.min() - TABLE_Z),
-        "hand_clearance_end_m": float(z[-1] - TABLE_Z),
+        "hand_clearance_m": float(z.min() - table_z),
+        "hand_clearance_end_m": float(z[-1] - table_z),
     }
-
-
-def _check_pivot(plan: PivotPlan, trace: Trace, X_OG_closed: np.ndarray) -> tuple[str, str, dict]:
-    """Label slip or edge slide from the executed pivot; also return path statistics."""
-    _, X_WG, X_WO = trace.arrays()
-    X_OG = np.einsum("nij,njk->nik", np.linalg.inv(X_WO), X_WG)
-    drift = np.linalg.norm(X_OG[:, :3, 3] - X_OG_closed[:3, 3], axis=1)
-    R_rel = np.einsum("ji,njk->nik", X_OG_closed[:3, :3], X_OG[:, :3, :3])
-    turn = np.arccos(np.clip((np.trace(R_rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0))
-    r_O = np.linalg.inv(plan.X_WO_start) @ np.append(plan.screw.point, 1.0)
-    edge_W = np.einsum("nij,j->ni", X_WO, r_O)[:, :3]
-    slide = np.linalg.norm(edge_W - plan.screw.point, axis=1)
-    q = plan.pivot_ik.q
-    stats = {
-        "grasp_drift_m": float(drift.max()),
-        "grasp_turn_deg": float(np.degrees(turn.max())),
-        "edge_slide_m": float(slide.max()),
-        "min_tcp_height_m": float(X_WG[:, 2, 3].min()),
-        "manipulability_min": float(np.nanmin(plan.pivot_ik.manipulability)),
-        "wrist_rotation_deg": float(np.degrees(np.abs(np.diff(q[:, 6])).sum())),
-        "joint_travel_deg": float(np.degrees(np.abs(np.diff(q, axis=0)).sum())),
-        **_hand_clearance(plan),
-    }
-    if drift.max() > SLIP_DISTANCE or (plan.mode == "rigid" and turn.max() > SLIP_ANGLE):
-        return (
-            "slip",
-            (
-                f"grasp moved {1e3 * drift.max():.1f} mm, turned "
-                f"{np.degrees(turn.max()):.1f} deg in the hand"
-            ),
-            stats,
-        )
-    if slide.max() > EDGE_SLIDE_DISTANCE:
-        return "edge_slide", f"pivot edge slid {1e3 * slide.max():.1f} mm", stats
-    return "", "", stats
 
 
 def _approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int) -> None:
@@ -229,14 +160,15 @@ def _approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int) -> 
 
 
 def _wait_for_rest(scene: Scene, ctrl: Controller, i: int, step: float = 0.05) -> float:
-    """Hold the arm until object ``i`` has stayed at rest for ``REST_WINDOW`` (at most
-    ``REST_TIMEOUT``; see :mod:`reorient.pivot`). Returns the simulated time waited [s]."""
+    """Hold the arm until object ``i`` has stayed at rest for ``PLAN_REST_WINDOW`` (at most
+    ``PLAN_REST_TIMEOUT``; see :mod:`reorient.rollout.judge`). Returns the simulated time waited
+    [s]."""
     data = ctrl.data
     calm, t_start = 0.0, data.time
-    while calm < REST_WINDOW and data.time - t_start < REST_TIMEOUT:
+    while calm < PLAN_REST_WINDOW and data.time - t_start < PLAN_REST_TIMEOUT:
         ctrl.hold(step)
         v, w = scene.object_velocity(data, i)
-        still = np.linalg.norm(v) < REST_SPEED and np.linalg.norm(w) < REST_ANG_SPEED
+        still = np.linalg.norm(v) < PLAN_REST_SPEED and np.linalg.norm(w) < PLAN_REST_ANG_SPEED
         calm = calm + step if still else 0.0
     return float(data.time - t_start)
 
@@ -284,8 +216,10 @@ def _reorient_one(
     ctrl.gripper(close=True)
     X_OG_closed = np.linalg.inv(scene.object_pose(data, i)) @ scene.tcp_pose(data)
     res.pivot_trace = ctrl.follow(plan.pivot_trajectory(ctrl.dt), watch=i)
-    failure, detail, stats = _check_pivot(plan, res.pivot_trace, X_OG_closed)
+    _, X_WG, X_WO_trace = res.pivot_trace.arrays()
+    failure, detail, stats = judge_pivot(plan, X_WG, X_WO_trace, X_OG_closed)
     res.extras.update(stats)
+    res.extras.update(_hand_clearance(plan, scene.table_z))
     ctrl.gripper(close=False)
     ctrl.follow(dense_trajectory(plan.retreat, RETREAT_DURATION, ctrl.dt))
     if failure:
@@ -324,13 +258,12 @@ def run_scene(
     data = scene.make_data()
     settle(scene, data)
     cbs = list(callbacks or [])
-    recorder = video = None
+    recorder: RolloutRecorder | None = None
+    video: VideoRecorder | None = None
     if rrd_path is not None:
-        from reorient.recording import RolloutRecorder
-
         recorder = RolloutRecorder(scene, rrd_path, every=10)
         recorder.log_static_scene()
-        fingers = [scene.model.joint(f"finger_joint{k}").qposadr[0] for k in (1, 2)]
+        fingers = [scene.model.joint(n).qposadr[0] for n in FINGER_JOINTS]
 
         def log_step(d: Any) -> None:
             if recorder.log_state(d):
@@ -338,8 +271,6 @@ def run_scene(
 
         cbs.append(log_step)
     if video_path is not None:
-        from reorient.video import VideoRecorder
-
         video = VideoRecorder(scene, video_path)
         cbs.append(video)
     ctrl = Controller(scene, data, cbs)
@@ -353,10 +284,10 @@ def run_scene(
         t_sim, t_wall = data.time, time.perf_counter()
         try:
             if recorder is not None:
-                _log_plan_inputs(recorder, scene, data, i)
+                recorder.log_plan_inputs(data, i)
             _reorient_one(scene, ctrl, ik, res, mode, edges[i], timing, seed * 100 + i)
             ctrl.hold(OBJECT_HOLD)
-            interim = metrics.judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
+            interim = judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
             res.interim_success = interim.success
         except PlanningFailure as err:
             res.failure, res.detail = err.reason, err.detail
@@ -372,7 +303,7 @@ def run_scene(
             res.detail = f"{type(err).__name__}: {err} | {traceback.format_exc(limit=3)}"
         res.sim_s, res.wall_s = data.time - t_sim, time.perf_counter() - t_wall
         if recorder is not None and res.plan is not None:
-            _log_plan_result(recorder, res)
+            recorder.log_plan_result(res.plan, res.pivot_trace)
         results.append(res)
     with contextlib.suppress(PlanningFailure):  # staying put is fine: judged where they are
         _approach(scene, ctrl, HOME_Q, seed * 100 + 99)
@@ -382,69 +313,13 @@ def run_scene(
             closer.close()
     for res in results:
         X_plan = res.plan.X_WO_goal if res.plan is not None else res.X_WO_initial
-        final = metrics.judge(scene, data, res.index, X_plan, res.X_WO_initial)
+        final = judge(scene, data, res.index, X_plan, res.X_WO_initial)
         if not final.success:
             # The final state decides success; the label says why it failed: knocked over after
             # its own pivot had succeeded, else what went wrong while planning or executing it,
             # else what is wrong with the final state.
             label = "disturbed" if res.interim_success else res.failure
             if label:
-                final = metrics.judge(scene, data, res.index, X_plan, res.X_WO_initial, label)
+                final = judge(scene, data, res.index, X_plan, res.X_WO_initial, label)
         res.metrics = final
     return SceneResult(scene, results, time.perf_counter() - wall0, float(data.time))
-
-
-def _log_plan_inputs(recorder: Any, scene: Scene, data: Any, i: int) -> None:
-    from reorient.edges import candidate_edges, ground_edges
-
-    obj = scene.objects[i]
-    X_WO = scene.object_pose(data, i)
-    box = object_box(obj, X_WO)
-    name = f"plan/object_{i}"
-    recorder.log_obb(f"{name}/obb", box)
-    recorder.log_edges(
-        f"{name}/ground_edges",
-        box.edges[ground_edges(box, scene.table_z)],
-        color=(255, 200, 0),
-        radius=0.002,
-    )
-    cands = candidate_edges(box, obj.upright_axes_W(X_WO), scene.table_z)
-    if cands:
-        recorder.log_edges(
-            f"{name}/candidate_edges",
-            box.edges[[c.edge_index for c in cands]],
-            color=(0, 200, 255),
-            radius=0.003,
-        )
-
-
-def _log_plan_result(recorder: Any, res: ObjectResult) -> None:
-    plan = res.plan
-    assert plan is not None
-    name = f"plan/object_{res.index}"
-    recorder.log_edges(
-        f"{name}/chosen_edge",
-        np.array(
-            [[plan.screw.point - 0.05 * plan.screw.u, plan.screw.point + 0.05 * plan.screw.u]]
-        ),
-        color=(255, 0, 0),
-        radius=0.005,
-    )
-    recorder.log_screw_axis(f"{name}/screw_axis", plan.screw.point, plan.screw.u, 0.15)
-    recorder.log_path(f"{name}/planned_tcp", plan.X_WG_path[:, :3, 3], color=(0, 255, 0))
-    recorder.log_path(f"{name}/planned_object", plan.X_WO_path[:, :3, 3], color=(255, 128, 0))
-    if res.pivot_trace is not None and res.pivot_trace.t:
-        t, X_WG, X_WO = res.pivot_trace.arrays()
-        recorder.log_path(f"{name}/actual_tcp", X_WG[:, :3, 3], color=(0, 120, 0))
-        recorder.log_path(f"{name}/actual_object", X_WO[:, :3, 3], color=(160, 60, 0))
-        X_WG_plan, X_WO_plan = plan.planned_poses_at(t)
-        err_O = np.linalg.norm(X_WO[:, :3, 3] - X_WO_plan[:, :3, 3], axis=1)
-        err_G = np.linalg.norm(X_WG[:, :3, 3] - X_WG_plan[:, :3, 3], axis=1)
-        for k in range(len(t)):
-            recorder.set_time(float(t[k]))
-            recorder.log_scalars(
-                {
-                    f"object_{res.index}/position_error_m": float(err_O[k]),
-                    f"object_{res.index}/tcp_error_m": float(err_G[k]),
-                }
-            )

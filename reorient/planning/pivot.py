@@ -3,14 +3,14 @@
 The object's motion is a constant screw about the chosen edge, a pure rotation ``theta`` about
 the unit axis ``u`` through ``r`` (moment ``m = r x u``). With a rigid grasp the tcp is fixed in
 the object, ``X_WG(s) = D(s) X_WG(0)``: its start and end poses are written as unit dual
-quaternions and interpolated with ScLERP, ``D(s) = D_1 D_12^s`` (:mod:`reorient.screw`), the path
+quaternions and interpolated with ScLERP, ``D(s) = D_1 D_12^s`` (:mod:`reorient.geometry.screw`), the path
 parameter following the chosen time scaling. Each waypoint is solved by IK, warm-started from the
 previous one. With rotational slippage only the grasp point's position is prescribed, and it
 follows the object as it really moves: for the bottle that is a roll on its rounded base rim
-(:attr:`reorient.edges.PivotScrew.rolling`), whose net displacement is the screw.
+(:attr:`reorient.geometry.edges.PivotScrew.rolling`), whose net displacement is the screw.
 
 A failure is raised as :class:`PlanningFailure` with a reason from
-:data:`reorient.metrics.FAILURE_REASONS`; the scene runner turns it into a labelled result.
+:data:`reorient.rollout.judge.FAILURE_REASONS`; the scene runner turns it into a labelled result.
 """
 
 from __future__ import annotations
@@ -22,24 +22,25 @@ import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
 
-from reorient.edges import (
+from reorient.geometry.edges import (
     PivotScrew,
     candidate_edges,
     check_tilted,
     choose_pivot_edge,
     edge_report,
 )
-from reorient.grasp import Grasp, GraspError, grasp_candidates
-from reorient.ik import FINGER_OPEN, PandaIK, PathIKResult, seeds_toward
-from reorient.obb import OrientedBox
-from reorient.objects import ObjectSpec, bottle_mesh
-from reorient.planning import CollisionChecker, JointTrajectory
-from reorient.screw import (
+from reorient.geometry.objects import ObjectSpec, object_box
+from reorient.geometry.screw import (
     dual_quaternions_to_poses,
     pose_to_dual_quaternion,
     sclerp_path,
     time_scaling,
 )
+from reorient.planning.grasp import Grasp, GraspError, grasp_candidates
+from reorient.planning.ik import PandaIK, PathIKResult, seeds_toward
+from reorient.planning.motion import CollisionChecker, JointTrajectory
+from reorient.sim import clearance
+from reorient.sim.panda import FINGER_OPEN
 
 PIVOT_MODES = ("rigid", "slip")
 #: Waypoints of the pivot path solved by IK.
@@ -53,19 +54,9 @@ RETREAT_DISTANCE = 0.08  # [m] back along -z_G
 RETREAT_LIFT = 0.06  # [m] up along world +z
 RETREAT_DURATION = 1.2
 LINE_WAYPOINTS = 20
-#: An object is planned from rest: it must stay below both speeds [m/s], [rad/s] for
-#: ``REST_WINDOW`` [s], waited for at most ``REST_TIMEOUT`` [s]. A bottle dropped on its side is
-#: balanced for an instant on landing, where ``scene.settle`` already stops, then rolls 18-48 deg
-#: about its axis onto its resting side within about 3 s (a plan from the landing pose missed it by
-#: up to 38 deg); a pivot can also set a neighbour moving.
-REST_SPEED = 0.002
-REST_ANG_SPEED = 0.02
-REST_WINDOW = 0.3
-REST_TIMEOUT = 5.0
-
 
 class PlanningFailure(Exception):
-    """A labelled planning failure: ``reason`` is one of ``metrics.FAILURE_REASONS``."""
+    """A labelled planning failure: ``reason`` is one of ``reorient.rollout.judge.FAILURE_REASONS``."""
 
     def __init__(self, reason: str, detail: str, screw: PivotScrew | None = None) -> None:
         super().__init__(f"{reason}: {detail}")
@@ -137,41 +128,42 @@ class PivotPlan:
             X_WG[:, :3, :3] = self.X_WG_path[0, :3, :3]
         return X_WG, D @ self.X_WO_start
 
+    def hand_lowest_z(self, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """Lowest point of the hand and finger collision geoms at the planned pivot waypoints.
 
-def object_box(obj: ObjectSpec, X_WO: npt.ArrayLike) -> OrientedBox:
-    """The oriented box used for planning.
+        The fingers stand at half the grasp width; in slip mode the pads turn with the object,
+        by the planned fraction :math:`\\sigma(\tau_k)` of the pivot
+        (:func:`reorient.sim.clearance.hand_lowest_z`).
 
-    Cuboids and cylinders use their exact box. The bottle lies on its curved side, so no face of
-    its minimum-volume box is flat on the table and none of its edges touches it; its box is taken
-    aligned with the table instead: one axis vertical, one along the horizontal projection of its
-    cap axis, extents from the mesh points, so the bottom face lies on the table and its bottom
-    edge at the base end says which side it pivots over. That edge is the corner of the box, about
-    8 mm outside the bottle's rounded base rim; the box keeps the mesh points, and
-    :func:`reorient.edges.pivot_screw` rolls them over the rim for the real motion.
-    """
-    X = np.asarray(X_WO, dtype=float)
-    if obj.kind == "cuboid":
-        return OrientedBox.from_box(obj.extents, X)
-    if obj.kind == "cylinder":
-        return OrientedBox.from_cylinder(obj.size[0], obj.size[1], X)
-    pts = np.asarray(bottle_mesh().vertices) @ X[:3, :3].T + X[:3, 3]
-    a = X[:3, 2].copy()
-    a[2] = 0.0
-    if np.linalg.norm(a) < 0.3:  # standing (nearly upright): the plain box does
-        return OrientedBox.from_mesh(bottle_mesh(), X)
-    a /= np.linalg.norm(a)
-    z = np.array([0.0, 0.0, 1.0])
-    b = np.cross(z, a)
-    # Box axes ordered as the body axes: 2 = cap axis; 0 and 1 = the other two, right-handed.
-    R = np.column_stack([b, z, a]) if abs(X[:3, 1] @ z) > abs(X[:3, 0] @ z) else None
-    if R is None:
-        R = np.column_stack([z, -b, a])
-    local = (pts - X[:3, 3]) @ R
-    lo, hi = local.min(axis=0), local.max(axis=0)
-    X_WB = np.eye(4)
-    X_WB[:3, :3] = R
-    X_WB[:3, 3] = X[:3, 3] + R @ (0.5 * (lo + hi))
-    return OrientedBox(X_WB, hi - lo, pts)
+        Args:
+            every: Use every k-th waypoint (the last one always).
+
+        Returns:
+            Waypoint indices (k,) and the lowest z at each, shape (k,) [m]. Waypoints are evenly
+            spaced in time, so waypoint ``i`` of ``n`` is at ``i / (n - 1) * duration`` [s].
+        """
+        if every < 1:
+            raise ValueError(f"every must be at least 1, got {every}")
+        q = self.pivot_ik.q
+        n = len(q)
+        idx = np.unique(np.r_[np.arange(0, n, every), n - 1])
+        s = time_scaling(np.linspace(0.0, 1.0, n), self.timing)[idx]
+        z = clearance.hand_lowest_z(
+            q[idx],
+            0.5 * self.grasp.width,
+            slip=self.mode == "slip",
+            R_WH=self.X_WG_path[idx, :3, :3],  # the tcp site has the hand's orientation
+            turn_W=(s * self.screw.theta)[:, None] * self.screw.u,
+        )
+        return idx, z
+
+    def hand_clearance(self, table_z: float, every: int = clearance.CLEARANCE_EVERY) -> float:
+        """Smallest height of the hand and fingers above the table along the pivot [m].
+
+        See :meth:`hand_lowest_z`; about 3 ms per plan with the default ``every`` (21 of 60
+        waypoints; the first call in a process also compiles the robot model, about 0.04 s).
+        """
+        return float(self.hand_lowest_z(every)[1].min() - table_z)
 
 
 def pivot_duration(theta: float) -> float:
@@ -307,7 +299,7 @@ def _plan_with_grasp(
     checker: CollisionChecker | None,
     object_index: int,
 ) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3])]
+    seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3], ik.lower, ik.upper)]
     start = ik.solve_with_seeds(grasp.X_WG, seeds)
     if not start.success:
         raise PlanningFailure("ik", f"grasp pose unreachable ({1e3 * start.position_error:.1f} mm)")

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from reorient.objects import OBJECT_KINDS, ObjectSpec
-from reorient.scene import resting_pose_on_table
+from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, resting_pose_on_table
+from reorient.sim.scene import TABLE_Z
 
 #: Reachable region for object centres in world x and y [m].
 REGION_X = (0.40, 0.62)
@@ -78,7 +78,7 @@ def lying_pose(spec: ObjectSpec, yaw_deg: float, xy: Sequence[float]) -> np.ndar
     """Pose ``X_WO`` of an object tipped onto its side (body x turned 90 degrees), rotated by
     ``yaw_deg`` [deg] about world z, resting on the table at ``xy`` [m]: a hand-made fallen pose."""
     R = Rotation.from_euler("z", yaw_deg, degrees=True) * Rotation.from_euler("x", 90, degrees=True)
-    return resting_pose_on_table(spec, R.as_matrix(), xy)
+    return resting_pose_on_table(spec, R.as_matrix(), xy, TABLE_Z)
 
 
 def footprint_radius(spec: ObjectSpec) -> float:
@@ -109,7 +109,7 @@ def sample_scene(
             xys.append(xy)
         if len(xys) == len(specs):
             return [
-                PlacedObject(spec, resting_pose_on_table(spec, R, xy))
+                PlacedObject(spec, resting_pose_on_table(spec, R, xy, TABLE_Z))
                 for spec, R, xy in zip(specs, rotations, xys, strict=True)
             ]
     raise ValueError(f"could not place {len(specs)} objects apart in the region")

@@ -1,6 +1,6 @@
 """Figures of a success-rate evaluation, drawn from its ``trials.jsonl`` rows and summary.
 
-:func:`write_plots` is called by :func:`reorient.evaluation.evaluate` and writes
+:func:`write_plots` is called by :func:`reorient.evaluation.runner.evaluate` and writes
 ``DIR/plots/{success,errors,failure_map,radial_angle}.png``; the notebook calls the same
 functions. They use :class:`matplotlib.figure.Figure` directly (no pyplot state), so worker
 processes and headless machines draw them without a display; in Jupyter, once pyplot is imported
@@ -13,16 +13,20 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
-from reorient.compare import is_plannable
-from reorient.metrics import UPRIGHT_TOL_DEG
-from reorient.objects import OBJECT_KINDS
-from reorient.pivot import PIVOT_MODES
-from reorient.sampling import REGION_X, REGION_Y
+from reorient.evaluation.compare import is_plannable
+from reorient.evaluation.stats import wilson_interval
+from reorient.geometry.objects import OBJECT_KINDS
+from reorient.planning.pivot import PIVOT_MODES
+from reorient.rollout.judge import UPRIGHT_TOL_DEG
+from reorient.sim.sampling import REGION_X, REGION_Y
 
 #: One colour per grasp model.
+#: Colours of the two grasp models in every figure.
 MODE_COLORS = {"rigid": "tab:blue", "slip": "tab:orange"}
 #: One marker per object class.
 KIND_MARKERS = {"cuboid": "s", "cylinder": "o", "bottle": "^"}
@@ -267,7 +271,6 @@ def plot_success_by_radial_angle(
         fig: Draw into this figure (a new one if None).
         bin_deg: Bin width [deg].
     """
-    from reorient.evaluation import wilson_interval
 
     modes = _modes(rows)
     fig = fig or Figure(figsize=(5.2 * len(modes), 3.6), layout="constrained")
@@ -308,15 +311,11 @@ def plot_success_by_radial_angle(
 
 
 def _palette(n: int) -> list[Any]:
-    import matplotlib
-
     cmap = matplotlib.colormaps["tab10"]
     return [cmap((i + 3) % 10) for i in range(n)]
 
 
 def _region_patch() -> Any:
-    from matplotlib.patches import Rectangle
-
     (x0, x1), (y0, y1) = REGION_X, REGION_Y
     return Rectangle((y0, x0), y1 - y0, x1 - x0, fill=False, ls="--", ec="0.5", lw=0.8)
 

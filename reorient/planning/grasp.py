@@ -20,14 +20,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from reorient.edges import (
+from reorient.geometry.edges import (
     GRASP_MARGIN,
     GRASP_SLAB_DEPTH,
     GRIPPER_MAX_OPENING,
     PivotScrew,
     far_direction,
 )
-from reorient.obb import OrientedBox
+from reorient.geometry.obb import OrientedBox
 
 #: How far in from the object's far end face the tcp sits [m] (pads are 17 mm wide).
 GRASP_INSET = 0.015

@@ -1,6 +1,6 @@
 """Inverse kinematics of the ``tcp`` site with mink, for single poses and dense Cartesian paths.
 
-The IK runs on a model of the robot alone (``reorient.scene.panda_spec()`` compiled without
+The IK runs on a model of the robot alone (``reorient.sim.scene.panda_spec()`` compiled without
 objects), so the configuration holds the 7 arm joints and the 2 finger joints only. The fingers
 are held open and frozen with a ``mink.DofFreezingTask`` passed as an equality constraint: the arm
 then solves exactly the problem it would solve with the fingers deleted.
@@ -27,13 +27,12 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from reorient.scene import ARM_JOINTS, HOME_Q, panda_spec
+from reorient.sim.panda import ARM_JOINTS, FINGER_OPEN, HOME_Q, arm_joint_limits, panda_spec
 
 #: Largest distance from the shoulder (joint 2 axis, 0.333 m above the base) to the tcp [m]
 #: (0.947 m measured over random configurations, plus a margin).
 MAX_REACH = 0.96
 SHOULDER_W = np.array([0.0, 0.0, 0.333])
-FINGER_OPEN = 0.04  # [m] per finger
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,7 +128,7 @@ class PandaIK:
         self._qadr = np.array([m.joint(n).qposadr[0] for n in ARM_JOINTS])
         self._dadr = np.array([m.joint(n).dofadr[0] for n in ARM_JOINTS])
         fingers = [j for j in range(m.njnt) if m.joint(j).name not in ARM_JOINTS]
-        self.lower, self.upper = m.jnt_range[[m.joint(n).id for n in ARM_JOINTS]].T.copy()
+        self.lower, self.upper = arm_joint_limits(m)
         self._q0 = m.qpos0.copy()
         self._q0[m.jnt_qposadr[fingers]] = FINGER_OPEN
         self._site = m.site("tcp").id
@@ -319,22 +318,26 @@ class PandaIK:
         return float(np.sqrt(max(np.linalg.det(J @ J.T), 0.0)))
 
 
-def seeds_toward(p_W: npt.ArrayLike) -> list[np.ndarray]:
+def seeds_toward(
+    p_W: npt.ArrayLike, lower: npt.ArrayLike, upper: npt.ArrayLike
+) -> list[np.ndarray]:
     """A few arm configurations aimed at the world point ``p_W`` (3,) [m], for seeding IK.
 
     Joint 1 is turned to ``atan2(y, x)`` (seeds from home alone found flipped-wrist solutions);
     the rest is ``HOME_Q``, then the same with the wrist (joint 7) turned by +-pi/2, then a
-    lower, more bent arm for targets close to the table.
+    lower, more bent arm for targets close to the table. Joints 1 and 7 are clipped to the
+    limits ``lower`` and ``upper`` (7,) [rad] (e.g. ``PandaIK.lower``, read from the model).
     """
+    lo, hi = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
     p = np.asarray(p_W, dtype=float)
     if p.shape != (3,):
         raise ValueError(f"Expected a point of shape (3,), got {p.shape}")
     base = HOME_Q.copy()
-    base[0] = np.clip(np.arctan2(p[1], p[0]), -2.8973, 2.8973)
+    base[0] = np.clip(np.arctan2(p[1], p[0]), lo[0], hi[0])
     seeds = [base]
     for dq7 in (0.5 * np.pi, -0.5 * np.pi):
         s = base.copy()
-        s[6] = np.clip(s[6] + dq7, -2.8973, 2.8973)
+        s[6] = np.clip(s[6] + dq7, lo[6], hi[6])
         seeds.append(s)
     low = base.copy()
     low[1], low[3], low[5] = 0.4, -2.2, 2.4

@@ -12,10 +12,12 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-from reorient.obb import OrientedBox
+from reorient.geometry.obb import OrientedBox
+from reorient.geometry.objects import UPRIGHT_TOL_DEG
+from reorient.geometry.rolling import RollingContact, rolling_contact, rotation_about, turn_about
+from reorient.geometry.screw import ScrewParameters
 
 #: Franka Hand maximum finger opening [m].
 GRIPPER_MAX_OPENING = 0.08
@@ -24,126 +26,9 @@ GRASP_MARGIN = 0.01
 #: Depth of the slab of object points at the grasp end used for the grasp width [m].
 GRASP_SLAB_DEPTH = 0.03
 #: Largest residual tilt of the up axis after the pivot, also the "already upright" tolerance [rad].
-MAX_RESIDUAL_TILT = np.deg2rad(5.0)
-#: Object kinds known to :func:`object_up_axes`.
-OBJECT_KINDS = ("cuboid", "cube", "cylinder", "bottle")
+MAX_RESIDUAL_TILT = np.deg2rad(UPRIGHT_TOL_DEG)
 
 _Z = np.array([0.0, 0.0, 1.0])
-
-
-def _turn_about(point: np.ndarray, u: np.ndarray, theta: float) -> np.ndarray:
-    """Rotation by ``theta`` [rad] about the line through ``point`` along ``u``, shape (4, 4)."""
-    T = np.eye(4)
-    T[:3, :3] = rotation_about(u, theta)
-    T[:3, 3] = point - T[:3, :3] @ point
-    return T
-
-
-@dataclass(frozen=True, eq=False)
-class RollingContact:
-    """An object rolling without slip on the table while it turns about the horizontal ``u``.
-
-    Seen along ``u`` the object is a convex polygon (the hull of its points); turning it by
-    ``phi`` about ``u`` while its lowest point stays on the table and does not slide rolls that
-    polygon over its vertices, each one the pivot until the next touches the table:
-
-    .. math:: D(\\phi) = T(p_k, \\phi - \\phi_k)\\, D(\\phi_k), \\qquad
-        \\phi_k \\le \\phi < \\phi_{k+1}
-
-    with :math:`T(p, \\alpha)` the rotation by :math:`\\alpha` about the line through the contact
-    point :math:`p_k` along ``u``. A box rolls about its edge until the next face lands, so for
-    it this is the plain pivot; the bottle's base rim is rounded (about 8 mm radius in the scan),
-    and rolling over it moves the bottle by several millimetres against a pivot about its box edge.
-
-    Attributes:
-        u: Unit axis of the rotation, horizontal, shape (3,).
-        theta: Total rotation [rad].
-        breaks: Angle at which each contact starts, increasing from 0, shape (k,) [rad].
-        pivots: Contact point on the table during each interval, shape (k, 3) [m].
-        starts: Displacement at the start of each interval, ``D(breaks[j])``, shape (k, 4, 4).
-    """
-
-    u: np.ndarray
-    theta: float
-    breaks: np.ndarray
-    pivots: np.ndarray
-    starts: np.ndarray
-
-    def displacement(self, phi: float) -> np.ndarray:
-        """World displacement after rolling by ``phi`` [rad] (clipped to [0, theta]), (4, 4)."""
-        phi = float(np.clip(phi, 0.0, self.theta))
-        k = int(np.searchsorted(self.breaks, phi, side="right")) - 1
-        return _turn_about(self.pivots[k], self.u, phi - self.breaks[k]) @ self.starts[k]
-
-    def axis_point(self, near: npt.ArrayLike) -> np.ndarray:
-        """The point nearest ``near`` on the axis of the screw with the roll's net displacement.
-
-        ``D(theta)`` turns by ``theta`` about ``u`` and translates perpendicular to it, so it is a
-        pure rotation about a parallel line: the points ``r`` with ``(I - R) r = t``.
-        """
-        D = self.displacement(self.theta)
-        r0 = np.asarray(near, dtype=float)
-        A = np.eye(3) - D[:3, :3]
-        return r0 + np.linalg.lstsq(A, D[:3, 3] - A @ r0, rcond=None)[0]
-
-
-def rolling_contact(
-    points_W: npt.ArrayLike, u: npt.ArrayLike, theta: float, tol: float = 1e-6
-) -> RollingContact:
-    """Roll the convex hull of ``points_W`` on the plane of its lowest point by ``theta`` about
-    ``u`` (see :class:`RollingContact`).
-
-    In the plane perpendicular to ``u``, with ``h = u x z``, a point at ``(x, y)`` (along ``h``
-    and up) turns to ``(x cos a + y sin a, y cos a - x sin a)``, so points on the ``-h`` side of
-    the contact rise and the object lifts over its ``+h`` end. The first contact is the lowest
-    hull vertex farthest along ``+h``; a hull vertex ``(x, y)`` relative to it (``x > 0``) reaches
-    the table after ``atan2(y, x)``, and the first to do so is the next contact.
-
-    Args:
-        points_W: Object points in world, shape (k, 3) [m].
-        u: Horizontal rotation axis, shape (3,) (normalised here).
-        theta: Total rotation [rad], positive.
-        tol: Height difference below which hull vertices count as touching together [m].
-    """
-    u = np.asarray(u, dtype=float)
-    u = u / np.linalg.norm(u)
-    if abs(u[2]) > 1e-9:
-        raise ValueError(f"rolling needs a horizontal axis, got u = {u}")
-    h = np.cross(u, _Z)
-    pts = np.asarray(points_W, dtype=float)
-    xy = np.column_stack([pts @ h, pts @ _Z])
-    hull = xy[ConvexHull(xy).vertices]
-    along = float(pts[np.argmin(pts[:, 2])] @ u)  # contact points sit at this offset along u
-
-    def to_world(v: np.ndarray) -> np.ndarray:
-        return v[0] * h + v[1] * _Z + along * u
-
-    low = hull[:, 1] <= hull[:, 1].min() + tol
-    k = int(np.flatnonzero(low)[np.argmax(hull[low, 0])])
-    done, D = 0.0, np.eye(4)
-    breaks, pivots, starts = [], [], []
-    while True:
-        breaks.append(done)
-        pivots.append(to_world(hull[k]))
-        starts.append(D.copy())
-        rel = hull - hull[k]
-        ahead = rel[:, 0] > tol
-        ahead[k] = False
-        if not np.any(ahead) or done >= theta:
-            break
-        angles = np.arctan2(np.maximum(rel[ahead, 1], 0.0), rel[ahead, 0])
-        step = float(angles.min())
-        if done + step >= theta:
-            break
-        # Several vertices landing together: the object now lies on a side, pivot on its far end.
-        landed = np.flatnonzero(ahead)[angles <= step + 1e-12]
-        c, s_ = np.cos(step), np.sin(step)
-        hull = hull[k] + rel @ np.array([[c, -s_], [s_, c]])
-        D = _turn_about(pivots[-1], u, step) @ D
-        done += step
-        k = int(landed[np.argmax(rel[landed, 0])])
-    return RollingContact(u, float(theta), np.array(breaks), np.array(pivots), np.array(starts))
-
 
 @dataclass(frozen=True, eq=False)
 class PivotScrew:
@@ -184,7 +69,22 @@ class PivotScrew:
         .. math:: T(s) = \\begin{bmatrix} R(u, s\\theta) & (I - R) r \\\\ 0 & 1 \\end{bmatrix},
             \\qquad X_{WO}(s) = T(s) X_{WO}(0)
         """
-        return _turn_about(self.point, self.u, s * self.theta)
+        return turn_about(self.point, self.u, s * self.theta)
+
+    @property
+    def screw_parameters(self) -> ScrewParameters:
+        """The same screw as :class:`reorient.geometry.screw.ScrewParameters` ``(theta, d, u, m)``.
+
+        Its unit dual quaternion (:func:`reorient.geometry.screw.dual_quaternion_from_screw`) is
+        the displacement :meth:`displacement` applies: ``D(s) = D_12^s`` with the ScLERP of
+        notebook 01.
+        """
+        return ScrewParameters(self.theta, self.d, self.u, self.m)
+
+    def pytransform3d_parameters(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """pytransform3d's screw parameters ``(q, s_axis, h, theta)``: a point on the axis, the
+        unit axis, the pitch ``h = d / theta`` [m/rad] (0 for a pivot) and the angle [rad]."""
+        return self.point.copy(), self.u.copy(), self.d / self.theta, self.theta
 
     def path_displacement(self, s: float) -> np.ndarray:
         """World displacement of the object after a fraction ``s`` of the pivot as it really
@@ -193,26 +93,6 @@ class PivotScrew:
         if self.rolling is None:
             return self.displacement(s)
         return self.rolling.displacement(s * self.theta)
-
-
-def rotation_about(u: npt.ArrayLike, theta: float) -> np.ndarray:
-    """Rotation by ``theta`` [rad] about the unit axis ``u``, shape (3, 3)."""
-    return Rotation.from_rotvec(theta * np.asarray(u, dtype=float)).as_matrix()
-
-
-def object_up_axes(box: OrientedBox, kind: str) -> np.ndarray:
-    """World directions that count as "up" for an object, shape (k, 3).
-
-    Args:
-        box: The object's box (axis i matched to body axis i).
-        kind: ``"cuboid"`` (+- longest axis), ``"cube"`` (+- all three), ``"cylinder"``
-            (+- axis 2) or ``"bottle"`` (+ axis 2, the cap).
-    """
-    if kind not in OBJECT_KINDS:
-        raise ValueError(f"unknown object kind {kind!r}; expected one of {OBJECT_KINDS}")
-    axes = {"cuboid": [int(np.argmax(box.extents))], "cube": [0, 1, 2]}.get(kind, [2])
-    a = box.R_WB[:, axes].T
-    return a.copy() if kind == "bottle" else np.concatenate([a, -a])
 
 
 def ground_edges(box: OrientedBox, table_z: float, tol: float = 0.005) -> np.ndarray:
@@ -299,7 +179,7 @@ def pivot_screw(
 
     Args:
         box: The object's box.
-        edge_index: OBB edge 0..11 (see :mod:`reorient.obb` for the numbering).
+        edge_index: OBB edge 0..11 (see :mod:`reorient.geometry.obb` for the numbering).
         up_axes_W: World directions that count as up, shape (k, 3) (:func:`object_up_axes`).
         table_z: Table height [m].
         base_xy: Robot base position in the plane, shape (2,) [m].

@@ -27,7 +27,7 @@ Keys of an object:
 
 Each scene is settled under gravity before anything moves, as random scenes are, so a pose that is
 slightly off the table or not at rest is fine. :func:`write_scene_file` writes scenes in the same
-format (e.g. random ones from :func:`reorient.sampling.sample_scene`, to edit by hand).
+format (e.g. random ones from :func:`reorient.sim.sampling.sample_scene`, to edit by hand).
 """
 
 from __future__ import annotations
@@ -42,9 +42,9 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from reorient.objects import OBJECT_KINDS, ObjectSpec
-from reorient.sampling import PlacedObject
-from reorient.scene import resting_pose_on_table
+from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, resting_pose_on_table
+from reorient.sim.sampling import PlacedObject
+from reorient.sim.scene import TABLE_Z
 
 #: Keys an object may have; ``dimensions`` is required except for the bottle.
 OBJECT_KEYS = ("kind", "dimensions", "position", "orientation")
@@ -103,7 +103,7 @@ def _object(entry: Any, where: str) -> PlacedObject:
         )
     R_WO = Rotation.from_quat(quat / norm, scalar_first=True).as_matrix()
     if len(position) == 2:
-        X_WO = resting_pose_on_table(spec, R_WO, position)
+        X_WO = resting_pose_on_table(spec, R_WO, position, TABLE_Z)
     else:
         X_WO = np.eye(4)
         X_WO[:3, :3], X_WO[:3, 3] = R_WO, position

@@ -28,8 +28,9 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from reorient.objects import ObjectSpec, bottle_mesh
-from reorient.scene import TABLE_Z, Scene
+from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, lowest_point_height
+from reorient.planning.pivot import PivotPlan
+from reorient.sim.scene import Scene
 
 #: Failure labels and what each means; ``FAILURE_REASONS`` is the fixed tuple of labels.
 FAILURE_DESCRIPTIONS: dict[str, str] = {
@@ -50,14 +51,33 @@ FAILURE_REASONS: tuple[str, ...] = tuple(FAILURE_DESCRIPTIONS)
 #: The labels of a trial that never moved the object: no plan was found for it.
 PLANNING_FAILURES: tuple[str, ...] = ("no_edge", "grasp", "ik", "plan")
 
-#: Largest tilt of an upright axis from world +z that counts as upright [deg].
-UPRIGHT_TOL_DEG = 5.0
+# Every tolerance of the task, in one place. The upright tolerance is part of what "upright"
+# means for an object (:data:`reorient.geometry.objects.UPRIGHT_TOL_DEG`), which the planner also
+# uses to reject a pivot that would leave the object tilted; it is re-exported here.
+
 #: Largest |lowest point - table top| that counts as standing on the table [m].
 TABLE_TOL_M = 0.005
-#: An object is at rest below this speed of its body origin [m/s] ...
+#: Success: an object is at rest below this speed of its body origin [m/s] ...
 REST_SPEED = 0.01
 #: ... and below this angular speed [rad/s].
 REST_ANG_SPEED = 0.1
+#: Before planning, an object must be still: below both speeds [m/s], [rad/s] (stricter than
+#: the success test's, since the plan starts from the pose read then) for ``PLAN_REST_WINDOW``
+#: [s], waited for at most ``PLAN_REST_TIMEOUT`` [s]. A bottle dropped on its side is balanced
+#: for an instant on landing, where a plain settle already stops, then rolls 18-48 deg about its
+#: axis onto its resting side within about 3 s (a plan from the landing pose missed it by up to
+#: 38 deg); a pivot can also set a neighbour moving. The same speeds end
+#: :func:`reorient.rollout.controller.settle`.
+PLAN_REST_SPEED = 0.002
+PLAN_REST_ANG_SPEED = 0.02
+PLAN_REST_WINDOW = 0.3
+PLAN_REST_TIMEOUT = 5.0
+#: Slip: the grasp point moves more than this in the object frame during the pivot [m] ...
+SLIP_DISTANCE = 0.015
+#: ... or (rigid grasp) the object turns in the hand by more than this [rad].
+SLIP_ANGLE = np.deg2rad(10.0)
+#: Edge slide: the pivot edge's midpoint moves more than this on the table [m].
+EDGE_SLIDE_DISTANCE = 0.02
 
 
 def tilt_deg(obj: ObjectSpec, X_WO: npt.ArrayLike) -> float:
@@ -73,30 +93,6 @@ def tilt_deg(obj: ObjectSpec, X_WO: npt.ArrayLike) -> float:
     axes = obj.upright_axes_W(X_WO)
     angles = np.arctan2(np.linalg.norm(axes[:, :2], axis=1), axes[:, 2])
     return float(np.degrees(angles.min()))
-
-
-def lowest_point_height(obj: ObjectSpec, X_WO: npt.ArrayLike, table_z: float = TABLE_Z) -> float:
-    """Height of the object's lowest point above the table top [m] (negative: below it).
-
-    Cuboid: its lowest of 8 vertices; cylinder: analytically (half height along the axis plus the
-    rim); bottle: the vertices of ``bottle_mesh()`` (visual mesh, body frame).
-
-    Args:
-        obj: The object.
-        X_WO: Object pose in world, shape (4, 4).
-        table_z: Height of the table top in world [m].
-    """
-    X = np.asarray(X_WO, dtype=float)
-    R, p = X[:3, :3], X[:3, 3]
-    if obj.kind == "cuboid":
-        low = -float(np.abs(R[2]) @ (0.5 * obj.extents))
-    elif obj.kind == "cylinder":
-        r, h = obj.size
-        az = R[2, 2]
-        low = -(0.5 * h * abs(az) + r * np.sqrt(max(0.0, 1.0 - az**2)))
-    else:
-        low = float((np.asarray(bottle_mesh().vertices) @ R.T)[:, 2].min())
-    return float(p[2] + low - table_z)
 
 
 def _quat(R: np.ndarray) -> np.ndarray:
@@ -204,7 +200,7 @@ def robot_contacts(scene: Scene, data: mujoco.MjData, i: int) -> list[str]:
     added under them). ``data.contact`` must be current (after ``mj_forward`` or ``mj_step``).
 
     Args:
-        scene: A ``reorient.scene.Scene``.
+        scene: A ``reorient.sim.scene.Scene``.
         data: Its data.
         i: Object index.
     """
@@ -260,7 +256,7 @@ def judge(
     """Judge object ``i`` in the current state (see the module docstring for the order).
 
     Args:
-        scene: A ``reorient.scene.Scene``.
+        scene: A ``reorient.sim.scene.Scene``.
         data: Its data, with contacts current (after ``mj_forward`` or ``mj_step``).
         i: Object index.
         X_planned: Planned final object pose in world, shape (4, 4).
@@ -298,3 +294,50 @@ def judge(
         angular_speed_rad_s=ang_speed,
         touching=touching,
     )
+
+
+def judge_pivot(
+    plan: PivotPlan, X_WG: npt.ArrayLike, X_WO: npt.ArrayLike, X_OG_closed: npt.ArrayLike
+) -> tuple[str, str, dict[str, float]]:
+    """Label slip or edge slide from an executed pivot, and measure its path.
+
+    Args:
+        plan: The executed plan.
+        X_WG: Tcp poses sampled during the pivot, shape (k, 4, 4).
+        X_WO: Object poses at the same times, shape (k, 4, 4).
+        X_OG_closed: The grasp in the object frame when the fingers had closed, shape (4, 4).
+
+    Returns:
+        The failure (``"slip"``, ``"edge_slide"`` or ``""``), why in words, and the path
+        statistics of the row: ``grasp_drift_m``, ``grasp_turn_deg``, ``edge_slide_m``,
+        ``min_tcp_height_m``, ``manipulability_min``, ``wrist_rotation_deg`` (travel of joint 7)
+        and ``joint_travel_deg``.
+    """
+    X_OG_c = np.asarray(X_OG_closed, dtype=float)
+    X_WG, X_WO = np.asarray(X_WG, dtype=float), np.asarray(X_WO, dtype=float)
+    X_OG = np.einsum("nij,njk->nik", np.linalg.inv(X_WO), X_WG)
+    drift = np.linalg.norm(X_OG[:, :3, 3] - X_OG_c[:3, 3], axis=1)
+    R_rel = np.einsum("ji,njk->nik", X_OG_c[:3, :3], X_OG[:, :3, :3])
+    turn = np.arccos(np.clip((np.trace(R_rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0))
+    r_O = np.linalg.inv(plan.X_WO_start) @ np.append(plan.screw.point, 1.0)
+    edge_W = np.einsum("nij,j->ni", X_WO, r_O)[:, :3]
+    slide = np.linalg.norm(edge_W - plan.screw.point, axis=1)
+    q = plan.pivot_ik.q
+    stats = {
+        "grasp_drift_m": float(drift.max()),
+        "grasp_turn_deg": float(np.degrees(turn.max())),
+        "edge_slide_m": float(slide.max()),
+        "min_tcp_height_m": float(X_WG[:, 2, 3].min()),
+        "manipulability_min": float(np.nanmin(plan.pivot_ik.manipulability)),
+        "wrist_rotation_deg": float(np.degrees(np.abs(np.diff(q[:, 6])).sum())),
+        "joint_travel_deg": float(np.degrees(np.abs(np.diff(q, axis=0)).sum())),
+    }
+    if drift.max() > SLIP_DISTANCE or (plan.mode == "rigid" and turn.max() > SLIP_ANGLE):
+        detail = (
+            f"grasp moved {1e3 * drift.max():.1f} mm, turned "
+            f"{np.degrees(turn.max()):.1f} deg in the hand"
+        )
+        return "slip", detail, stats
+    if slide.max() > EDGE_SLIDE_DISTANCE:
+        return "edge_slide", f"pivot edge slid {1e3 * slide.max():.1f} mm", stats
+    return "", "", stats

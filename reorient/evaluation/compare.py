@@ -6,7 +6,7 @@ the two rows of a pair start from the same fallen pose. Per object class and mod
 
 - the success rate with its Wilson 95% interval;
 - the fraction of poses the mode can plan at all: not labelled with a planning failure
-  (:data:`PLANNING_FAILURES`, see :data:`reorient.metrics.FAILURE_DESCRIPTIONS`);
+  (:data:`PLANNING_FAILURES`, see :data:`reorient.rollout.judge.FAILURE_DESCRIPTIONS`);
 - over the executed pivots: the median and minimum hand-to-table clearance (``hand_clearance_m``),
   the median clearance at the end of the pivot (``hand_clearance_end_m``), the median total wrist
   rotation (``wrist_rotation_deg``: the travel of joint 7, not the hand's change of orientation)
@@ -29,186 +29,17 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cache
 from typing import Any
 
-import mujoco
 import numpy as np
-import numpy.typing as npt
 
-from reorient.evaluation import wilson_interval
-from reorient.metrics import PLANNING_FAILURES  # labels that mean "no plan" for this pose
-from reorient.objects import OBJECT_KINDS
-from reorient.pivot import PIVOT_MODES, PivotPlan
-from reorient.sampling import PlacedObject, sample_scene, scene_rng
-from reorient.scene import SLIP_JOINTS, TABLE_Z, panda_spec
-from reorient.screw import time_scaling
-
-#: The robot bodies nearest the object, whose lowest point notebook 03 checks against the table.
-DISTAL_BODIES = ("link5", "link6", "link7", "hand", "left_finger", "right_finger")
-#: Bodies that make up "the hand" for :func:`hand_clearance` (with their ``*_pad`` children).
-HAND_BODIES = ("hand", "left_finger", "right_finger")
-#: :func:`hand_clearance` checks every k-th planned pivot waypoint (and the last): 21 of 60.
-CLEARANCE_EVERY = 3
+from reorient.evaluation.stats import wilson_interval
+from reorient.geometry.objects import OBJECT_KINDS
+from reorient.planning.pivot import PIVOT_MODES
+from reorient.rollout.judge import PLANNING_FAILURES  # labels that mean "no plan" for this pose
+from reorient.sim.sampling import PlacedObject, sample_scene, scene_rng
 
 PoseKey = tuple[int, int, int]  # (seed, scene, object_index)
-
-
-# --- Lowest point of the robot's collision geoms -------------------------------------------------
-
-
-def geom_lowest_z(model: mujoco.MjModel, data: mujoco.MjData, g: int) -> float:
-    """Height of the lowest point of geom ``g`` at the current kinematics (``data``) [m].
-
-    Meshes use their vertices (the convex hull MuJoCo collides with has the same lowest point),
-    boxes their half sizes, spheres, capsules and cylinders their radius and half length.
-    """
-    R, p = data.geom_xmat[g].reshape(3, 3), data.geom_xpos[g]
-    size = model.geom_size[g]
-    kind = model.geom_type[g]
-    if kind == mujoco.mjtGeom.mjGEOM_MESH:
-        k = model.geom_dataid[g]
-        a = model.mesh_vertadr[k]
-        v = model.mesh_vert[a : a + model.mesh_vertnum[k]]
-        return float((v @ R[2] + p[2]).min())
-    if kind == mujoco.mjtGeom.mjGEOM_BOX:
-        return float(p[2] - np.abs(R[2]) @ size)
-    if kind == mujoco.mjtGeom.mjGEOM_SPHERE:
-        return float(p[2] - size[0])
-    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
-        return float(p[2] - abs(R[2, 2]) * size[1] - size[0])
-    if kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
-        return float(
-            p[2] - abs(R[2, 2]) * size[1] - np.sqrt(max(0.0, 1.0 - R[2, 2] ** 2)) * size[0]
-        )
-    raise ValueError(f"geom {g}: unsupported type {kind} (mesh, box, sphere, capsule, cylinder)")
-
-
-def body_collision_geoms(model: mujoco.MjModel, bodies: Sequence[str]) -> dict[str, list[int]]:
-    """Collision geoms of each body, including those of its child bodies named ``{body}_*``.
-
-    A collision geom is one that can collide (``contype`` or ``conaffinity`` non-zero): the stock
-    Panda puts them in geom group 3, but the slip variant's pad boxes sit in group 0 on the child
-    bodies ``left_finger_pad`` and ``right_finger_pad``, which are counted with their finger.
-    """
-    out: dict[str, list[int]] = {}
-    for name in bodies:
-        b = model.body(name).id
-        owners = {b} | {
-            c
-            for c in range(model.nbody)
-            if model.body_parentid[c] == b and model.body(c).name.startswith(f"{name}_")
-        }
-        out[name] = [
-            g
-            for g in range(model.ngeom)
-            if model.geom_bodyid[g] in owners
-            and (model.geom_contype[g] != 0 or model.geom_conaffinity[g] != 0)
-        ]
-    return out
-
-
-def robot_lowest_points(
-    model: mujoco.MjModel,
-    q: npt.ArrayLike,
-    bodies: Sequence[str] = DISTAL_BODIES,
-    finger_opening: float = 0.04,
-    joint_q: Mapping[str, npt.ArrayLike] | None = None,
-) -> dict[str, np.ndarray]:
-    """Height of the lowest point of each body's collision geoms along a joint path [m].
-
-    Runs ``mj_kinematics`` on a scratch ``MjData`` per configuration; nothing is simulated.
-
-    Args:
-        model: A model holding the Panda (e.g. ``PandaIK().model``), joints ``joint1..7`` in it.
-        q: Arm configurations, shape (n, 7) [rad].
-        bodies: Names of the bodies to measure (see :func:`body_collision_geoms`).
-        finger_opening: Position of each finger joint [m].
-        joint_q: Positions of further joints by name, each shape (n,) (e.g. the slip variant's
-            pad hinges) [rad or m]; joints not given stay at ``qpos0``.
-
-    Returns:
-        Body name -> lowest z of its collision geoms, shape (n,) [m].
-    """
-    Q = np.atleast_2d(np.asarray(q, dtype=float))
-    data = mujoco.MjData(model)
-    geoms = body_collision_geoms(model, bodies)
-    arm = [model.joint(f"joint{i}").qposadr[0] for i in range(1, 8)]
-    fingers = [model.joint(n).qposadr[0] for n in ("finger_joint1", "finger_joint2")]
-    extra = {
-        int(model.joint(n).qposadr[0]): np.broadcast_to(np.asarray(v, dtype=float), len(Q))
-        for n, v in (joint_q or {}).items()
-    }
-    out = {name: np.full(len(Q), np.inf) for name in bodies}
-    for k, qk in enumerate(Q):
-        data.qpos[arm] = qk
-        data.qpos[fingers] = finger_opening
-        for adr, v in extra.items():
-            data.qpos[adr] = v[k]
-        mujoco.mj_kinematics(model, data)
-        for name, gs in geoms.items():
-            for g in gs:
-                out[name][k] = min(out[name][k], geom_lowest_z(model, data, g))
-    return out
-
-
-@cache
-def _hand_model(slip: bool) -> tuple[mujoco.MjModel, dict[str, np.ndarray]]:
-    """The robot alone (rigid or slip variant), compiled once per process, and the slip hinges'
-    axes in the hand frame (empty for the rigid model)."""
-    model = panda_spec(slip=slip).compile()
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    R_WH = data.xmat[model.body("hand").id].reshape(3, 3)
-    axes = {
-        name: R_WH.T @ data.xaxis[model.joint(name).id]
-        for name in SLIP_JOINTS
-        if slip and name.endswith("pad_hinge")
-    }
-    return model, axes
-
-
-def hand_lowest_z(plan: PivotPlan, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """Lowest point of the hand and finger collision geoms at the planned pivot waypoints.
-
-    The fingers stand at half the grasp width. In slip mode the pads turn with the object about
-    the closing axis while the hand keeps its orientation, so each pad hinge is set to the object's
-    planned rotation, :math:`\\phi_k = \\sigma(\\tau_k)\\, \\theta\\, (a_W \\cdot u)` with
-    :math:`a_W` the hinge axis in world (parallel to :math:`\\pm u`).
-
-    Args:
-        plan: A pivot plan (rigid or slip).
-        every: Use every k-th waypoint (the last one always).
-
-    Returns:
-        Waypoint indices (k,) and the lowest z at each, shape (k,) [m]. Waypoints are evenly
-        spaced in time, so waypoint ``i`` of ``n`` is at ``i / (n - 1) * plan.duration`` [s].
-    """
-    if every < 1:
-        raise ValueError(f"every must be at least 1, got {every}")
-    q = plan.pivot_ik.q
-    n = len(q)
-    idx = np.unique(np.r_[np.arange(0, n, every), n - 1])
-    model, hinge_axes_H = _hand_model(plan.mode == "slip")
-    s = time_scaling(np.linspace(0.0, 1.0, n), plan.timing)[idx]
-    R_WH = plan.X_WG_path[idx, :3, :3]  # the tcp site has the hand's orientation
-    joint_q = {
-        name: s * plan.screw.theta * ((R_WH @ a_H) @ plan.screw.u)
-        for name, a_H in hinge_axes_H.items()
-    }
-    low = robot_lowest_points(model, q[idx], HAND_BODIES, 0.5 * plan.grasp.width, joint_q)
-    return idx, np.min(np.stack(list(low.values())), axis=0)
-
-
-def hand_clearance(
-    plan: PivotPlan, table_z: float = TABLE_Z, every: int = CLEARANCE_EVERY
-) -> float:
-    """Smallest height of the hand and fingers above the table along the planned pivot [m].
-
-    See :func:`hand_lowest_z`; about 3 ms per plan with the default ``every`` (21 of 60 waypoints;
-    the first call in a process also compiles the robot model, about 0.04 s).
-    """
-    return float(hand_lowest_z(plan, every)[1].min() - table_z)
 
 
 # --- The comparison ------------------------------------------------------------------------------
@@ -299,7 +130,7 @@ def paired_rows(
     """Rows of two modes joined pose for pose, sorted by ``(seed, scene, object_index)``.
 
     Args:
-        rows: Rows of ``trials.jsonl`` (:func:`reorient.evaluation.read_rows`).
+        rows: Rows of ``trials.jsonl`` (:func:`reorient.evaluation.runner.read_rows`).
         modes: The two modes to pair, in the order of each returned tuple.
 
     Returns:
@@ -388,7 +219,7 @@ def compare_modes(
     """Compare two grasp models on the poses both were run on (see the module docstring).
 
     Args:
-        rows: Rows of a ``--mode both`` evaluation (:func:`reorient.evaluation.read_rows`).
+        rows: Rows of a ``--mode both`` evaluation (:func:`reorient.evaluation.runner.read_rows`).
         modes: The two modes, e.g. ``("rigid", "slip")``.
 
     Raises:
@@ -411,46 +242,6 @@ def compare_modes(
             if p[j]["success"] and not p[1 - j]["success"]
         )
     return Comparison((a, b), tuple(stats), only, len(pairs), mine - 2 * len(pairs))
-
-
-def _fmt(x: float | None, scale: float = 1.0, digits: int = 1) -> str:
-    return "-" if x is None else f"{scale * x:.{digits}f}"
-
-
-def format_comparison(cmp: Comparison, max_poses: int = 12) -> str:
-    """A plain-text table of a comparison, then the poses only one mode solves.
-
-    Columns: paired poses, success rate and its Wilson 95% interval, plannable fraction, executed
-    pivots, hand clearance over the executed pivots (median, minimum, median at the end of the
-    pivot) [mm], median wrist (joint 7) rotation [deg], median of each path's smallest
-    manipulability, failures. Poses are listed as ``scene/object_index kind`` (at most
-    ``max_poses`` per mode, then a count).
-    """
-    lines = [
-        f"{'object':9} {'mode':6} {'poses':>5} {'success':>7} {'95% CI':>14} {'plannable':>9} "
-        f"{'exec':>4}  {'clearance [mm]':>17} {'wrist':>6} {'manip':>6}  failures",
-        f"{'':9} {'':6} {'':>5} {'':>7} {'':>14} {'':>9} {'':>4}  {'med':>5} {'min':>5} "
-        f"{'end':>5} {'[deg]':>6} {'min':>6}",
-    ]
-    for s in cmp.stats:
-        lo, hi = s.ci95
-        fails = ", ".join(f"{k} {v}" for k, v in s.failures.items()) or "-"
-        lines.append(
-            f"{s.object:9} {s.mode:6} {s.trials:5d} {100 * s.success_rate:6.1f}% "
-            f"[{100 * lo:5.1f}, {100 * hi:5.1f}] {100 * s.plannable_fraction:8.1f}% "
-            f"{s.executed:4d}  {_fmt(s.clearance_median_m, 1e3):>5} "
-            f"{_fmt(s.clearance_min_m, 1e3):>5} {_fmt(s.clearance_end_median_m, 1e3):>5} "
-            f"{_fmt(s.wrist_rotation_median_deg):>6} "
-            f"{_fmt(s.manipulability_median, 1.0, 3):>6}  {fails}"
-        )
-    unpaired = f", {cmp.unpaired} unpaired rows left out" if cmp.unpaired else ""
-    lines.append(f"{cmp.pairs} paired poses{unpaired}")
-    for mode in cmp.modes:
-        poses = cmp.only[mode]
-        listed = ", ".join(f"{sc}/{i} {kind}" for _, sc, i, kind in poses[:max_poses])
-        more = f", ... ({len(poses) - max_poses} more)" if len(poses) > max_poses else ""
-        lines.append(f"only {mode} solves {len(poses)}: {listed or '-'}{more}")
-    return "\n".join(lines)
 
 
 def scene_objects(rows: Sequence[Mapping[str, Any]]) -> dict[PoseKey, PlacedObject]:
@@ -482,24 +273,3 @@ def scene_objects(rows: Sequence[Mapping[str, Any]]) -> dict[PoseKey, PlacedObje
                 )
             out[(seed, scene, i)] = p
     return out
-
-
-__all__ = [
-    "CLEARANCE_EVERY",
-    "DISTAL_BODIES",
-    "HAND_BODIES",
-    "PLANNING_FAILURES",
-    "Comparison",
-    "ModeStats",
-    "body_collision_geoms",
-    "compare_modes",
-    "format_comparison",
-    "geom_lowest_z",
-    "hand_clearance",
-    "hand_lowest_z",
-    "is_plannable",
-    "paired_rows",
-    "pose_key",
-    "robot_lowest_points",
-    "scene_objects",
-]

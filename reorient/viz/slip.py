@@ -1,11 +1,11 @@
-"""Matplotlib drawings of planned and executed pivots (notebooks 03, 04) and the numbers they need.
+"""Matplotlib drawings of rotational slippage and of rigid against slip (notebook 04).
 
-Only presentation lives here, plus small read-outs the plots need: rotation angles about the
-pivot axis (:func:`rotation_about_axis_deg`), text tables of trial metrics (:func:`metrics_table`)
-and of a model's joints (:func:`joint_table`). The lowest point of the robot along a joint path
-(:func:`robot_lowest_points`) and the rigid-vs-slip comparison live in :mod:`reorient.compare`;
-what is drawn is computed there and in :mod:`reorient.pivot` (the planned poses at the times of an
-executed trace: :meth:`~reorient.pivot.PivotPlan.planned_poses_at`) and :mod:`reorient.trial`.
+The model change (:func:`draw_gripper_joints`, :func:`joint_table`), the hand and object turning
+through a pivot (:func:`plot_rotations`, :func:`draw_pivot_section`), profiles along planned
+pivots (:func:`plot_path_profiles`) and the comparison over scenes (:func:`plot_mode_bars`,
+:func:`plot_mode_distributions`, :func:`plot_paired_scatter`, :func:`draw_outcome_top_view`).
+Small read-outs the plots need live beside them: rotation angles about the pivot axis
+(:func:`rotation_about_axis_deg`) and the outcome of a pair of rows (:func:`outcome`).
 """
 
 from __future__ import annotations
@@ -16,140 +16,19 @@ from typing import Any
 import mujoco
 import numpy as np
 import numpy.typing as npt
+from matplotlib.patches import Polygon
+from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-# Re-exported: notebook 03 and older code import them from here.
-from reorient.compare import DISTAL_BODIES, robot_lowest_points  # noqa: F401
-from reorient.edges import PivotScrew
-from reorient.objects import ObjectSpec
-from reorient.pivot import PivotPlan, object_box
-from reorient.plotting import COLORS, draw_box, draw_cuboid, set_equal_3d
+from reorient.evaluation.compare import pose_key
+from reorient.evaluation.stats import wilson_interval
+from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, object_box
+from reorient.planning.pivot import PivotPlan
+from reorient.sim.clearance import HAND_BODIES, body_collision_geoms
+from reorient.viz.edges import COLORS
+from reorient.viz.evaluation import MODE_COLORS
+from reorient.viz.pivot import FINGER_LENGTH
 
-#: Colours of the frame axes x, y, z.
-AXIS_COLORS = ("tab:red", "tab:green", "tab:blue")
-#: Finger length drawn by :func:`draw_gripper`, from the tcp back along -z_G [m].
-FINGER_LENGTH = 0.054
-
-
-def draw_frame(
-    ax: Any, X_WA: npt.ArrayLike, scale: float = 0.04, label: str | None = None, lw: float = 1.5
-) -> None:
-    """Draw frame A as red/green/blue arrows along its x/y/z axes, ``scale`` [m] long."""
-    X = np.asarray(X_WA, dtype=float)
-    p = X[:3, 3]
-    for k, color in enumerate(AXIS_COLORS):
-        ax.quiver(*p, *(scale * X[:3, k]), color=color, lw=lw, arrow_length_ratio=0.2)
-    if label:
-        ax.text(*(p + 0.3 * scale * X[:3, 0]), f" {label}", fontsize=8)
-
-
-def draw_gripper(ax: Any, X_WG: npt.ArrayLike, width: float, color: Any = "0.2") -> None:
-    """Schematic parallel gripper at tcp pose ``X_WG`` (4, 4), pads ``width`` [m] apart.
-
-    Two fingers along ``z_G`` at ``+-width / 2`` along the closing axis ``y_G``, ending at the
-    tcp, joined by a palm bar ``FINGER_LENGTH`` behind it, and a stub toward the wrist.
-    """
-    X = np.asarray(X_WG, dtype=float)
-    p, y, z = X[:3, 3], X[:3, 1], X[:3, 2]
-    half = 0.5 * width + 0.008
-    back = p - FINGER_LENGTH * z
-    for side in (-1.0, 1.0):
-        ax.plot(*np.stack([back + side * half * y, p + side * half * y]).T, color=color, lw=1.5)
-    ax.plot(*np.stack([back - half * y, back + half * y]).T, color=color, lw=1.5)
-    ax.plot(*np.stack([back, back - 0.04 * z]).T, color=color, lw=2.5)
-
-
-def draw_pivot_plan(
-    ax: Any,
-    obj: ObjectSpec,
-    plan: PivotPlan,
-    n_snapshots: int = 5,
-    table_z: float = 0.0,
-    gripper: bool = True,
-) -> None:
-    """Draw a planned pivot: the object at ``n_snapshots`` path points, the tcp path and frames.
-
-    Each snapshot is the object's box at ``X_WO(s)`` (solid at the start, wireframe after,
-    coloured from dark to light along the path) with the grasp frame ``X_WG(s)`` and, if
-    ``gripper``, a schematic gripper; the tcp path is a black line and the screw axis purple.
-    The view looks along the screw axis, 25 degrees off it, so the arcs show as arcs.
-    """
-    import matplotlib.pyplot as plt
-
-    n = len(plan.X_WO_path)
-    idx = np.round(np.linspace(0, n - 1, n_snapshots)).astype(int)
-    pts = [plan.X_WG_path[:, :3, 3]]
-    for j, k in enumerate(idx):
-        box = object_box(obj, plan.X_WO_path[k])
-        color = plt.cm.viridis(j / max(1, n_snapshots - 1))
-        if j == 0:
-            draw_cuboid(ax, box)
-        draw_box(ax, box, color=color, ls="-", lw=1.0)
-        draw_frame(ax, plan.X_WG_path[k], scale=0.03)
-        if gripper:
-            draw_gripper(ax, plan.X_WG_path[k], plan.grasp.width, color=color)
-        pts.append(box.vertices)
-    ax.plot(*plan.X_WG_path[:, :3, 3].T, color="k", lw=1.2, label="tcp path $p_{WG}(s)$")
-    draw_screw_axis(ax, plan.screw)
-    set_equal_3d(ax, np.concatenate(pts))
-    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
-    gx, gy = np.meshgrid([x0, x1], [y0, y1])
-    ax.plot_surface(gx, gy, np.full_like(gx, table_z), color="0.6", alpha=0.15, lw=0)
-    view_along_axis(ax, plan.screw.u)
-
-
-def view_along_axis(ax: Any, u: npt.ArrayLike, off_deg: float = 25.0, elev: float = 12.0) -> None:
-    """Point a 3-D axes' camera along the horizontal direction ``u`` (3,), ``off_deg`` aside."""
-    d = np.asarray(u, dtype=float)
-    ax.view_init(elev=elev, azim=float(np.degrees(np.arctan2(d[1], d[0]))) + off_deg)
-
-
-def draw_screw_axis(ax: Any, screw: PivotScrew, length: float = 0.08) -> None:
-    """Draw the screw axis: a line through ``screw.point`` along ``u``, arrow ``length`` [m]."""
-    p, u = screw.point, screw.u
-    ax.plot(*np.stack([p - length * u, p + length * u]).T, color=COLORS["axis"], lw=1.0)
-    ax.quiver(*p, *(length * u), color=COLORS["axis"], lw=2.0, label="screw axis $u$")
-
-
-def plot_xyz(
-    axes: Sequence[Any],
-    t: npt.ArrayLike,
-    planned: npt.ArrayLike,
-    actual: npt.ArrayLike,
-    name: str,
-) -> None:
-    """Per-axis planned (dashed) and actual (solid) positions (k, 3) [m] against time ``t``."""
-    P, A = np.asarray(planned, dtype=float), np.asarray(actual, dtype=float)
-    for k, (ax, axis) in enumerate(zip(axes, "xyz", strict=True)):
-        ax.plot(t, P[:, k], "--", color=AXIS_COLORS[k], label="planned")
-        ax.plot(t, A[:, k], "-", color=AXIS_COLORS[k], alpha=0.7, label="actual")
-        ax.set(xlabel="t [s]", ylabel=f"{axis} [m]", title=f"{name} {axis}")
-        ax.legend(fontsize=7)
-
-
-def metrics_table(results: Sequence[Any]) -> str:
-    """Text table of judged :class:`reorient.trial.ObjectResult` records, one row each."""
-    head = (
-        f"{'object':26s} {'edge':>4} {'theta':>6} {'success':>7} {'failure':>10} {'tilt':>6} "
-        f"{'pos err':>7} {'yaw err':>7} {'score':>6}\n"
-        f"{'':26s} {'':>4} {'[deg]':>6} {'':>7} {'':>10} {'[deg]':>6} {'[mm]':>7} "
-        f"{'[deg]':>7} {'':>6}"
-    )
-    rows = [head]
-    for r in results:
-        m = r.metrics
-        rows.append(
-            f"{r.label:26s} {r.edge:>4d} {r.theta_deg:>6.1f} {m.success!s:>7} "
-            f"{m.failure or '-':>10} {m.tilt_deg:>6.2f} {1e3 * m.position_error_m:>7.1f} "
-            f"{m.yaw_error_deg:>7.2f} {m.seed_score:>6.1f}"
-        )
-    return "\n".join(rows)
-
-
-# --- Rotational slippage: the model change, and rigid against slip (notebook 04) ----------------
-
-#: Colours of the two grasp models in comparison figures.
-MODE_COLORS = {"rigid": "tab:blue", "slip": "tab:orange"}
 #: Colours and markers of the object classes in comparison figures (distinct from the modes').
 KIND_STYLES = {
     "cuboid": ("tab:brown", "s"),
@@ -200,7 +79,7 @@ def plot_rotations(ax: Any, plan: PivotPlan, trace: Any) -> dict[str, np.ndarray
     Args:
         ax: A 2-D axes.
         plan: The executed plan.
-        trace: Its :class:`reorient.execution.Trace` (``ObjectResult.pivot_trace``).
+        trace: Its :class:`reorient.rollout.controller.Trace` (``ObjectResult.pivot_trace``).
 
     Returns:
         The curves drawn [deg]: ``t`` [s] from the pivot's start, ``object_planned``,
@@ -273,10 +152,7 @@ def draw_gripper_joints(
     Returns:
         Joint name -> (anchor, unit axis) in the hand frame, each shape (3,) [m].
     """
-    from matplotlib.patches import Polygon
-    from scipy.spatial import ConvexHull
 
-    from reorient.compare import HAND_BODIES, body_collision_geoms
 
     data = mujoco.MjData(model)
     for name in ("finger_joint1", "finger_joint2"):
@@ -405,7 +281,6 @@ def draw_pivot_section(
     and a stub toward the wrist, so a hand that keeps its orientation (slip) and one that turns
     with the object (rigid) look different at a glance.
     """
-    from scipy.spatial import ConvexHull
 
     color = color or MODE_COLORS.get(plan.mode, "k")
     e = _section_basis(plan)
@@ -453,14 +328,13 @@ def plot_path_profiles(axes: Sequence[Any], plans: dict[str, PivotPlan], table_z
         Label -> ``{"t", "hand_low", "tcp", "manipulability", "hand_rotation", "joint7"}``,
         arrays over the waypoints [s, m, m, -, deg, deg].
     """
-    from reorient.compare import hand_lowest_z
 
     out = {}
     for label, plan in plans.items():
         color = MODE_COLORS.get(plan.mode)
         n = len(plan.X_WG_path)
         t = np.linspace(0.0, plan.duration, n)  # waypoints are evenly spaced in time
-        _, low = hand_lowest_z(plan)
+        _, low = plan.hand_lowest_z()
         q = plan.pivot_ik.q
         c = {
             "t": t,
@@ -487,7 +361,7 @@ def plot_path_profiles(axes: Sequence[Any], plans: dict[str, PivotPlan], table_z
 
 
 def plot_mode_bars(ax: Any, cmp: Any, quantity: str = "success") -> None:
-    """Bars per object class and mode of a :class:`reorient.compare.Comparison`.
+    """Bars per object class and mode of a :class:`reorient.evaluation.compare.Comparison`.
 
     Args:
         ax: A 2-D axes.
@@ -495,7 +369,6 @@ def plot_mode_bars(ax: Any, cmp: Any, quantity: str = "success") -> None:
         quantity: ``"success"`` (success rate) or ``"plannable"`` (fraction of poses planned);
             error bars are Wilson 95% intervals, the labels ``k/n``.
     """
-    from reorient.evaluation import wilson_interval
 
     if quantity not in ("success", "plannable"):
         raise ValueError(f"quantity must be 'success' or 'plannable', got {quantity!r}")
@@ -538,7 +411,7 @@ def plot_mode_distributions(
 
     Args:
         ax: A 2-D axes.
-        pairs: Rows joined pose for pose (:func:`reorient.compare.paired_rows`).
+        pairs: Rows joined pose for pose (:func:`reorient.evaluation.compare.paired_rows`).
         key: A row key, e.g. ``"hand_clearance_m"``; rows without it are left out.
         scale: Multiplies the values (e.g. 1e3 for mm).
         ylabel: Label of the value axis.
@@ -585,7 +458,6 @@ def plot_paired_scatter(
 ) -> int:
     """One point per pose executed in both modes: the key's value in the first mode against the
     second, a marker per object class, and the diagonal. Returns the number of points."""
-    from reorient.objects import OBJECT_KINDS
 
     modes = _pair_modes(pairs)
     both = [(a, b) for a, b in pairs if a.get(key) is not None and b.get(key) is not None]
@@ -630,19 +502,16 @@ def draw_outcome_top_view(
 
     Args:
         ax: A 2-D axes.
-        pairs: Rows joined pose for pose (:func:`reorient.compare.paired_rows`).
-        objects: Pose key -> :class:`reorient.sampling.PlacedObject`
-            (:func:`reorient.compare.scene_objects`).
+        pairs: Rows joined pose for pose (:func:`reorient.evaluation.compare.paired_rows`).
+        objects: Pose key -> :class:`reorient.sim.sampling.PlacedObject`
+            (:func:`reorient.evaluation.compare.scene_objects`).
         kind: Draw only this object class (None: all).
         label_only: Write ``scene/object_index`` next to the poses only one mode solves.
 
     Returns:
         Outcome -> number of poses drawn.
     """
-    from matplotlib.patches import Polygon
-    from scipy.spatial import ConvexHull
 
-    from reorient.compare import pose_key
 
     modes = _pair_modes(pairs)
     colors = {

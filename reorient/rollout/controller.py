@@ -15,8 +15,10 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from reorient.planning import JointTrajectory
-from reorient.scene import GRIPPER_CLOSED, GRIPPER_OPEN, Scene
+from reorient.planning.motion import JointTrajectory
+from reorient.rollout.judge import PLAN_REST_ANG_SPEED, PLAN_REST_SPEED
+from reorient.sim.panda import GRIPPER_CLOSED, GRIPPER_OPEN, finger_qpos_adr
+from reorient.sim.scene import Scene
 
 #: Gripper ramp duration [s] and the settle time after it.
 GRIPPER_RAMP = 0.4
@@ -187,15 +189,45 @@ class Controller:
         return trace
 
     def finger_opening(self) -> float:
-        """Distance between the finger pads' slide positions [m] (0.08 fully open)."""
-        q = self.data.qpos
-        m = self.scene.model
-        return float(
-            q[m.joint("finger_joint1").qposadr[0]] + q[m.joint("finger_joint2").qposadr[0]]
-        )
+        """Sum of the two finger joints' positions [m] (``2 * FINGER_OPEN`` fully open)."""
+        return float(self.data.qpos[finger_qpos_adr(self.scene.model)].sum())
 
     def _sample(self, trace: Trace, watch: int | None) -> None:
         trace.t.append(float(self.data.time))
         trace.X_WG.append(self.scene.tcp_pose(self.data))
         if watch is not None:
             trace.X_WO.append(self.scene.object_pose(self.data, watch))
+
+
+def settle(
+    scene: Scene,
+    data: mujoco.MjData,
+    max_time: float = 3.0,
+    min_time: float = 0.3,
+    lin_tol: float = PLAN_REST_SPEED,
+    ang_tol: float = PLAN_REST_ANG_SPEED,
+) -> float:
+    """Step the scene, arm held by its servos, until every object is at rest.
+
+    Args:
+        scene: The scene.
+        data: Its data; modified in place.
+        max_time: Give up after this much simulated time [s].
+        min_time: Always simulate at least this long [s].
+        lin_tol: Rest threshold on each object's speed [m/s].
+        ang_tol: Rest threshold on each object's angular speed [rad/s].
+
+    Returns:
+        The simulated time [s].
+    """
+    m = scene.model
+    data.ctrl[scene.arm_actuator_ids] = data.qpos[scene.arm_qpos_adr]
+    t0 = data.time
+    while data.time - t0 < max_time:
+        mujoco.mj_step(m, data)
+        if data.time - t0 < min_time:
+            continue
+        speeds = [scene.object_velocity(data, i) for i in range(len(scene.objects))]
+        if all(np.linalg.norm(v) < lin_tol and np.linalg.norm(w) < ang_tol for v, w in speeds):
+            break
+    return float(data.time - t0)

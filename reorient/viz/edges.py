@@ -1,7 +1,7 @@
 """Matplotlib 3-D drawings and text tables of oriented boxes and their pivot edges.
 
-Only presentation lives here; what is drawn is computed by :mod:`reorient.obb` and
-:mod:`reorient.edges`.
+Only presentation lives here; what is drawn is computed by :mod:`reorient.geometry.obb` and
+:mod:`reorient.geometry.edges`.
 """
 
 from __future__ import annotations
@@ -11,9 +11,10 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from matplotlib.ticker import MaxNLocator
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
-from reorient.edges import PivotScrew, edge_report, grasp_width, ground_edges, pivot_screw
-from reorient.obb import OrientedBox
+from reorient.geometry.edges import PivotScrew, edge_report, grasp_width, ground_edges, pivot_screw
+from reorient.geometry.obb import OrientedBox
 
 #: Colours used by :func:`draw_pivot_scene`.
 COLORS = {
@@ -53,8 +54,6 @@ def draw_box(ax: Any, box: OrientedBox, **kwargs: Any) -> None:
 
 def draw_cuboid(ax: Any, box: OrientedBox, color: str = COLORS["object"], alpha: float = 0.25):
     """Draw the box as a solid cuboid (the object itself for a cuboid primitive)."""
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
     v = box.vertices
     faces = []
     for i in range(3):

@@ -27,7 +27,11 @@ import numpy as np
 import numpy.typing as npt
 import rerun as rr
 
-from reorient.scene import Scene
+from reorient.geometry.edges import candidate_edges, ground_edges
+from reorient.geometry.objects import object_box
+from reorient.planning.pivot import PivotPlan
+from reorient.rollout.controller import Trace
+from reorient.sim.scene import Scene
 
 #: Geom group of the Panda's collision-only geoms (never drawn).
 COLLISION_GROUP = 3
@@ -252,6 +256,60 @@ class RolloutRecorder:
     def log_text(self, msg: str, level: str = "INFO") -> None:
         """Log a text message at the current time under ``log``."""
         self.rec.log("log", rr.TextLog(msg, level=level))
+
+    def log_plan_inputs(self, data: mujoco.MjData, i: int) -> None:
+        """Log what the planner sees of object ``i``: its box, ground and candidate edges."""
+        scene = self.scene
+        obj = scene.objects[i]
+        X_WO = scene.object_pose(data, i)
+        box = object_box(obj, X_WO)
+        name = f"plan/object_{i}"
+        self.log_obb(f"{name}/obb", box)
+        self.log_edges(
+            f"{name}/ground_edges",
+            box.edges[ground_edges(box, scene.table_z)],
+            color=(255, 200, 0),
+            radius=0.002,
+        )
+        cands = candidate_edges(box, obj.upright_axes_W(X_WO), scene.table_z)
+        if cands:
+            self.log_edges(
+                f"{name}/candidate_edges",
+                box.edges[[c.edge_index for c in cands]],
+                color=(0, 200, 255),
+                radius=0.003,
+            )
+
+    def log_plan_result(self, plan: PivotPlan, trace: Trace | None) -> None:
+        """Log a pivot plan (chosen edge, screw axis, planned paths) and, when it was executed,
+        the actual paths and the position errors against the plan on the ``sim_time`` line."""
+        name = f"plan/object_{plan.object_index}"
+        screw = plan.screw
+        self.log_edges(
+            f"{name}/chosen_edge",
+            np.array([[screw.point - 0.05 * screw.u, screw.point + 0.05 * screw.u]]),
+            color=(255, 0, 0),
+            radius=0.005,
+        )
+        self.log_screw_axis(f"{name}/screw_axis", screw.point, screw.u, 0.15)
+        self.log_path(f"{name}/planned_tcp", plan.X_WG_path[:, :3, 3], color=(0, 255, 0))
+        self.log_path(f"{name}/planned_object", plan.X_WO_path[:, :3, 3], color=(255, 128, 0))
+        if trace is None or not trace.t:
+            return
+        t, X_WG, X_WO = trace.arrays()
+        self.log_path(f"{name}/actual_tcp", X_WG[:, :3, 3], color=(0, 120, 0))
+        self.log_path(f"{name}/actual_object", X_WO[:, :3, 3], color=(160, 60, 0))
+        X_WG_plan, X_WO_plan = plan.planned_poses_at(t)
+        err_O = np.linalg.norm(X_WO[:, :3, 3] - X_WO_plan[:, :3, 3], axis=1)
+        err_G = np.linalg.norm(X_WG[:, :3, 3] - X_WG_plan[:, :3, 3], axis=1)
+        for k in range(len(t)):
+            self.set_time(float(t[k]))
+            self.log_scalars(
+                {
+                    f"object_{plan.object_index}/position_error_m": float(err_O[k]),
+                    f"object_{plan.object_index}/tcp_error_m": float(err_G[k]),
+                }
+            )
 
     def close(self) -> None:
         """Flush and close the file (idempotent)."""

@@ -1,0 +1,52 @@
+"""Evaluation over many scenes: statistics (Wilson intervals, summaries, targets), the resumable
+parallel runner, the rigid-vs-slip comparison and the report tables. No figures: see
+:mod:`reorient.viz`.
+"""
+
+from reorient.evaluation.compare import (
+    Comparison,
+    ModeStats,
+    compare_modes,
+    is_plannable,
+    paired_rows,
+    pose_key,
+    scene_objects,
+)
+from reorient.evaluation.report import (
+    format_comparison,
+    format_summary,
+    format_targets,
+)
+from reorient.evaluation.runner import (
+    evaluate,
+    read_rows,
+    run_one_scene,
+    select_rows,
+)
+from reorient.evaluation.stats import (
+    TARGETS,
+    check_targets,
+    summarize,
+    wilson_interval,
+)
+
+__all__ = [
+    "TARGETS",
+    "Comparison",
+    "ModeStats",
+    "check_targets",
+    "compare_modes",
+    "evaluate",
+    "format_comparison",
+    "format_summary",
+    "format_targets",
+    "is_plannable",
+    "paired_rows",
+    "pose_key",
+    "read_rows",
+    "run_one_scene",
+    "scene_objects",
+    "select_rows",
+    "summarize",
+    "wilson_interval",
+]

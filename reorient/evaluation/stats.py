@@ -1,0 +1,95 @@
+"""Statistics of an evaluation: Wilson intervals, per-class summaries, the study's targets."""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from reorient.geometry.objects import OBJECT_KINDS
+from reorient.planning.pivot import PIVOT_MODES
+from reorient.rollout.rows import TrialRow
+
+#: The targets of the full study for the slip grasp model, per object class: binary
+#: success rate, the lower end of its 95% interval, and the median final errors.
+TARGETS = {
+    "success_rate": 0.98,
+    "ci95_low": 0.96,
+    "tilt_deg_median": 1.0,
+    "position_error_m_median": 0.005,
+    "yaw_error_deg_median": 3.0,
+}
+
+
+def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion (95% by default).
+
+    .. math:: \\frac{\\hat p + \\frac{z^2}{2n} \\pm z \\sqrt{\\frac{\\hat p (1 - \\hat p)}{n}
+        + \\frac{z^2}{4n^2}}}{1 + \\frac{z^2}{n}}
+    """
+    if trials == 0:
+        return (0.0, 1.0)
+    p = successes / trials
+    denom = 1.0 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
+    return (max(0.0, centre - half), min(1.0, centre + half))
+
+
+def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str, Any]:
+    """``{mode: {object: {trials, successes, success_rate, ci95, ...}}, wall_s, sim_s}``."""
+    out: dict[str, Any] = {}
+    for mode in sorted({r["mode"] for r in rows}):
+        out[mode] = {}
+        for kind in [k for k in OBJECT_KINDS if any(r["object"] == k for r in rows)]:
+            sel = [r for r in rows if r["mode"] == mode and r["object"] == kind]
+            n, k = len(sel), sum(bool(r["success"]) for r in sel)
+
+            def med(key: str, sel: list = sel) -> float | None:
+                vals = [r[key] for r in sel if r.get(key) is not None]
+                return round(float(np.median(vals)), 6) if vals else None
+
+            lo, hi = wilson_interval(k, n)
+            scores = [r["seed_score"] for r in sel if r.get("seed_score") is not None]
+            out[mode][kind] = {
+                "trials": n,
+                "successes": k,
+                "success_rate": round(k / n, 4) if n else None,
+                "ci95": [round(lo, 4), round(hi, 4)],
+                "seed_score_mean": round(float(np.mean(scores)), 3) if scores else None,
+                "tilt_deg_median": med("tilt_deg"),
+                "position_error_m_median": med("position_error_m"),
+                "yaw_error_deg_median": med("yaw_error_deg"),
+                "failures": dict(Counter(r["failure"] for r in sel if not r["success"])),
+            }
+    out["wall_s"] = round(wall_s, 2) if wall_s is not None else None
+    out["sim_s"] = round(sum(r["sim_s"] for r in rows), 2)
+    out["scenes"] = len({(r["mode"], r["scene"]) for r in rows})
+    return out
+
+
+def check_targets(summary: dict[str, Any], mode: str = "slip") -> list[dict[str, Any]]:
+    """Each of ``TARGETS`` for each object class of ``mode``: the measured value and whether it
+    meets the target (rates: at least the target; errors: at most the target).
+
+    Returns:
+        Rows ``{object, target, limit, measured, met}``.
+
+    Raises:
+        ValueError: If the summary holds no results for ``mode``.
+    """
+    if mode not in summary:
+        modes = [m for m in PIVOT_MODES if m in summary]
+        raise ValueError(f"the summary holds no {mode!r} results; it holds {modes}")
+    out = []
+    for kind, s in summary[mode].items():
+        for key, limit in TARGETS.items():
+            value = s["ci95"][0] if key == "ci95_low" else s.get(key)
+            at_least = key in ("success_rate", "ci95_low")
+            met = value is not None and (value >= limit if at_least else value <= limit)
+            out.append({"object": kind, "target": key, "limit": limit, "measured": value,
+                        "met": bool(met)})  # fmt: skip
+    return out

@@ -1,0 +1,68 @@
+"""Executing a scene in MuJoCo: the servo controller, the judge (every task tolerance and the
+success test), one scene from start to finish, the ``trials.jsonl`` row, Rerun recordings and
+video.
+"""
+
+from reorient.rollout.controller import (
+    Controller,
+    Trace,
+    settle,
+)
+from reorient.rollout.episode import (
+    ObjectResult,
+    SceneResult,
+    initial_pose_stats,
+    run_scene,
+)
+from reorient.rollout.judge import (
+    FAILURE_DESCRIPTIONS,
+    FAILURE_REASONS,
+    PLANNING_FAILURES,
+    TrialMetrics,
+    judge,
+    judge_pivot,
+    position_error_m,
+    robot_contacts,
+    rotation_error_rad,
+    seed_score,
+    tilt_deg,
+    yaw_error_deg,
+)
+from reorient.rollout.recording import (
+    RolloutRecorder,
+    verify_recording,
+)
+from reorient.rollout.rows import (
+    ROW_KEYS,
+    TrialRow,
+    trial_row,
+)
+from reorient.rollout.video import VideoRecorder
+
+__all__ = [
+    "FAILURE_DESCRIPTIONS",
+    "FAILURE_REASONS",
+    "PLANNING_FAILURES",
+    "ROW_KEYS",
+    "Controller",
+    "ObjectResult",
+    "RolloutRecorder",
+    "SceneResult",
+    "Trace",
+    "TrialMetrics",
+    "TrialRow",
+    "VideoRecorder",
+    "initial_pose_stats",
+    "judge",
+    "judge_pivot",
+    "position_error_m",
+    "robot_contacts",
+    "rotation_error_rad",
+    "run_scene",
+    "seed_score",
+    "settle",
+    "tilt_deg",
+    "trial_row",
+    "verify_recording",
+    "yaw_error_deg",
+]

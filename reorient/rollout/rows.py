@@ -1,0 +1,108 @@
+"""The ``trials.jsonl`` row: one JSON object per object per scene, defined once.
+
+:class:`TrialRow` names every key with its unit; :func:`trial_row` is the one place a row is
+built (from an :class:`~reorient.rollout.episode.ObjectResult`), and everything else reads rows
+by these names. Floats are rounded to 6 decimals and a non-finite value is stored as ``null``.
+The keys of an executed pivot's path (``grasp_drift_m`` ... ``hand_clearance_end_m``) are only
+present when the pivot was executed.
+"""
+
+from __future__ import annotations
+
+from typing import Any, TypedDict
+
+import numpy as np
+
+from reorient.rollout.episode import ObjectResult
+
+
+class _RequiredRow(TypedDict):
+    object: str  # object kind
+    mode: str  # grasp model, "rigid" or "slip"
+    object_index: int  # index of the object in its scene
+    label: str  # e.g. "cuboid 0.056x0.047x0.103" (side lengths [m])
+    edge: int  # OBB edge pivoted about, -1 if none
+    theta_deg: float | None  # pivot angle [deg], null if none
+    success: bool  # the final judgement (reorient.rollout.judge.judge)
+    failure: str  # "" on success, else one of FAILURE_REASONS
+    detail: str  # why it failed, in words
+    tilt_deg: float | None  # final tilt from upright [deg]
+    position_error_m: float | None  # distance of the final position to the planned one [m]
+    yaw_error_deg: float | None  # yaw error against the planned orientation [deg]
+    seed_score: float | None  # the seed study's pose-tracking score [0-100]
+    plan_s: float  # wall time spent planning [s]
+    sim_s: float  # simulated time spent on this object [s]
+    wall_s: float  # wall time spent on this object [s]
+    initial_x_m: float  # object origin before anything moved, world x [m]
+    initial_y_m: float  # ... world y [m]
+    initial_heading_deg: float  # direction of its first upright axis in the table plane [deg]
+    initial_tilt_deg: float  # its tilt from upright then [deg]
+    scene: int  # scene index in the run
+    seed: int  # run seed
+    scene_wall_s: float  # wall time of the whole scene [s]
+
+
+class TrialRow(_RequiredRow, total=False):
+    """One row of ``trials.jsonl``; the keys below are present for an executed pivot only."""
+
+    grasp_drift_m: float  # largest motion of the grasp point in the object frame [m]
+    grasp_turn_deg: float  # largest turn of the object in the hand [deg]
+    edge_slide_m: float  # largest motion of the pivot edge's midpoint on the table [m]
+    min_tcp_height_m: float  # lowest tcp height along the pivot [m]
+    manipulability_min: float  # smallest Yoshikawa index along the planned pivot
+    wrist_rotation_deg: float  # travel of joint 7 along the pivot [deg]
+    joint_travel_deg: float  # summed travel of the 7 joints along the pivot [deg]
+    hand_clearance_m: float  # lowest point of hand and fingers above the table, planned [m]
+    hand_clearance_end_m: float  # the same at the end of the pivot [m]
+
+
+#: Every key a row can have, in the order rows are written.
+ROW_KEYS: tuple[str, ...] = (*_RequiredRow.__annotations__, *TrialRow.__annotations__)
+#: Keys present only for an executed pivot.
+PIVOT_KEYS: tuple[str, ...] = tuple(TrialRow.__optional_keys__)
+
+
+def _num(x: Any) -> Any:
+    if isinstance(x, (float, np.floating)):
+        return None if not np.isfinite(x) else round(float(x), 6)
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def trial_row(res: ObjectResult, scene: int, seed: int, scene_wall_s: float) -> TrialRow:
+    """The row of one judged object of scene ``scene`` of a run with ``seed``.
+
+    Raises:
+        ValueError: If the object has not been judged yet, or its extras hold a key that
+            :class:`TrialRow` does not define.
+    """
+    m = res.metrics
+    if m is None:
+        raise ValueError(f"object {res.index} has not been judged; run_scene judges every object")
+    unknown = sorted(set(res.extras) - set(ROW_KEYS))
+    if unknown:
+        raise ValueError(f"extras {unknown} are not TrialRow keys; add them to TrialRow first")
+    row: dict[str, Any] = {
+        "object": res.kind,
+        "mode": res.mode,
+        "object_index": res.index,
+        "label": res.label,
+        "edge": res.edge,
+        "theta_deg": _num(res.theta_deg),
+        "success": m.success,
+        "failure": m.failure,
+        "detail": res.detail,
+        "tilt_deg": _num(m.tilt_deg),
+        "position_error_m": _num(m.position_error_m),
+        "yaw_error_deg": _num(m.yaw_error_deg),
+        "seed_score": _num(m.seed_score),
+        "plan_s": round(res.plan_s, 4),
+        "sim_s": round(res.sim_s, 4),
+        "wall_s": round(res.wall_s, 4),
+        **{k: _num(v) for k, v in res.extras.items()},
+        "scene": scene,
+        "seed": seed,
+        "scene_wall_s": round(scene_wall_s, 4),
+    }
+    return row  # type: ignore[return-value]
