@@ -50,20 +50,21 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import reorient  # noqa: E402
-import reorient.rollout.controller  # noqa: E402
 import reorient.planning.ik  # noqa: E402
-import reorient.rollout.judge  # noqa: E402
-import reorient.planning.pivot  # noqa: E402
 import reorient.planning.motion  # noqa: E402
-import reorient.rollout.recording  # noqa: E402
+import reorient.planning.pivot  # noqa: E402
+import reorient.rollout.controller  # noqa: E402
 import reorient.rollout.episode  # noqa: E402
+import reorient.rollout.judge  # noqa: E402
+import reorient.rollout.recording  # noqa: E402
 from reorient.evaluation.runner import evaluate  # noqa: E402
-from reorient.planning.ik import PandaIK  # noqa: E402
 from reorient.geometry.objects import OBJECT_KINDS  # noqa: E402
+from reorient.planning.ik import PandaIK  # noqa: E402
 from reorient.planning.pivot import PIVOT_MODES  # noqa: E402
-from reorient.sim.sampling import PlacedObject, sample_scene, scene_rng  # noqa: E402
-from reorient.sim.scene import build_scene, settle  # noqa: E402
+from reorient.rollout.controller import settle  # noqa: E402
 from reorient.rollout.episode import run_scene  # noqa: E402
+from reorient.sim.sampling import PlacedObject, sample_scene, scene_rng  # noqa: E402
+from reorient.sim.scene import build_scene  # noqa: E402
 
 SECTIONS = ("steps", "trial", "eval")
 OTHER = "other"
@@ -282,8 +283,8 @@ def controller_overhead(
     Returns:
         The printed lines.
     """
-    from reorient.rollout.controller import Controller
     from reorient.planning.motion import JointTrajectory
+    from reorient.rollout.controller import Controller
 
     spec = mujoco.mjtState.mjSTATE_INTEGRATION
     lines = [

@@ -5,22 +5,23 @@ import numpy as np
 import pytest
 
 from reorient.evaluation.compare import (
-    body_collision_geoms,
     compare_modes,
-    format_comparison,
-    geom_lowest_z,
-    hand_clearance,
-    hand_lowest_z,
     is_plannable,
     paired_rows,
-    robot_lowest_points,
     scene_objects,
 )
-from reorient.planning.ik import PandaIK
+from reorient.evaluation.report import format_comparison
 from reorient.geometry.objects import ObjectSpec
+from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import plan_pivot
+from reorient.sim.clearance import (
+    body_collision_geoms,
+    geom_lowest_z,
+    robot_lowest_points,
+)
+from reorient.sim.panda import HOME_Q, panda_spec
 from reorient.sim.sampling import lying_pose
-from reorient.sim.scene import HOME_Q, TABLE_Z, panda_spec
+from reorient.sim.scene import TABLE_Z
 
 
 def row(mode, scene, index, kind, success, failure="", **extras):
@@ -167,13 +168,13 @@ def plans():
 @pytest.mark.parametrize("mode", ["rigid", "slip"])
 def test_hand_clearance_is_positive_and_below_the_tcp(plans, mode):
     plan = plans[mode]
-    c = hand_clearance(plan)
+    c = plan.hand_clearance(TABLE_Z)
     tcp = plan.X_WG_path[:, 2, 3] - TABLE_Z
     # The fingertips reach past the tcp, so the hand's lowest point lies below it, but above the
     # table (the planner refuses a pivot that touches the table).
     assert 0.0 < c < tcp.min()
-    idx, z = hand_lowest_z(plan)
+    idx, z = plan.hand_lowest_z()
     assert len(idx) == len(plan.X_WG_path) and np.all(z < plan.X_WG_path[:, 2, 3])
     assert min(z) - TABLE_Z == pytest.approx(c, abs=0.005)  # every third waypoint is close
     with pytest.raises(ValueError, match="every"):
-        hand_lowest_z(plan, every=0)
+        plan.hand_lowest_z(every=0)

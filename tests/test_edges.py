@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 import trimesh
 
-from reorient.assets import load_bottle_mesh
 from reorient.geometry.edges import (
     GRASP_MARGIN,
     GRIPPER_MAX_OPENING,
@@ -15,12 +14,12 @@ from reorient.geometry.edges import (
     choose_pivot_edge,
     grasp_width,
     ground_edges,
-    object_up_axes,
     pivot_screw,
-    rolling_contact,
-    rotation_about,
 )
 from reorient.geometry.obb import OrientedBox
+from reorient.geometry.objects import bottle_mesh as load_bottle_mesh
+from reorient.geometry.objects import upright_axes
+from reorient.geometry.rolling import rolling_contact, rotation_about
 
 TABLE_Z = 0.4
 SIZE = np.array([0.2, 0.05, 0.04])  # cuboid: long along body x
@@ -77,7 +76,7 @@ def test_lying_cuboid_four_ground_edges_two_candidates(rng: np.random.Generator)
     for _ in range(10):
         box = lying_cuboid(rng)
         np.testing.assert_array_equal(ground_edges(box, TABLE_Z), [0, 1, 4, 5])
-        ups = object_up_axes(box, "cuboid")
+        ups = upright_axes("cuboid", box.extents, box.R_WB)
         cands = candidate_edges(box, ups, TABLE_Z)
         assert [c.edge_index for c in cands] == [4, 5]  # across the long axis
         for c in cands:
@@ -94,13 +93,13 @@ def test_lying_cuboid_four_ground_edges_two_candidates(rng: np.random.Generator)
 
 
 def test_tilted_box_theta_follows_measured_tilt(rng: np.random.Generator) -> None:
-    for kind, size in [("cuboid", SIZE), ("cube", np.full(3, 0.05))]:
+    for kind, size in [("cuboid", SIZE), ("cuboid", np.full(3, 0.05))]:  # a cube: any axis up
         flat = lying_cuboid(rng, size)
-        lift = pivot_screw(flat, 4, object_up_axes(flat, kind), TABLE_Z)
+        lift = pivot_screw(flat, 4, upright_axes(kind, flat.extents, flat.R_WB), TABLE_Z)
         tilt = np.deg2rad(rng.uniform(10.0, 20.0))  # resting on another object's edge
         box = moved(flat, lift, tilt / lift.theta)
         np.testing.assert_array_equal(ground_edges(box, TABLE_Z), [4])
-        screw = choose_pivot_edge(box, object_up_axes(box, kind), TABLE_Z)
+        screw = choose_pivot_edge(box, upright_axes(kind, box.extents, box.R_WB), TABLE_Z)
         assert screw.edge_index == 4
         assert screw.theta == pytest.approx(np.pi / 2 - tilt)
         np.testing.assert_allclose(screw.u, lift.u, atol=1e-12)
@@ -151,7 +150,7 @@ def test_bottle_only_bottom_end_edges(bottle_mesh, rng, down_axis, sign) -> None
     box = bottle_lying(bottle_mesh, rng.uniform(-np.pi, np.pi), down_axis, sign)
     ground = ground_edges(box, TABLE_Z)
     assert len(ground) == 4
-    ups = object_up_axes(box, "bottle")
+    ups = upright_axes("bottle", box.extents, box.R_WB)
     cands = candidate_edges(box, ups, TABLE_Z)
     cap = box.R_WB[:, 2]
     assert len(cands) == 1
@@ -184,7 +183,7 @@ def test_grasp_width_slab_is_narrower_at_cap(bottle_mesh) -> None:
 
 def test_rolling_a_box_is_the_pivot_about_its_edge(rng: np.random.Generator) -> None:
     box = lying_cuboid(rng)
-    screw = pivot_screw(box, 4, object_up_axes(box, "cuboid"), TABLE_Z)
+    screw = pivot_screw(box, 4, upright_axes("cuboid", box.extents, box.R_WB), TABLE_Z)
     roll = rolling_contact(box.vertices, screw.u, screw.theta)
     assert len(roll.breaks) == 1  # one pivot, the edge, all the way to the end face
     for s in np.linspace(0.0, 1.0, 11):
@@ -221,7 +220,7 @@ def test_cylinder_on_its_side(rng: np.random.Generator) -> None:
         R = R @ rotation_about([0.0, 0.0, 1.0], rng.uniform(0.0, 2 * np.pi))  # any roll
         box = OrientedBox.from_cylinder(r, h, pose(R, [0.4, -0.2, TABLE_Z + r]))
         assert len(ground_edges(box, TABLE_Z)) == 4
-        cands = candidate_edges(box, object_up_axes(box, "cylinder"), TABLE_Z)
+        cands = candidate_edges(box, upright_axes("cylinder", box.extents, box.R_WB), TABLE_Z)
         assert len(cands) == 2 and {box.edge_axis[c.edge_index] for c in cands} == {0}
         for c in cands:
             assert c.theta == pytest.approx(np.pi / 2)
@@ -232,7 +231,7 @@ def test_cylinder_on_its_side(rng: np.random.Generator) -> None:
 
 def test_default_is_farthest_from_base(rng: np.random.Generator) -> None:
     box = lying_cuboid(rng)
-    ups = object_up_axes(box, "cuboid")
+    ups = upright_axes("cuboid", box.extents, box.R_WB)
     for base_xy in ([0.0, 0.0], [1.0, 0.5], [0.45, -0.9]):
         dist = {
             c.edge_index: np.linalg.norm(c.point[:2] - base_xy)
@@ -247,7 +246,7 @@ def test_default_is_farthest_from_base(rng: np.random.Generator) -> None:
 
 def test_errors_name_the_valid_choices(rng: np.random.Generator) -> None:
     box = lying_cuboid(rng)
-    ups = object_up_axes(box, "cuboid")
+    ups = upright_axes("cuboid", box.extents, box.R_WB)
     with pytest.raises(
         ValueError, match=r"edge index 12 out of range: valid OBB edges are 0\.\.11"
     ):
@@ -267,18 +266,18 @@ def test_errors_name_the_valid_choices(rng: np.random.Generator) -> None:
         match=r"no admissible pivot edge: .*edge 4: grasp too wide "
         r"\(0\.100 m > 0\.070 m",
     ):
-        choose_pivot_edge(wide, object_up_axes(wide, "cuboid"), TABLE_Z)
+        choose_pivot_edge(wide, upright_axes("cuboid", wide.extents, wide.R_WB), TABLE_Z)
     upright = OrientedBox.from_box(SIZE[[1, 2, 0]], pose(rot_z(0.4), [0.5, 0.0, TABLE_Z + 0.1]))
     with pytest.raises(ValueError, match="object is already upright"):
-        choose_pivot_edge(upright, object_up_axes(upright, "cuboid"), TABLE_Z)
+        choose_pivot_edge(upright, upright_axes("cuboid", upright.extents, upright.R_WB), TABLE_Z)
     with pytest.raises(
         ValueError,
         match=r"edge 4 would not stand the object up: up axis .* is "
         "parallel to the edge",
     ):
         pivot_screw(box, 4, box.R_WB[:, 1], TABLE_Z)
-    with pytest.raises(ValueError, match="unknown object kind 'sphere'"):
-        object_up_axes(box, "sphere")
+    with pytest.raises(ValueError, match="Unknown object kind 'sphere'"):
+        upright_axes("sphere", box.extents, box.R_WB)
     floating = OrientedBox(pose(np.eye(3), [0.5, 0.0, TABLE_Z + 0.3]), SIZE)
     with pytest.raises(ValueError, match="no OBB edge lies on the table"):
         choose_pivot_edge(floating, [[1.0, 0.0, 0.0]], TABLE_Z)
@@ -288,7 +287,7 @@ def test_a_precomputed_report_gives_the_same_screws(rng: np.random.Generator) ->
     from reorient.geometry.edges import check_tilted, edge_report
 
     box = lying_cuboid(rng)
-    ups = object_up_axes(box, "cuboid")
+    ups = upright_axes("cuboid", box.extents, box.R_WB)
     report = edge_report(box, ups, TABLE_Z)
     for a, b in zip(
         candidate_edges(box, ups, TABLE_Z),
@@ -301,4 +300,4 @@ def test_a_precomputed_report_gives_the_same_screws(rng: np.random.Generator) ->
     assert check_tilted(ups).shape == (2, 3)
     upright = OrientedBox.from_box(SIZE[[1, 2, 0]], pose(rot_z(0.4), [0.5, 0.0, TABLE_Z + 0.1]))
     with pytest.raises(ValueError, match="object is already upright"):
-        check_tilted(object_up_axes(upright, "cuboid"))
+        check_tilted(upright_axes("cuboid", upright.extents, upright.R_WB))

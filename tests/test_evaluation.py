@@ -5,15 +5,11 @@ import json
 import pytest
 
 from reorient.cli import main
-from reorient.evaluation.runner import (
-    TRIAL_KEYS,
-    evaluate,
-    format_summary,
-    read_rows,
-    summarize,
-    wilson_interval,
-)
+from reorient.evaluation.report import format_summary
+from reorient.evaluation.runner import evaluate, read_rows
+from reorient.evaluation.stats import summarize, wilson_interval
 from reorient.rollout.recording import verify_recording
+from reorient.rollout.rows import PIVOT_KEYS, ROW_KEYS
 from reorient.sim.sampling import sample_scene, scene_rng
 
 
@@ -36,11 +32,11 @@ def test_scene_draw_depends_only_on_seed_and_index():
 
 def test_evaluate_writes_rows_and_summary_and_resumes(tmp_path):
     out = tmp_path / "eval"
-    summary = evaluate(["rigid"], ["cuboid"], 2, seed=3, out=out, progress=False, plots=False)
+    summary = evaluate(["rigid"], ["cuboid"], 2, seed=3, out=out, progress=False)
     rows = read_rows(out / "trials.jsonl")
     assert len(rows) == 2 and [r["scene"] for r in rows] == [0, 1]
     for row in rows:
-        assert set(TRIAL_KEYS) <= set(row)
+        assert set(ROW_KEYS) - set(PIVOT_KEYS) <= set(row) <= set(ROW_KEYS)
         assert row["mode"] == "rigid" and row["object"] == "cuboid" and row["seed"] == 3
     s = summary["rigid"]["cuboid"]
     assert s["trials"] == 2 and s["successes"] == sum(r["success"] for r in rows)
@@ -116,7 +112,7 @@ def test_results_do_not_depend_on_the_number_of_workers(tmp_path):
 
     def rows(workers):
         out = tmp_path / f"w{workers}"
-        evaluate(["slip"], ["cylinder"], 2, 4, out, workers=workers, progress=False, plots=False)
+        evaluate(["slip"], ["cylinder"], 2, 4, out, workers=workers, progress=False)
         got = sorted(read_rows(out / "trials.jsonl"), key=lambda r: r["scene"])
         return [{k: v for k, v in r.items() if k not in timing} for r in got]
 
@@ -142,7 +138,7 @@ def test_scene_file_evaluation_plots_and_report(tmp_path, capsys):
     assert json.loads((out / "run.json").read_text())["scene_file"] == "scenes.json"
     # The same folder refuses another run; report reprints the table from the rows.
     with pytest.raises(ValueError, match="holds results of a different run"):
-        evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False, plots=False)
+        evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False)
     assert main(["report", str(out)]) == 0
     table = capsys.readouterr().out.splitlines()
     assert table[0].split()[:3] == ["mode", "object", "trials"]

@@ -9,11 +9,18 @@ import mujoco
 import numpy as np
 import pytest
 
-from reorient.rollout.controller import GRIPPER_RAMP, GRIPPER_SETTLE, Controller, _index
 from reorient.geometry.objects import ObjectSpec
 from reorient.planning.motion import JointTrajectory
+from reorient.rollout.controller import (
+    GRIPPER_RAMP,
+    GRIPPER_SETTLE,
+    Controller,
+    _index,
+    settle,
+)
+from reorient.sim.panda import GRIPPER_CLOSED
 from reorient.sim.sampling import lying_pose
-from reorient.sim.scene import GRIPPER_CLOSED, build_scene, settle
+from reorient.sim.scene import build_scene
 
 
 @pytest.fixture(scope="module")

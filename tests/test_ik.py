@@ -5,8 +5,13 @@ import time
 import numpy as np
 import pytest
 
-from reorient.planning.ik import IKResult, PandaIK, PathIKResult, seeds_toward
-from reorient.sim.scene import HOME_Q
+from reorient.planning.ik import (
+    IKResult,
+    PandaIK,
+    PathIKResult,
+    seeds_toward,
+)
+from reorient.sim.panda import HOME_Q
 
 
 @pytest.fixture(scope="session")
@@ -81,7 +86,7 @@ def test_stretched_arm_has_low_manipulability(ik):
 
 def test_seeds_aim_joint_one_at_the_point_and_find_a_grasp(ik):
     p_W = np.array([0.3, -0.45, 0.05])
-    seeds = seeds_toward(p_W)
+    seeds = seeds_toward(p_W, ik.lower, ik.upper)
     assert len(seeds) >= 3
     for s in seeds:
         assert s.shape == (7,)
@@ -101,7 +106,7 @@ def test_bad_inputs_raise_clear_errors(ik):
     with pytest.raises(ValueError, match="X_WG_path of shape"):
         ik.solve_path(np.eye(4), HOME_Q)
     with pytest.raises(ValueError, match="shape \\(3,\\)"):
-        seeds_toward([0.1, 0.2])
+        seeds_toward([0.1, 0.2], ik.lower, ik.upper)
     with pytest.raises(ValueError, match="pos_tol"):
         PandaIK(pos_tol=0.0)
 

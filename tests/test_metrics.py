@@ -5,11 +5,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from reorient.geometry.objects import ObjectSpec, lowest_point_height, resting_pose_on_table
+from reorient.rollout.controller import settle
 from reorient.rollout.judge import (
     FAILURE_REASONS,
     TrialMetrics,
     judge,
-    lowest_point_height,
     position_error_m,
     robot_contacts,
     rotation_error_rad,
@@ -17,8 +18,7 @@ from reorient.rollout.judge import (
     tilt_deg,
     yaw_error_deg,
 )
-from reorient.geometry.objects import ObjectSpec
-from reorient.sim.scene import build_scene, resting_pose_on_table, settle
+from reorient.sim.scene import TABLE_Z, build_scene
 
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
 CYLINDER = ObjectSpec.cylinder(0.03, 0.14)
@@ -39,7 +39,7 @@ def _pose(R, p) -> np.ndarray:
 @pytest.fixture(scope="module")
 def scene():
     objs = [CUBOID, CYLINDER, BOTTLE]
-    poses = [resting_pose_on_table(o, np.eye(3), xy) for o, xy in zip(objs, XY, strict=True)]
+    poses = [resting_pose_on_table(o, np.eye(3), xy, TABLE_Z) for o, xy in zip(objs, XY, strict=True)]
     return build_scene(objs, poses)
 
 
@@ -55,7 +55,7 @@ def _judge_at(scene, i, X, failure="", X_planned=None):
 
 
 def test_upright_cuboid_succeeds(scene):
-    m = _judge_at(scene, 0, resting_pose_on_table(CUBOID, np.eye(3), XY[0]))
+    m = _judge_at(scene, 0, resting_pose_on_table(CUBOID, np.eye(3), XY[0], TABLE_Z))
     assert m.success and m.failure == ""
     assert m.tilt_deg == pytest.approx(0.0, abs=1e-9)
     assert m.seed_score == pytest.approx(100.0)
@@ -65,7 +65,7 @@ def test_upright_cuboid_succeeds(scene):
 
 @pytest.mark.parametrize(("deg", "ok"), [(4.0, True), (6.0, False)])
 def test_tilt_threshold_on_a_resting_cuboid(scene, deg, ok):
-    m = _judge_at(scene, 0, resting_pose_on_table(CUBOID, _rot("x", deg), XY[0]))
+    m = _judge_at(scene, 0, resting_pose_on_table(CUBOID, _rot("x", deg), XY[0], TABLE_Z))
     assert m.tilt_deg == pytest.approx(deg)
     assert abs(m.lowest_point_m) < 1e-9
     assert m.success is ok
@@ -73,19 +73,19 @@ def test_tilt_threshold_on_a_resting_cuboid(scene, deg, ok):
 
 
 def test_upside_down_bottle_has_tilt_180_and_fails(scene):
-    m = _judge_at(scene, 2, resting_pose_on_table(BOTTLE, _rot("x", 180), XY[2]))
+    m = _judge_at(scene, 2, resting_pose_on_table(BOTTLE, _rot("x", 180), XY[2], TABLE_Z))
     assert m.tilt_deg == pytest.approx(180.0)
     assert not m.success and m.failure == "tipped"
 
 
 def test_upright_bottle_succeeds(scene):
-    m = _judge_at(scene, 2, resting_pose_on_table(BOTTLE, np.eye(3), XY[2]))
+    m = _judge_at(scene, 2, resting_pose_on_table(BOTTLE, np.eye(3), XY[2], TABLE_Z))
     assert m.success, m
 
 
 @pytest.mark.parametrize("deg", [0.0, 180.0])
 def test_cylinder_upright_either_way_up_succeeds(scene, deg):
-    m = _judge_at(scene, 1, resting_pose_on_table(CYLINDER, _rot("x", deg), XY[1]))
+    m = _judge_at(scene, 1, resting_pose_on_table(CYLINDER, _rot("x", deg), XY[1], TABLE_Z))
     assert m.tilt_deg == pytest.approx(0.0, abs=1e-6)
     assert m.success, m
 
@@ -99,7 +99,7 @@ def test_settled_upright_objects_succeed(scene):
 
 
 def test_floating_object_is_not_on_table(scene):
-    X = resting_pose_on_table(CUBOID, np.eye(3), XY[0])
+    X = resting_pose_on_table(CUBOID, np.eye(3), XY[0], TABLE_Z)
     X[2, 3] += 0.02
     m = _judge_at(scene, 0, X)
     assert m.failure == "not_on_table"
@@ -108,7 +108,7 @@ def test_floating_object_is_not_on_table(scene):
 
 def test_moving_object_is_unstable_before_not_on_table(scene):
     data = scene.make_data()
-    X = resting_pose_on_table(CYLINDER, np.eye(3), XY[1])
+    X = resting_pose_on_table(CYLINDER, np.eye(3), XY[1], TABLE_Z)
     scene.set_object_pose(data, 1, X)
     data.qvel[scene.qvel_adr[1] : scene.qvel_adr[1] + 3] = [0.05, 0.0, 0.0]
     mujoco.mj_forward(scene.model, data)
@@ -136,7 +136,7 @@ def test_object_in_the_gripper_is_a_collision(scene):
 
 
 def test_failure_passed_in_takes_precedence(scene):
-    X = resting_pose_on_table(CUBOID, np.eye(3), XY[0])
+    X = resting_pose_on_table(CUBOID, np.eye(3), XY[0], TABLE_Z)
     m = _judge_at(scene, 0, X, failure="ik")
     assert not m.success and m.failure == "ik"
     assert m.tilt_deg == pytest.approx(0.0, abs=1e-9) and m.seed_score == pytest.approx(100.0)
@@ -196,8 +196,8 @@ def test_yaw_and_rotation_errors():
 def test_lowest_point_matches_resting_pose_and_sampled_cylinder(rng):
     for obj in (CUBOID, CYLINDER, BOTTLE):
         for R in Rotation.random(5, random_state=rng.integers(1 << 31)).as_matrix():
-            X = resting_pose_on_table(obj, R, [0.5, 0.0])
-            assert lowest_point_height(obj, X) == pytest.approx(0.0, abs=1e-9)
+            X = resting_pose_on_table(obj, R, [0.5, 0.0], TABLE_Z)
+            assert lowest_point_height(obj, X, TABLE_Z) == pytest.approx(0.0, abs=1e-9)
             assert 0.0 <= tilt_deg(obj, X) <= 180.0
     R = Rotation.from_euler("x", 37, degrees=True).as_matrix()
     X = _pose(R, [0.0, 0.0, 0.2])
@@ -207,4 +207,4 @@ def test_lowest_point_matches_resting_pose_and_sampled_cylinder(rng):
         np.stack([r * np.cos(t), r * np.sin(t), np.full_like(t, s * h / 2)], 1) for s in (-1, 1)
     ]
     z = (np.concatenate(rims) @ R.T)[:, 2] + 0.2
-    assert lowest_point_height(CYLINDER, X) == pytest.approx(z.min(), abs=1e-7)
+    assert lowest_point_height(CYLINDER, X, TABLE_Z) == pytest.approx(z.min(), abs=1e-7)

@@ -7,8 +7,8 @@ import pytest
 import trimesh
 from scipy.spatial.transform import Rotation
 
-from reorient.assets import load_bottle_mesh
 from reorient.geometry.obb import EDGE_INDICES, OrientedBox, match_axes
+from reorient.geometry.objects import bottle_mesh as load_bottle_mesh
 
 
 @pytest.fixture

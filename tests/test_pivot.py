@@ -5,14 +5,15 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from reorient.geometry.edges import GRIPPER_MAX_OPENING
+from reorient.geometry.objects import ObjectSpec, bottle_mesh, object_box, resting_pose_on_table
 from reorient.planning.grasp import GraspError, grasp_candidates
 from reorient.planning.ik import PandaIK
-from reorient.rollout.judge import FAILURE_REASONS
-from reorient.geometry.objects import ObjectSpec, bottle_mesh
-from reorient.planning.pivot import PlanningFailure, object_box, plan_pivot
-from reorient.sim.sampling import PlacedObject, lying_pose
-from reorient.sim.scene import HOME_Q, TABLE_Z, resting_pose_on_table
+from reorient.planning.pivot import PlanningFailure, plan_pivot
 from reorient.rollout.episode import run_scene
+from reorient.rollout.judge import FAILURE_REASONS
+from reorient.sim.panda import HOME_Q
+from reorient.sim.sampling import PlacedObject, lying_pose
+from reorient.sim.scene import TABLE_Z
 
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
 BOTTLE = ObjectSpec.bottle()
@@ -90,7 +91,7 @@ def test_unreachable_object_is_a_labelled_failure(ik):
 def test_lying_bottle_has_a_box_on_the_table():
     bottle = ObjectSpec.bottle()
     X = resting_pose_on_table(
-        bottle, Rotation.from_euler("x", 90, degrees=True).as_matrix(), [0.5, 0]
+        bottle, Rotation.from_euler("x", 90, degrees=True).as_matrix(), [0.5, 0], TABLE_Z
     )
     box = object_box(bottle, X)
     assert abs(box.vertices[:, 2].min() - TABLE_Z) < 1e-3

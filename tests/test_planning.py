@@ -5,8 +5,8 @@ import itertools
 import numpy as np
 import pytest
 
+from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
 from reorient.planning.ik import PandaIK
-from reorient.geometry.objects import ObjectSpec
 from reorient.planning.motion import (
     PANDA_ACCELERATION_LIMITS,
     PANDA_VELOCITY_LIMITS,
@@ -14,17 +14,16 @@ from reorient.planning.motion import (
     JointTrajectory,
     plan_rrtconnect,
     time_parameterize,
-    trajectory_from_samples,
-    within_limits,
 )
-from reorient.sim.scene import HOME_Q, build_scene, resting_pose_on_table
+from reorient.sim.panda import HOME_Q
+from reorient.sim.scene import TABLE_Z, build_scene
 
 BOX = ObjectSpec.cuboid(0.1, 0.1, 0.3)  # a tall box standing on the table in front of the robot
 
 
 @pytest.fixture(scope="module")
 def scene():
-    return build_scene([BOX], [resting_pose_on_table(BOX, np.eye(3), [0.5, 0.0])])
+    return build_scene([BOX], [resting_pose_on_table(BOX, np.eye(3), [0.5, 0.0], TABLE_Z)])
 
 
 @pytest.fixture(scope="module")
@@ -162,26 +161,15 @@ def _check_limits_by_finite_differences(traj: JointTrajectory, scale: float) -> 
 def test_time_parameterize_respects_limits_and_ends_at_rest():
     waypoints = np.array([HOME_Q, HOME_Q + 0.8, HOME_Q - [0.5, 0.2, 0.3, 0.1, 0.9, 0.4, 0.2]])
     traj = time_parameterize(waypoints, 0.002, speed_scale=0.5)
-    assert within_limits(traj, 0.5)
+    assert np.all(np.abs(traj.qd) <= 0.5 * PANDA_VELOCITY_LIMITS + 1e-9)  # sampled velocities
     _check_limits_by_finite_differences(traj, 0.5)
     np.testing.assert_allclose(traj.q[0], waypoints[0])
     np.testing.assert_allclose(traj.q[-1], waypoints[-1])
     assert np.all(traj.qd[0] == 0.0) and np.all(traj.qd[-1] == 0.0)
     assert np.min(np.linalg.norm(traj.q - waypoints[1], axis=1)) < 1e-9  # stops at the waypoint
     fast = time_parameterize(waypoints, 0.002, speed_scale=1.0)
-    assert fast.duration < traj.duration and within_limits(fast, 1.0)
-
-
-def test_trajectory_from_samples_is_fastest_within_limits():
-    s = np.linspace(0.0, 1.0, 60)[:, None]
-    q = HOME_Q + np.hstack([np.sin(2 * s), 0.3 * s, -s, 0.2 * s, s**2, 0.5 * s, 1.5 * s])
-    traj = trajectory_from_samples(q, speed_scale=0.5)
-    assert within_limits(traj, 0.5) and not within_limits(traj, 0.45)
-    _check_limits_by_finite_differences(traj, 0.5)
-    np.testing.assert_allclose(traj.q[[0, -1]], q[[0, -1]], atol=1e-12)
-    np.testing.assert_allclose(traj.qd[[0, -1]], 0.0, atol=1e-12)
-    timed = trajectory_from_samples(q, duration=3.0)
-    assert timed.t[-1] == pytest.approx(3.0)
+    assert fast.duration < traj.duration
+    _check_limits_by_finite_differences(fast, 1.0)
 
 
 def test_trajectories_concatenate_in_time():
@@ -202,5 +190,3 @@ def test_timing_rejects_bad_inputs():
         time_parameterize([HOME_Q, HOME_Q + 0.1], speed_scale=0.0)
     with pytest.raises(ValueError, match="dt must be positive"):
         time_parameterize([HOME_Q], dt=-0.002)
-    with pytest.raises(ValueError, match="n >= 2"):
-        trajectory_from_samples([HOME_Q])

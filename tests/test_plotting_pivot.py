@@ -7,34 +7,37 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from reorient.evaluation.compare import compare_modes, paired_rows, scene_objects
-from reorient.rollout.controller import Trace
-from reorient.planning.ik import PandaIK
-from reorient.rollout.judge import TrialMetrics
 from reorient.geometry.objects import ObjectSpec
+from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import plan_pivot
+from reorient.rollout.controller import Trace
+from reorient.rollout.episode import ObjectResult
+from reorient.rollout.judge import TrialMetrics
+from reorient.sim.panda import HOME_Q, SLIP_JOINTS, panda_spec
+from reorient.sim.sampling import lying_pose
+from reorient.sim.scene import TABLE_Z
 from reorient.viz.pivot import (
     draw_frame,
     draw_gripper,
+    draw_pivot_plan,
+    metrics_table,
+    plot_xyz,
+    view_along_axis,
+)
+from reorient.viz.slip import (
     draw_gripper_joints,
     draw_outcome_top_view,
-    draw_pivot_plan,
     draw_pivot_section,
     joint_table,
-    metrics_table,
     outcome,
     plot_mode_bars,
     plot_mode_distributions,
     plot_paired_scatter,
     plot_path_profiles,
     plot_rotations,
-    plot_xyz,
     rotation_about_axis_deg,
     rotation_angle_deg,
-    view_along_axis,
 )
-from reorient.sim.sampling import lying_pose
-from reorient.sim.scene import HOME_Q, SLIP_JOINTS, TABLE_Z, panda_spec
-from reorient.rollout.episode import ObjectResult
 
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
 

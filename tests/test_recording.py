@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from reorient.geometry.objects import ObjectSpec
+from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
 from reorient.rollout.recording import RolloutRecorder, _xyzw_from_wxyz, verify_recording
-from reorient.sim.scene import build_scene, resting_pose_on_table
+from reorient.sim.scene import TABLE_Z, build_scene
 
 SIZE = (0.05, 0.06, 0.16)
 
@@ -51,7 +51,7 @@ def test_quaternion_order_is_converted_once():
 def test_rollout_recording_is_valid_and_has_bodies(tmp_path):
     obj = ObjectSpec.cuboid(*SIZE)
     lying = Rotation.from_euler("x", 90, degrees=True).as_matrix()
-    scene = build_scene([obj], [resting_pose_on_table(obj, lying, [0.5, 0.0])])
+    scene = build_scene([obj], [resting_pose_on_table(obj, lying, [0.5, 0.0], TABLE_Z)])
     data = scene.make_data()
     path = tmp_path / "sub" / "rollout.rrd"
     logged = 0

@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from reorient.geometry.objects import ObjectSpec
-from reorient.sim.scene import TABLE_Z, build_scene, resting_pose_on_table, settle
+from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
+from reorient.rollout.controller import settle
+from reorient.sim.scene import TABLE_Z, build_scene
 
 LYING = Rotation.from_euler("x", 90, degrees=True).as_matrix()
 
@@ -18,7 +19,7 @@ KINDS = {
 
 
 def _lying_scene(objs):
-    poses = [resting_pose_on_table(o, LYING, [0.5, -0.25 + 0.25 * i]) for i, o in enumerate(objs)]
+    poses = [resting_pose_on_table(o, LYING, [0.5, -0.25 + 0.25 * i], TABLE_Z) for i, o in enumerate(objs)]
     return build_scene(objs, poses)
 
 

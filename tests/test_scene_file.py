@@ -5,10 +5,15 @@ import json
 import numpy as np
 import pytest
 
-from reorient.rollout.judge import lowest_point_height
+from reorient.geometry.objects import lowest_point_height
 from reorient.sim.sampling import sample_scene, scene_rng
 from reorient.sim.scene import TABLE_Z
-from reorient.sim.scene_file import SceneFileError, load_scene_file, parse_scenes, write_scene_file
+from reorient.sim.scene_file import (
+    SceneFileError,
+    load_scene_file,
+    parse_scenes,
+    write_scene_file,
+)
 
 QUARTER_X = [0.7071068, 0.7071068, 0.0, 0.0]  # 90 degrees about x: a body-z axis lies along -y
 

@@ -5,18 +5,13 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from reorient.planning.ik import PandaIK
 from reorient.geometry.objects import ObjectSpec
+from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import plan_pivot
-from reorient.sim.sampling import PlacedObject, lying_pose
-from reorient.sim.scene import (
-    ARM_JOINTS,
-    HOME_Q,
-    SLIP_JOINTS,
-    TABLE_Z,
-    build_scene,
-)
 from reorient.rollout.episode import run_scene
+from reorient.sim.panda import ARM_JOINTS, HOME_Q, SLIP_JOINTS
+from reorient.sim.sampling import PlacedObject, lying_pose
+from reorient.sim.scene import TABLE_Z, build_scene
 
 #: Bound on the hand's orientation change during a slip-mode pivot [deg].
 HAND_ORIENTATION_BOUND_DEG = 5.0

@@ -153,7 +153,7 @@ def lowest_point_offset(obj: ObjectSpec, R_WO: npt.ArrayLike) -> float:
         r, h = obj.size
         az = R[2, 2]
         return -float(0.5 * h * abs(az) + r * np.sqrt(max(0.0, 1.0 - az**2)))
-    return float((np.asarray(bottle_mesh().vertices) @ R[2]).min())
+    return float((np.asarray(bottle_mesh().vertices) @ R.T)[:, 2].min())
 
 
 def lowest_point_height(obj: ObjectSpec, X_WO: npt.ArrayLike, table_z: float) -> float:
