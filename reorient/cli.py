@@ -59,8 +59,9 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
                 f"{m.failure or '-'}{detail[:160]}"
             )
         print(f"{mode}: simulated {result.sim_s:.1f} s in {result.wall_s:.1f} s wall time")
-        verify_recording(rrd)
-        outputs += [f"recording: {rrd} (open with: rerun {rrd})"]
+        if rrd is not None:
+            verify_recording(rrd)
+            outputs += [f"recording: {rrd} (open with: rerun {rrd})"]
         outputs += [f"video: {video}"] if video else []
     print("\n".join(outputs))
     return 0

@@ -1,4 +1,4 @@
-"""Tests for reorient.geometry.edges: ground edges, gripper filter, pivot screws and the default choice."""
+"""Tests for reorient.geometry.edges: ground edges, gripper filter, pivot screws, default choice."""
 
 from __future__ import annotations
 

@@ -39,7 +39,9 @@ def _pose(R, p) -> np.ndarray:
 @pytest.fixture(scope="module")
 def scene():
     objs = [CUBOID, CYLINDER, BOTTLE]
-    poses = [resting_pose_on_table(o, np.eye(3), xy, TABLE_Z) for o, xy in zip(objs, XY, strict=True)]
+    poses = [
+        resting_pose_on_table(o, np.eye(3), xy, TABLE_Z) for o, xy in zip(objs, XY, strict=True)
+    ]
     return build_scene(objs, poses)
 
 

@@ -1,4 +1,4 @@
-"""Tests for reorient.geometry.obb: numbering, validation and the explicit axis order of from_mesh."""
+"""Tests for reorient.geometry.obb: numbering, validation, the explicit axis order of from_mesh."""
 
 from __future__ import annotations
 

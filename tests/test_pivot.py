@@ -5,12 +5,18 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from reorient.geometry.edges import GRIPPER_MAX_OPENING
-from reorient.geometry.objects import ObjectSpec, bottle_mesh, object_box, resting_pose_on_table
+from reorient.geometry.objects import (
+    ObjectSpec,
+    bottle_mesh,
+    lowest_point_height,
+    object_box,
+    resting_pose_on_table,
+)
 from reorient.planning.grasp import GraspError, grasp_candidates
 from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import PlanningFailure, plan_pivot
 from reorient.rollout.episode import run_scene
-from reorient.rollout.judge import FAILURE_REASONS
+from reorient.rollout.judge import FAILURE_REASONS, tilt_deg
 from reorient.sim.panda import HOME_Q
 from reorient.sim.sampling import PlacedObject, lying_pose
 from reorient.sim.scene import TABLE_Z
@@ -29,17 +35,37 @@ def plan(ik):
     return plan_pivot(CUBOID, lying_pose(CUBOID, 30, [0.5, 0.1]), 0, ik, HOME_Q, TABLE_Z)
 
 
-def test_rigid_tcp_path_is_the_object_screw_applied_to_the_grasp(plan):
-    X_OG = [np.linalg.inv(Xo) @ Xg for Xo, Xg in zip(plan.X_WO_path, plan.X_WG_path, strict=True)]
-    for X in X_OG:
-        np.testing.assert_allclose(X, plan.grasp.X_OG, atol=1e-6)  # grasp fixed in the object
-    np.testing.assert_allclose(plan.X_WG_path[0], plan.grasp.X_WG, atol=1e-9)
-    np.testing.assert_allclose(
-        plan.X_WG_path[-1], plan.screw.displacement(1.0) @ plan.grasp.X_WG, atol=1e-9
-    )
-    np.testing.assert_allclose(plan.X_WO_goal, plan.screw.displacement(1.0) @ plan.X_WO_start)
-    # The object's longest axis ends vertical.
-    assert abs(abs(plan.X_WO_goal[2, 2]) - 1.0) < 1e-9
+def test_rigid_pivot_turns_object_and_hand_about_the_edge(plan):
+    # Independent of how the plan is built: the box edge the object pivots about stays where it
+    # is, every planned displacement is a pure rotation about that edge (a constant screw with
+    # pitch 0), the angle grows monotonically to theta, and the box ends standing on the table.
+    s = plan.screw
+    box0 = object_box(CUBOID, plan.X_WO_start)
+    ends = box0.edges[s.edge_index]  # (2, 3) world end points of the pivot edge
+    angles = []
+    for X_WO in plan.X_WO_path:
+        D = X_WO @ np.linalg.inv(plan.X_WO_start)
+        np.testing.assert_allclose(ends @ D[:3, :3].T + D[:3, 3], ends, atol=1e-9)
+        rotvec = Rotation.from_matrix(D[:3, :3]).as_rotvec()
+        angle = float(np.linalg.norm(rotvec))
+        if angle > 1e-6:
+            assert abs(abs(rotvec @ s.u) / angle - 1.0) < 1e-9  # about the edge direction
+        angles.append(angle)
+    assert np.all(np.diff(angles) >= -1e-12)
+    assert angles[0] == pytest.approx(0.0, abs=1e-12) and angles[-1] == pytest.approx(s.theta)
+    box1 = object_box(CUBOID, plan.X_WO_goal)
+    assert box1.vertices[:, 2].min() == pytest.approx(TABLE_Z, abs=1e-9)
+    assert abs(abs(plan.X_WO_goal[2, 2]) - 1.0) < 1e-9  # the longest axis ends vertical
+    # The hand turns with the object by theta about the edge: its distance to the edge line is
+    # kept, and its approach axis turns by theta.
+    def to_axis(p: np.ndarray) -> float:
+        v = p - s.point
+        return float(np.linalg.norm(v - (v @ s.u) * s.u))
+
+    G0, G1 = plan.X_WG_path[0], plan.X_WG_path[-1]
+    assert to_axis(G1[:3, 3]) == pytest.approx(to_axis(G0[:3, 3]), abs=1e-9)
+    turn = np.arccos(np.clip(G0[:3, 2] @ G1[:3, 2], -1.0, 1.0))
+    assert turn == pytest.approx(s.theta, abs=1e-6)
 
 
 def test_grasp_closes_along_the_edge_on_the_far_side(plan):
@@ -125,8 +151,9 @@ def test_slip_plan_rolls_the_bottle_on_its_rim(ik):
     pts = np.asarray(bottle_mesh().vertices)
     low = [np.min(pts @ Xo[2, :3] + Xo[2, 3]) for Xo in plan.X_WO_path]
     np.testing.assert_allclose(low, low[0], atol=1e-9)  # the rim stays on the table
-    np.testing.assert_allclose(plan.X_WO_path[-1], plan.X_WO_goal, atol=1e-9)
-    np.testing.assert_allclose(plan.X_WO_goal, plan.screw.displacement(1.0) @ X, atol=1e-12)
+    np.testing.assert_allclose(plan.X_WO_path[-1], plan.X_WO_goal, atol=1e-9)  # roll = screw
+    assert tilt_deg(BOTTLE, plan.X_WO_goal) < 0.5  # the goal stands cap up on the table
+    assert lowest_point_height(BOTTLE, plan.X_WO_goal, TABLE_Z) == pytest.approx(0.0, abs=1e-6)
     p_O = np.append(plan.grasp.X_OG[:3, 3], 1.0)
     for X_WO, X_WG in zip(plan.X_WO_path, plan.X_WG_path, strict=True):
         np.testing.assert_allclose(X_WG[:3, 3], (X_WO @ p_O)[:3], atol=1e-9)  # grasp point

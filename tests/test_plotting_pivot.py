@@ -122,7 +122,9 @@ def test_plot_xyz_and_metrics_table():
     assert axes[2].get_title() == "tcp z"
     plt.close(fig)
     m = TrialMetrics(True, "", 0.5, 0.002, 1.0, 97.0, 0.0, 0.0, 0.0)
-    res = ObjectResult(0, "cuboid", "cuboid 0.05x0.06x0.16", "slip", m, edge=2, theta_deg=90.0)
+    res = ObjectResult(
+        0, "cuboid", "cuboid 0.05x0.06x0.16", "slip", np.eye(4), m, edge=2, theta_deg=90.0
+    )
     lines = metrics_table([res]).splitlines()
     assert len(lines) == 3 and lines[2].split() == [
         "cuboid", "0.05x0.06x0.16", "2", "90.0", "True", "-", "0.50", "2.0", "1.00", "97.0"

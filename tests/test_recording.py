@@ -4,31 +4,18 @@ import re
 import subprocess
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
 import mujoco
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+from reorient.geometry.obb import OrientedBox
 from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
 from reorient.rollout.recording import RolloutRecorder, _xyzw_from_wxyz, verify_recording
 from reorient.sim.scene import TABLE_Z, build_scene
 
 SIZE = (0.05, 0.06, 0.16)
-
-
-def _box(X_WO: np.ndarray):
-    """An OBB of the cuboid: ``reorient.geometry.obb`` if it imports, else the same box built here."""
-    try:
-        from reorient.geometry.obb import OrientedBox
-
-        return OrientedBox.from_box(SIZE, X_WO)
-    except ImportError:
-        signs = np.array([[1 if (k >> i) & 1 else -1 for i in range(3)] for k in range(8)])
-        v = (signs * 0.5 * np.array(SIZE)) @ X_WO[:3, :3].T + X_WO[:3, 3]
-        pairs = [(k, k | (1 << i)) for i in range(3) for k in range(8) if not (k >> i) & 1]
-        return SimpleNamespace(vertices=v, edges=np.array([[v[a], v[b]] for a, b in pairs]))
 
 
 def _entities(path: Path) -> set[str]:
@@ -59,7 +46,7 @@ def test_rollout_recording_is_valid_and_has_bodies(tmp_path):
         rec.log_static_scene()
         rec.log_static_scene()  # second call is a no-op
         X_WO = scene.object_pose(data, 0)
-        box = _box(X_WO)
+        box = OrientedBox.from_box(SIZE, X_WO)
         rec.log_obb("obb", box, static=True)
         rec.log_edges("edges/ground", box.edges[:2], color=(255, 0, 0), radius=0.003)
         rec.log_screw_axis("screw", box.edges[0, 0], box.edges[0, 1] - box.edges[0, 0], 0.1)

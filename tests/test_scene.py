@@ -19,7 +19,8 @@ KINDS = {
 
 
 def _lying_scene(objs):
-    poses = [resting_pose_on_table(o, LYING, [0.5, -0.25 + 0.25 * i], TABLE_Z) for i, o in enumerate(objs)]
+    xy = [[0.5, -0.25 + 0.25 * i] for i in range(len(objs))]
+    poses = [resting_pose_on_table(o, LYING, p, TABLE_Z) for o, p in zip(objs, xy, strict=True)]
     return build_scene(objs, poses)
 
 

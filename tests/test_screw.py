@@ -1,4 +1,4 @@
-"""Property tests for reorient.geometry.screw: dual quaternions, screw parameters, ScLERP, time scaling."""
+"""Property tests for reorient.geometry.screw: dual quaternions, screw parameters, ScLERP."""
 
 from __future__ import annotations
 

@@ -1,10 +1,11 @@
 """Success-rate evaluation over seeded random scenes, resumable, optionally in parallel.
 
-Scene ``i`` of a run with seed ``S`` is drawn from ``(S, i)`` alone (:func:`reorient.sim.sampling.scene_rng`),
-so it is the same whatever ``trials`` and ``workers`` are. Each finished scene is appended to
-``DIR/trials.jsonl`` at once (one JSON object per object per scene); a rerun with the same
-arguments skips the scenes already there, so a killed run resumes without repeating or losing a
-finished scene. ``DIR/summary.json`` is rewritten from all rows at the end.
+Scene ``i`` of a run with seed ``S`` is drawn from ``(S, i)`` alone
+(:func:`reorient.sim.sampling.scene_rng`), so it is the same whatever ``trials`` and ``workers``
+are. Each finished scene is appended to ``DIR/trials.jsonl`` at once (one JSON object per object per
+scene); a rerun with the same arguments skips the scenes already there, so a killed run resumes
+without repeating or losing a finished scene. ``DIR/summary.json`` is rewritten from all rows at the
+end.
 """
 
 from __future__ import annotations

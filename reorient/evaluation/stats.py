@@ -53,7 +53,7 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
                 return round(float(np.median(vals)), 6) if vals else None
 
             lo, hi = wilson_interval(k, n)
-            scores = [r["seed_score"] for r in sel if r.get("seed_score") is not None]
+            scores = [v for r in sel if (v := r.get("seed_score")) is not None]
             out[mode][kind] = {
                 "trials": n,
                 "successes": k,

@@ -102,7 +102,7 @@ class ObjectSpec:
 def bottle_mesh() -> trimesh.Trimesh:
     """The bottle's watertight visual mesh in its body frame O (origin at its box centre), loaded
     once per process."""
-    return trimesh.load(assets.BOTTLE_MESH, force="mesh", process=False)
+    return trimesh.load_mesh(assets.BOTTLE_MESH, process=False)
 
 
 def upright_axes(

@@ -96,18 +96,18 @@ def rolling_contact(
         theta: Total rotation [rad], positive.
         tol: Height difference below which hull vertices count as touching together [m].
     """
-    u = np.asarray(u, dtype=float)
-    u = u / np.linalg.norm(u)
-    if abs(u[2]) > 1e-9:
-        raise ValueError(f"rolling needs a horizontal axis, got u = {u}")
-    h = np.cross(u, _Z)
+    u_in = np.asarray(u, dtype=float)
+    u_W = u_in / np.linalg.norm(u_in)
+    if abs(u_W[2]) > 1e-9:
+        raise ValueError(f"rolling needs a horizontal axis, got u = {u_W}")
+    h = np.cross(u_W, _Z)
     pts = np.asarray(points_W, dtype=float)
     xy = np.column_stack([pts @ h, pts @ _Z])
     hull = xy[ConvexHull(xy).vertices]
-    along = float(pts[np.argmin(pts[:, 2])] @ u)  # contact points sit at this offset along u
+    along = float(pts[np.argmin(pts[:, 2])] @ u_W)  # contact points sit at this offset along u
 
     def to_world(v: np.ndarray) -> np.ndarray:
-        return v[0] * h + v[1] * _Z + along * u
+        return v[0] * h + v[1] * _Z + along * u_W
 
     low = hull[:, 1] <= hull[:, 1].min() + tol
     k = int(np.flatnonzero(low)[np.argmax(hull[low, 0])])
@@ -130,7 +130,7 @@ def rolling_contact(
         landed = np.flatnonzero(ahead)[angles <= step + 1e-12]
         c, s_ = np.cos(step), np.sin(step)
         hull = hull[k] + rel @ np.array([[c, -s_], [s_, c]])
-        D = turn_about(pivots[-1], u, step) @ D
+        D = turn_about(pivots[-1], u_W, step) @ D
         done += step
         k = int(landed[np.argmax(rel[landed, 0])])
-    return RollingContact(u, float(theta), np.array(breaks), np.array(pivots), np.array(starts))
+    return RollingContact(u_W, float(theta), np.array(breaks), np.array(pivots), np.array(starts))

@@ -1,12 +1,12 @@
 """Planning one pivot: edge, screw, grasp, the gripper's screw path and its IK.
 
-The object's motion is a constant screw about the chosen edge, a pure rotation ``theta`` about
-the unit axis ``u`` through ``r`` (moment ``m = r x u``). With a rigid grasp the tcp is fixed in
-the object, ``X_WG(s) = D(s) X_WG(0)``: its start and end poses are written as unit dual
-quaternions and interpolated with ScLERP, ``D(s) = D_1 D_12^s`` (:mod:`reorient.geometry.screw`), the path
-parameter following the chosen time scaling. Each waypoint is solved by IK, warm-started from the
-previous one. With rotational slippage only the grasp point's position is prescribed, and it
-follows the object as it really moves: for the bottle that is a roll on its rounded base rim
+The object's motion is a constant screw about the chosen edge, a pure rotation ``theta`` about the
+unit axis ``u`` through ``r`` (moment ``m = r x u``). With a rigid grasp the tcp is fixed in the
+object, ``X_WG(s) = D(s) X_WG(0)``: its start and end poses are written as unit dual quaternions and
+interpolated with ScLERP, ``D(s) = D_1 D_12^s`` (:mod:`reorient.geometry.screw`), the path parameter
+following the chosen time scaling. Each waypoint is solved by IK, warm-started from the previous
+one. With rotational slippage only the grasp point's position is prescribed, and it follows the
+object as it really moves: for the bottle that is a roll on its rounded base rim
 (:attr:`reorient.geometry.edges.PivotScrew.rolling`), whose net displacement is the screw.
 
 A failure is raised as :class:`PlanningFailure` with a reason from
@@ -56,7 +56,8 @@ RETREAT_DURATION = 1.2
 LINE_WAYPOINTS = 20
 
 class PlanningFailure(Exception):
-    """A labelled planning failure: ``reason`` is one of ``reorient.rollout.judge.FAILURE_REASONS``."""
+    """A labelled planning failure; ``reason`` is one of
+    :data:`reorient.rollout.judge.FAILURE_REASONS`."""
 
     def __init__(self, reason: str, detail: str, screw: PivotScrew | None = None) -> None:
         super().__init__(f"{reason}: {detail}")

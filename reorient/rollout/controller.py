@@ -3,7 +3,7 @@
 The arm actuators are position servos, ``tau = kp (ctrl - q) - kv qdot``, so a plain position
 command lags by ``kv / kp = 0.1 s``. Commanding ``ctrl = q_ref + (kv / kp) qdot_ref`` turns them
 into a PD tracker, ``tau = kp (q_ref - q) + kv (qdot_ref - qdot)``, which brought tracking error to
-about 0.2 mm in a prototype (``shared/FACTS.md``). The gripper is closed and opened with ramps
+about 0.2 mm in a prototype (``docs/history.md``). The gripper is closed and opened with ramps
 (a step close drove the fingers 11 mm into the object).
 """
 

@@ -1,12 +1,12 @@
 """Running one scene: each object pivoted in turn, then every object judged at the end.
 
-Per object: plan the pivot (:mod:`reorient.planning.pivot`), plan a collision-free approach to the pregrasp
-with RRTConnect (:mod:`reorient.planning.motion`), then execute in MuJoCo: approach, straight descent,
-close, pivot, open, retreat, and hold 1 s. A failure (no edge, no IK, no path, slip, edge slide)
-is recorded with its label and the scene goes on with the next object. When all are done the arm
-returns home, the scene is simulated 1 s more, and each object is judged by
-:func:`reorient.rollout.judge.judge`; an object that was upright after its own pivot but fails at the
-end is labelled ``disturbed``.
+Per object: plan the pivot (:mod:`reorient.planning.pivot`), plan a collision-free approach to
+the pregrasp with RRTConnect (:mod:`reorient.planning.motion`), then execute in MuJoCo: approach,
+straight descent, close, pivot, open, retreat, and hold 1 s. A failure (no edge, no IK, no path,
+slip, edge slide) is recorded with its label and the scene goes on with the next object. When all
+are done the arm returns home, the scene is simulated 1 s more, and each object is judged by
+:func:`reorient.rollout.judge.judge`; an object that was upright after its own pivot but fails at
+the end is labelled ``disturbed``.
 """
 
 from __future__ import annotations
@@ -86,6 +86,7 @@ class ObjectResult:
     kind: str
     label: str
     mode: str
+    X_WO_initial: np.ndarray
     metrics: TrialMetrics | None = None
     edge: int = -1
     theta_deg: float = float("nan")
@@ -97,7 +98,6 @@ class ObjectResult:
     plan: PivotPlan | None = None
     pivot_trace: Trace | None = None
     failure: str = ""
-    X_WO_initial: np.ndarray | None = None
     interim_success: bool = False
 
 
@@ -277,9 +277,7 @@ def run_scene(
     edges = list(edges) if edges is not None else [None] * len(placed)
     results = []
     for i, p in enumerate(placed):
-        res = ObjectResult(
-            i, p.spec.kind, p.spec.label(), mode, X_WO_initial=scene.object_pose(data, i)
-        )
+        res = ObjectResult(i, p.spec.kind, p.spec.label(), mode, scene.object_pose(data, i))
         res.extras.update(initial_pose_stats(p.spec, res.X_WO_initial))
         t_sim, t_wall = data.time, time.perf_counter()
         try:
@@ -287,6 +285,7 @@ def run_scene(
                 recorder.log_plan_inputs(data, i)
             _reorient_one(scene, ctrl, ik, res, mode, edges[i], timing, seed * 100 + i)
             ctrl.hold(OBJECT_HOLD)
+            assert res.plan is not None  # _reorient_one returns only with a plan
             interim = judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
             res.interim_success = interim.success
         except PlanningFailure as err:

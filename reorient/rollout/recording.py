@@ -33,6 +33,8 @@ from reorient.planning.pivot import PivotPlan
 from reorient.rollout.controller import Trace
 from reorient.sim.scene import Scene
 
+#: An 8-bit RGB colour.
+Rgb = tuple[int, int, int]
 #: Geom group of the Panda's collision-only geoms (never drawn).
 COLLISION_GROUP = 3
 # Plain ints: ``np.int32(6) in (mjtGeom.mjGEOM_BOX,)`` is False with MuJoCo 4 enums.
@@ -150,9 +152,8 @@ class RolloutRecorder:
             if shape is None:
                 self.log_text(f"geom {name}: type {m.geom_type[g]} not drawn", level="WARN")
                 continue
-            pose = rr.Transform3D(
-                translation=m.geom_pos[g], quaternion=_xyzw_from_wxyz(m.geom_quat[g])
-            )
+            quat = rr.Quaternion(xyzw=_xyzw_from_wxyz(m.geom_quat[g]))
+            pose = rr.Transform3D(translation=m.geom_pos[g], quaternion=quat)
             path = f"{self.body_paths[m.geom_bodyid[g]]}/{name}"
             self.rec.log(path, pose, shape, static=True)
         self._static_done = True
@@ -185,7 +186,7 @@ class RolloutRecorder:
         self,
         name: str,
         edges: npt.ArrayLike,
-        color: npt.ArrayLike = (255, 255, 255),
+        color: Rgb = (255, 255, 255),
         radius: float = 0.002,
         static: bool = False,
     ) -> None:
@@ -199,7 +200,7 @@ class RolloutRecorder:
         self,
         name: str,
         box: Any,
-        color: npt.ArrayLike = (0, 200, 255),
+        color: Rgb = (0, 200, 255),
         radius: float = 0.0015,
         static: bool = False,
     ) -> None:
@@ -214,7 +215,7 @@ class RolloutRecorder:
         point: npt.ArrayLike,
         u: npt.ArrayLike,
         length: float = 0.2,
-        color: npt.ArrayLike = (255, 0, 255),
+        color: Rgb = (255, 0, 255),
         static: bool = False,
     ) -> None:
         """Draw a screw axis: an arrow of ``length`` along unit ``u`` from ``point``, and the line
@@ -229,7 +230,7 @@ class RolloutRecorder:
         self,
         name: str,
         points: npt.ArrayLike,
-        color: npt.ArrayLike = (255, 200, 0),
+        color: Rgb = (255, 200, 0),
         radius: float = 0.001,
         static: bool = True,
     ) -> None:

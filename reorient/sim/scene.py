@@ -227,7 +227,7 @@ def _add_object(spec: mujoco.MjSpec, i: int, obj: ObjectSpec, X_WO: np.ndarray) 
 def _mesh_volume(path: Path) -> float:
     """Convex-hull volume of a collision part [m^3], read once per process (every scene with a
     bottle needs it to split the bottle's mass over its parts)."""
-    return float(trimesh.load(path, force="mesh").convex_hull.volume)
+    return float(trimesh.load_mesh(path).convex_hull.volume)
 
 
 def build_scene(

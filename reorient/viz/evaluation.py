@@ -9,7 +9,7 @@ processes and headless machines draw them without a display; in Jupyter, once py
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +19,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from reorient.evaluation.compare import is_plannable
-from reorient.evaluation.stats import wilson_interval
+from reorient.evaluation.stats import TARGETS, wilson_interval
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.judge import UPRIGHT_TOL_DEG
@@ -30,17 +30,19 @@ from reorient.sim.sampling import REGION_X, REGION_Y
 MODE_COLORS = {"rigid": "tab:blue", "slip": "tab:orange"}
 #: One marker per object class.
 KIND_MARKERS = {"cuboid": "s", "cylinder": "o", "bottle": "^"}
-#: The study's targets for the median final errors (issue 5): 1 deg tilt, 5 mm, 3 deg yaw.
-MEDIAN_TARGETS = {"tilt_deg": 1.0, "position_error_m": 0.005, "yaw_error_deg": 3.0}
+#: The full study's targets for the median final errors (from :data:`TARGETS`).
+MEDIAN_TARGETS = {
+    k: TARGETS[f"{k}_median"] for k in ("tilt_deg", "position_error_m", "yaw_error_deg")
+}
 #: Errors below this are drawn at it on the log axes (exact zeros have no logarithm).
 ERROR_FLOOR = {"tilt_deg": 1e-3, "position_error_m": 1e-5, "yaw_error_deg": 1e-3}
 
 
-def _modes(rows: Sequence[dict[str, Any]]) -> list[str]:
+def _modes(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return [m for m in PIVOT_MODES if any(r["mode"] == m for r in rows)]
 
 
-def _kinds(rows: Sequence[dict[str, Any]]) -> list[str]:
+def _kinds(rows: Sequence[Mapping[str, Any]]) -> list[str]:
     return [k for k in OBJECT_KINDS if any(r["object"] == k for r in rows)]
 
 
@@ -105,12 +107,12 @@ def plot_success(summary: dict[str, Any], fig: Figure | None = None) -> Figure:
     return fig
 
 
-def executed(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+def executed(rows: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
     """The rows of trials whose pivot was planned and executed (not a planning failure)."""
     return [r for r in rows if is_plannable(r)]
 
 
-def plot_errors(rows: Sequence[dict[str, Any]], fig: Figure | None = None) -> Figure:
+def plot_errors(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) -> Figure:
     """Cumulative distributions of the final tilt, position and yaw errors, per class and mode,
     over the trials that were executed (an object never touched has no error worth plotting).
 
@@ -166,7 +168,7 @@ def plot_errors(rows: Sequence[dict[str, Any]], fig: Figure | None = None) -> Fi
     return fig
 
 
-def plot_failure_map(rows: Sequence[dict[str, Any]], fig: Figure | None = None) -> Figure:
+def plot_failure_map(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) -> Figure:
     """Where on the table and at which heading trials fail, one column per grasp model.
 
     Top row: initial object positions seen from above (robot base at the origin, x away from it),
@@ -246,7 +248,7 @@ def plot_failure_map(rows: Sequence[dict[str, Any]], fig: Figure | None = None) 
     return fig
 
 
-def radial_angle_deg(row: dict[str, Any]) -> float:
+def radial_angle_deg(row: Mapping[str, Any]) -> float:
     """Angle between an object's initial up axis and the horizontal direction from the robot base
     to the object [deg], from a ``trials.jsonl`` row.
 
@@ -260,7 +262,7 @@ def radial_angle_deg(row: dict[str, Any]) -> float:
 
 
 def plot_success_by_radial_angle(
-    rows: Sequence[dict[str, Any]], fig: Figure | None = None, bin_deg: float = 15.0
+    rows: Sequence[Mapping[str, Any]], fig: Figure | None = None, bin_deg: float = 15.0
 ) -> Figure:
     """Success rate against the angle between the object's up axis and the radial direction from
     the base (:func:`radial_angle_deg`), per class, one panel per grasp model, with Wilson 95%
@@ -321,7 +323,7 @@ def _region_patch() -> Any:
 
 
 def write_plots(
-    rows: Sequence[dict[str, Any]], summary: dict[str, Any], folder: str | Path
+    rows: Sequence[Mapping[str, Any]], summary: dict[str, Any], folder: str | Path
 ) -> list[Path]:
     """Write ``success.png``, ``errors.png``, ``failure_map.png`` and ``radial_angle.png`` into
     ``folder``.

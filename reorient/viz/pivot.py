@@ -1,9 +1,9 @@
 """Matplotlib drawings of a planned and executed pivot (notebook 03): frames, the gripper, the
 planned paths, the screw axis, and a text table of trial metrics.
 
-What is drawn is computed elsewhere: the plan in :mod:`reorient.planning.pivot` (the planned
-poses at the times of an executed trace: :meth:`~reorient.planning.pivot.PivotPlan.planned_poses_at`),
-the rollout in :mod:`reorient.rollout.episode`, the robot's lowest points along a joint path in
+What is drawn is computed elsewhere: the plan in :mod:`reorient.planning.pivot` (the planned poses
+at the times of an executed trace: :meth:`~reorient.planning.pivot.PivotPlan.planned_poses_at`), the
+rollout in :mod:`reorient.rollout.episode`, the robot's lowest points along a joint path in
 :mod:`reorient.sim.clearance`. The figures of rotational slippage (notebook 04) are in
 :mod:`reorient.viz.slip`.
 """
