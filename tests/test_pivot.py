@@ -56,6 +56,7 @@ def test_rigid_pivot_turns_object_and_hand_about_the_edge(plan):
     box1 = object_box(CUBOID, plan.X_WO_goal)
     assert box1.vertices[:, 2].min() == pytest.approx(TABLE_Z, abs=1e-9)
     assert abs(abs(plan.X_WO_goal[2, 2]) - 1.0) < 1e-9  # the longest axis ends vertical
+
     # The hand turns with the object by theta about the edge: its distance to the edge line is
     # kept, and its approach axis turns by theta.
     def to_axis(p: np.ndarray) -> float:

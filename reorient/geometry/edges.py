@@ -30,6 +30,7 @@ MAX_RESIDUAL_TILT = np.deg2rad(UPRIGHT_TOL_DEG)
 
 _Z = np.array([0.0, 0.0, 1.0])
 
+
 @dataclass(frozen=True, eq=False)
 class PivotScrew:
     """A pure rotation about an OBB edge, in Plücker form (Lynch and Park, Modern Robotics, 3.3).

@@ -55,6 +55,7 @@ RETREAT_LIFT = 0.06  # [m] up along world +z
 RETREAT_DURATION = 1.2
 LINE_WAYPOINTS = 20
 
+
 class PlanningFailure(Exception):
     """A labelled planning failure; ``reason`` is one of
     :data:`reorient.rollout.judge.FAILURE_REASONS`."""

@@ -56,8 +56,10 @@ class TrialRow(_RequiredRow, total=False):
     hand_clearance_end_m: float  # the same at the end of the pivot [m]
 
 
-#: Every key a row can have, in the order rows are written.
-ROW_KEYS: tuple[str, ...] = (*_RequiredRow.__annotations__, *TrialRow.__annotations__)
+#: Every key a row can have: those of every row, then those of an executed pivot.
+ROW_KEYS: tuple[str, ...] = tuple(
+    dict.fromkeys((*_RequiredRow.__annotations__, *TrialRow.__annotations__))
+)
 #: Keys present only for an executed pivot.
 PIVOT_KEYS: tuple[str, ...] = tuple(TrialRow.__optional_keys__)
 

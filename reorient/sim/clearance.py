@@ -170,8 +170,6 @@ def hand_lowest_z(
             raise ValueError("slip pads need the hand orientation R_WH with turn_W")
         R = np.asarray(R_WH, dtype=float)
         w = np.asarray(turn_W, dtype=float)
-        joint_q = {
-            name: np.einsum("nij,j,ni->n", R, a_H, w) for name, a_H in hinge_axes_H.items()
-        }
+        joint_q = {name: np.einsum("nij,j,ni->n", R, a_H, w) for name, a_H in hinge_axes_H.items()}
     low = robot_lowest_points(model, Q, HAND_BODIES, finger_opening, joint_q)
     return np.min(np.stack(list(low.values())), axis=0)

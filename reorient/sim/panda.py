@@ -149,8 +149,6 @@ def panda_spec(slip: bool = False) -> mujoco.MjSpec:
     return add_slippage_joints(spec) if slip else spec
 
 
-
-
 def arm_joint_limits(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     """Lower and upper limits of the 7 arm joints in ``model``, each shape (7,) [rad]."""
     lower, upper = model.jnt_range[[model.joint(n).id for n in ARM_JOINTS]].T

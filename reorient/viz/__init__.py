@@ -1,5 +1,4 @@
-"""Matplotlib figures for the notebooks and the evaluation.
-"""
+"""Matplotlib figures for the notebooks and the evaluation."""
 
 from reorient.viz.edges import (
     COLORS,

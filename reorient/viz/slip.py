@@ -153,7 +153,6 @@ def draw_gripper_joints(
         Joint name -> (anchor, unit axis) in the hand frame, each shape (3,) [m].
     """
 
-
     data = mujoco.MjData(model)
     for name in ("finger_joint1", "finger_joint2"):
         data.qpos[model.joint(name).qposadr[0]] = finger_opening
@@ -511,7 +510,6 @@ def draw_outcome_top_view(
     Returns:
         Outcome -> number of poses drawn.
     """
-
 
     modes = _pair_modes(pairs)
     colors = {
