@@ -1,11 +1,14 @@
-# Two entry points for a fresh clone; both build .venv from pyproject.toml first.
-#   make demo   set everything up and run the demo
-#   make test   lint, unit tests and the notebooks (smoke mode)
+# Entry points for a fresh clone; all build .venv from pyproject.toml first.
+#   make demo            set everything up and run the demo
+#   make test            lint, unit tests and the notebooks (smoke mode)
+#   make lint            ruff, mypy (zero errors) and the import-layer contract (lint-imports)
+#   make install-check   pip install . (not editable) into a fresh venv, run the demo elsewhere
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
+CHECK_VENV ?= $(or $(TMPDIR),/tmp)/reorient-install-check
 
-.PHONY: setup demo test lint notebooks clean
+.PHONY: setup demo test lint notebooks install-check clean
 
 setup: $(VENV)/.installed
 
@@ -20,6 +23,9 @@ demo: setup
 
 lint: setup
 	$(BIN)/ruff check .
+	$(BIN)/ruff format --check reorient tests scripts
+	$(BIN)/mypy reorient
+	$(BIN)/lint-imports
 
 test: lint
 	REORIENT_SMOKE=1 MPLBACKEND=Agg $(BIN)/python -m pytest
@@ -27,5 +33,16 @@ test: lint
 notebooks: setup
 	$(BIN)/jupyter lab notebooks
 
+# The wheel must carry what the code needs (robot model, bottle): install it as a user would and
+# run the demo from an empty folder outside the checkout.
+install-check:
+	rm -rf $(CHECK_VENV)
+	$(PYTHON) -m venv $(CHECK_VENV)
+	$(CHECK_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(CHECK_VENV)/bin/python -m pip install --quiet .
+	cd $$(mktemp -d) && MPLBACKEND=Agg $(CHECK_VENV)/bin/python -m reorient demo \
+		--objects cuboid,cylinder,bottle --rrd demo.rrd && test -s demo.rrd
+	rm -rf $(CHECK_VENV)
+
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) runs .pytest_cache .mypy_cache build

@@ -23,8 +23,9 @@ dependencies:
   - ipykernel>=6
   - nbformat>=5
   - pip:
-      # not on conda-forge (mink, daqp) or without Python bindings there (ompl 2 on PyPI)
+      # not on conda-forge (mink, daqp, import-linter) or without Python bindings there (ompl 2)
       - mink>=1.0
       - daqp>=0.6
       - ompl>=2.0
+      - import-linter>=2.1
       - -e .

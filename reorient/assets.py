@@ -7,15 +7,19 @@ from an editable install, a plain ``pip install .`` and a source checkout on ``s
 
 from __future__ import annotations
 
-from importlib import resources
 from importlib.util import find_spec
 from pathlib import Path
 
 
 def _data_dir() -> Path:
-    """The folder holding ``franka_emika_panda/`` and ``ycb_mustard_bottle/``."""
-    if find_spec("reorient.data") is not None:  # installed, editable or not
-        return Path(str(resources.files("reorient.data")))
+    """The folder holding ``franka_emika_panda/`` and ``ycb_mustard_bottle/``.
+
+    ``reorient.data`` holds no Python file (a namespace package), so its one location is read
+    from its import spec (``importlib.resources.files`` would give a ``MultiplexedPath``).
+    """
+    spec = find_spec("reorient.data")
+    if spec is not None and spec.submodule_search_locations:  # installed, editable or not
+        return Path(next(iter(spec.submodule_search_locations)))
     # A checkout used from sys.path without installing: data/ beside the package folder.
     return Path(__file__).resolve().parents[1] / "data"
 

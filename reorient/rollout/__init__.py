@@ -9,8 +9,10 @@ from reorient.rollout.controller import (
     settle,
 )
 from reorient.rollout.episode import (
+    TIMING_SPANS,
     ObjectResult,
     SceneResult,
+    Spans,
     initial_pose_stats,
     run_scene,
 )
@@ -44,10 +46,12 @@ __all__ = [
     "FAILURE_REASONS",
     "PLANNING_FAILURES",
     "ROW_KEYS",
+    "TIMING_SPANS",
     "Controller",
     "ObjectResult",
     "RolloutRecorder",
     "SceneResult",
+    "Spans",
     "Trace",
     "TrialMetrics",
     "TrialRow",

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from time import perf_counter
 
 import mujoco
 import numpy as np
@@ -83,6 +84,9 @@ class Controller:
         self.gripper_ctrl = float(data.ctrl[scene.gripper_actuator_id])
         self.q_hold = scene.arm_q(data)
         self.steps = 0
+        #: Wall time spent inside ``mj_step`` and in the per-step callbacks [s].
+        self.step_s = 0.0
+        self.callback_s = 0.0
         self._arm = _index(ids)
         self._gripper = int(scene.gripper_actuator_id)
 
@@ -97,10 +101,14 @@ class Controller:
         ctrl = d.ctrl
         ctrl[self._arm] = q_ref if qd_ref is None else q_ref + self.feedforward * qd_ref
         ctrl[self._gripper] = self.gripper_ctrl
+        t0 = perf_counter()
         mujoco.mj_step(self.scene.model, d)
+        t1 = perf_counter()
         self.steps += 1
         for callback in self.callbacks:
             callback(d)
+        self.step_s += t1 - t0
+        self.callback_s += perf_counter() - t1
 
     def _run(
         self,
@@ -131,11 +139,15 @@ class Controller:
             ctrl[g] = self.gripper_ctrl
             done = 0
             for after in (np.flatnonzero(sample) + 1).tolist():  # steps done at each sample
+                t0 = perf_counter()
                 step(m, d, after - done)
+                self.step_s += perf_counter() - t0
                 done = after
                 self._sample(trace, watch)
             if n > done:
+                t0 = perf_counter()
                 step(m, d, n - done)
+                self.step_s += perf_counter() - t0
             self.steps += n
             return
         constant = len(arm) == 1
@@ -144,10 +156,14 @@ class Controller:
             if gripper is not None:
                 self.gripper_ctrl = gripper[k]
             ctrl[g] = self.gripper_ctrl
+            t0 = perf_counter()
             step(m, d)
+            t1 = perf_counter()
             self.steps += 1
             for callback in callbacks:
                 callback(d)
+            self.step_s += t1 - t0
+            self.callback_s += perf_counter() - t1
             if sample[k]:
                 self._sample(trace, watch)
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 import contextlib
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -101,14 +101,54 @@ class ObjectResult:
     interim_success: bool = False
 
 
+#: The spans of :attr:`SceneResult.timings`, in the order of a scene.
+TIMING_SPANS = (
+    "build_s",  # build_scene and its MjData (and the IK solver when none is given)
+    "settle_s",  # objects dropped and settled before anything moves
+    "plan_pivot_s",  # plan_pivot: edge, screw, grasp, IK, collision checks
+    "plan_approach_s",  # RRTConnect and ruckig timing of the approaches (and the way home)
+    "mj_step_s",  # inside mujoco.mj_step
+    "callbacks_s",  # per-step callbacks: Rerun state logging, video frames
+    "record_s",  # Rerun plan logging, closing the recording and the video
+    "judge_s",  # slip / edge-slide checks, hand clearance, the interim and final judgements
+    "other_s",  # the rest: the controller's Python loop, tracing, waits for rest
+)
+
+
+class Spans:
+    """Wall time per named span [s], accumulated: ``with spans("judge_s"): ...``."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, float] = dict.fromkeys(TIMING_SPANS, 0.0)
+
+    @contextlib.contextmanager
+    def __call__(self, name: str) -> Iterator[None]:
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.seconds[name] += time.perf_counter() - t0
+
+
 @dataclass
 class SceneResult:
-    """All objects of one scene, and the scene itself (for plots and notebooks)."""
+    """All objects of one scene, and the scene itself (for plots and notebooks).
+
+    Attributes:
+        scene: The scene that was run.
+        objects: One judged result per object, in scene order.
+        wall_s: Wall time of the whole scene [s].
+        sim_s: Simulated time [s].
+        timings: Wall time per span of :data:`TIMING_SPANS` [s]; they add up to ``wall_s``.
+        steps: Physics steps taken.
+    """
 
     scene: Scene
     objects: list[ObjectResult]
     wall_s: float
     sim_s: float
+    timings: dict[str, float] = field(default_factory=dict)
+    steps: int = 0
 
 
 def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float]:
@@ -146,17 +186,23 @@ def _hand_clearance(plan: PivotPlan, table_z: float) -> dict[str, float]:
     }
 
 
-def _approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int) -> None:
-    """RRTConnect from the current configuration to ``q_goal`` and execute it."""
-    checker = CollisionChecker(scene, ctrl.data)
-    q_now = scene.arm_q(ctrl.data)
-    try:
-        path = plan_rrtconnect(checker, q_now, q_goal, timeout=RRT_TIMEOUT, seed=seed)
-    except ValueError as err:  # start or goal in collision
-        raise PlanningFailure("plan", str(err)) from None
-    if path is None:
-        raise PlanningFailure("plan", f"RRTConnect found no path in {RRT_TIMEOUT} s")
-    ctrl.follow(time_parameterize(path, ctrl.dt))
+def _approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int, spans: Spans) -> float:
+    """RRTConnect from the current configuration to ``q_goal`` and execute it; returns the
+    planning wall time [s]."""
+    t0 = time.perf_counter()
+    with spans("plan_approach_s"):
+        checker = CollisionChecker(scene, ctrl.data)
+        q_now = scene.arm_q(ctrl.data)
+        try:
+            path = plan_rrtconnect(checker, q_now, q_goal, timeout=RRT_TIMEOUT, seed=seed)
+        except ValueError as err:  # start or goal in collision
+            raise PlanningFailure("plan", str(err)) from None
+        if path is None:
+            raise PlanningFailure("plan", f"RRTConnect found no path in {RRT_TIMEOUT} s")
+        traj = time_parameterize(path, ctrl.dt)
+    planned = time.perf_counter() - t0
+    ctrl.follow(traj)
+    return planned
 
 
 def _wait_for_rest(scene: Scene, ctrl: Controller, i: int, step: float = 0.05) -> float:
@@ -182,6 +228,7 @@ def _reorient_one(
     edge: int | None,
     timing: str,
     seed: int,
+    spans: Spans,
 ) -> None:
     i = res.index
     data = ctrl.data
@@ -192,34 +239,37 @@ def _reorient_one(
     t0 = time.perf_counter()
     X_WO = scene.object_pose(data, i)
     try:
-        plan = plan_pivot(
-            scene.objects[i],
-            X_WO,
-            i,
-            ik,
-            scene.arm_q(data),
-            scene.table_z,
-            mode=mode,
-            edge=edge,
-            timing=timing,
-            checker=CollisionChecker(scene, data),
-        )
+        with spans("plan_pivot_s"):
+            plan = plan_pivot(
+                scene.objects[i],
+                X_WO,
+                i,
+                ik,
+                scene.arm_q(data),
+                scene.table_z,
+                mode=mode,
+                edge=edge,
+                timing=timing,
+                checker=CollisionChecker(scene, data),
+            )
     finally:
         res.plan_s = time.perf_counter() - t0
     res.plan, res.edge, res.theta_deg = plan, plan.screw.edge_index, np.degrees(plan.screw.theta)
     t1 = time.perf_counter()
     try:
-        _approach(scene, ctrl, plan.q_pregrasp, seed)
-    finally:
-        res.plan_s += time.perf_counter() - t1  # RRT planning dominates the approach's wall time
+        res.plan_s += _approach(scene, ctrl, plan.q_pregrasp, seed, spans)
+    except PlanningFailure:
+        res.plan_s += time.perf_counter() - t1  # planning alone: nothing was executed
+        raise
     ctrl.follow(dense_trajectory(plan.descent, DESCENT_DURATION, ctrl.dt))
     ctrl.gripper(close=True)
     X_OG_closed = np.linalg.inv(scene.object_pose(data, i)) @ scene.tcp_pose(data)
     res.pivot_trace = ctrl.follow(plan.pivot_trajectory(ctrl.dt), watch=i)
-    _, X_WG, X_WO_trace = res.pivot_trace.arrays()
-    failure, detail, stats = judge_pivot(plan, X_WG, X_WO_trace, X_OG_closed)
-    res.extras.update(stats)
-    res.extras.update(_hand_clearance(plan, scene.table_z))
+    with spans("judge_s"):
+        _, X_WG, X_WO_trace = res.pivot_trace.arrays()
+        failure, detail, stats = judge_pivot(plan, X_WG, X_WO_trace, X_OG_closed)
+        res.extras.update(stats)
+        res.extras.update(_hand_clearance(plan, scene.table_z))
     ctrl.gripper(close=False)
     ctrl.follow(dense_trajectory(plan.retreat, RETREAT_DURATION, ctrl.dt))
     if failure:
@@ -253,16 +303,20 @@ def run_scene(
     if mode not in PIVOT_MODES:
         raise ValueError(f"Unknown mode {mode!r}; valid modes: {PIVOT_MODES}")
     wall0 = time.perf_counter()
-    ik = ik or PandaIK()
-    scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed], slip=mode == "slip")
-    data = scene.make_data()
-    settle(scene, data)
+    spans = Spans()
+    with spans("build_s"):
+        ik = ik or PandaIK()
+        scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed], slip=mode == "slip")
+        data = scene.make_data()
+    with spans("settle_s"):
+        settle(scene, data)
     cbs = list(callbacks or [])
     recorder: RolloutRecorder | None = None
     video: VideoRecorder | None = None
     if rrd_path is not None:
-        recorder = RolloutRecorder(scene, rrd_path, every=10)
-        recorder.log_static_scene()
+        with spans("record_s"):
+            recorder = RolloutRecorder(scene, rrd_path, every=10)
+            recorder.log_static_scene()
         fingers = [scene.model.joint(n).qposadr[0] for n in FINGER_JOINTS]
 
         def log_step(d: Any) -> None:
@@ -271,7 +325,8 @@ def run_scene(
 
         cbs.append(log_step)
     if video_path is not None:
-        video = VideoRecorder(scene, video_path)
+        with spans("record_s"):
+            video = VideoRecorder(scene, video_path)
         cbs.append(video)
     ctrl = Controller(scene, data, cbs)
     edges = list(edges) if edges is not None else [None] * len(placed)
@@ -282,11 +337,13 @@ def run_scene(
         t_sim, t_wall = data.time, time.perf_counter()
         try:
             if recorder is not None:
-                recorder.log_plan_inputs(data, i)
-            _reorient_one(scene, ctrl, ik, res, mode, edges[i], timing, seed * 100 + i)
+                with spans("record_s"):
+                    recorder.log_plan_inputs(data, i)
+            _reorient_one(scene, ctrl, ik, res, mode, edges[i], timing, seed * 100 + i, spans)
             ctrl.hold(OBJECT_HOLD)
             assert res.plan is not None  # _reorient_one returns only with a plan
-            interim = judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
+            with spans("judge_s"):
+                interim = judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
             res.interim_success = interim.success
         except PlanningFailure as err:
             res.failure, res.detail = err.reason, err.detail
@@ -302,14 +359,27 @@ def run_scene(
             res.detail = f"{type(err).__name__}: {err} | {traceback.format_exc(limit=3)}"
         res.sim_s, res.wall_s = data.time - t_sim, time.perf_counter() - t_wall
         if recorder is not None and res.plan is not None:
-            recorder.log_plan_result(res.plan, res.pivot_trace)
+            with spans("record_s"):
+                recorder.log_plan_result(res.plan, res.pivot_trace)
         results.append(res)
     with contextlib.suppress(PlanningFailure):  # staying put is fine: judged where they are
-        _approach(scene, ctrl, HOME_Q, seed * 100 + 99)
+        _approach(scene, ctrl, HOME_Q, seed * 100 + 99, spans)
     ctrl.hold(FINAL_HOLD)
-    for closer in (recorder, video):
-        if closer is not None:
-            closer.close()
+    with spans("record_s"):
+        for closer in (recorder, video):
+            if closer is not None:
+                closer.close()
+    with spans("judge_s"):
+        _judge_all(scene, data, results)
+    wall = time.perf_counter() - wall0
+    timings = spans.seconds
+    timings["mj_step_s"], timings["callbacks_s"] = ctrl.step_s, ctrl.callback_s
+    timings["other_s"] = wall - sum(v for k, v in timings.items() if k != "other_s")
+    return SceneResult(scene, results, wall, float(data.time), timings, ctrl.steps)
+
+
+def _judge_all(scene: Scene, data: Any, results: Sequence[ObjectResult]) -> None:
+    """The final judgement of every object, at the end of the scene."""
     for res in results:
         X_plan = res.plan.X_WO_goal if res.plan is not None else res.X_WO_initial
         final = judge(scene, data, res.index, X_plan, res.X_WO_initial)
@@ -321,4 +391,3 @@ def run_scene(
             if label:
                 final = judge(scene, data, res.index, X_plan, res.X_WO_initial, label)
         res.metrics = final
-    return SceneResult(scene, results, time.perf_counter() - wall0, float(data.time))
