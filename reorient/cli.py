@@ -149,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     ev.add_argument(
         "--scene", default=None, metavar="FILE",
-        help="run the explicit scenes of this JSON file (format: reorient/scene_file.py)",
+        help="run the explicit scenes of this JSON file (format: reorient/sim/scene_file.py)",
     )  # fmt: skip
     ev.add_argument("--out", default="runs/evaluate", help="output folder")
     ev.add_argument("--workers", type=int, default=1, help="parallel processes")

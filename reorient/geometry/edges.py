@@ -169,19 +169,19 @@ def pivot_screw(
 
     If the box carries the object's points (the bottle), the object does not turn about the box
     edge: its base rim is rounded, about 8 mm radius, so the edge lies outside the object, and a
-    pivot about it lifts the bottle off the table by up to 3.1-3.6 mm half way (the rim's offset
-    from the corner of its box). The bottle rolls on its rim without slipping instead (friction
-    1.0 on the table): the rolled goal is 3.1-3.4 mm from the goal of a pivot about the box edge,
-    and after such a pivot the bottle stood 0.7-1.3 mm from the rolled goal, not at its own. So
-    the screw is taken about the axis of the roll's net displacement (:func:`rolling_contact`,
-    :meth:`RollingContact.axis_point`, nearest the edge midpoint), 1.7 mm above the table and
-    1.6-1.7 mm inside the box edge, and :attr:`PivotScrew.rolling` keeps the roll for the path; the
-    goal pose ``displacement(1)`` is where the rolled bottle stands.
+    pivot about it would lift the bottle off the table half way. The bottle rolls on its rim
+    without slipping instead, and ends where the roll takes it, not at the goal of a pivot about
+    the box edge. So the screw is taken about the axis of the roll's net displacement
+    (:func:`rolling_contact`, :meth:`RollingContact.axis_point`, nearest the edge midpoint), a
+    little above the table and inside the box edge, and :attr:`PivotScrew.rolling` keeps the roll
+    for the path; the goal pose ``displacement(1)`` is where the rolled bottle stands (see
+    docs/history.md, The bottle rolls on its rim).
 
     Args:
         box: The object's box.
         edge_index: OBB edge 0..11 (see :mod:`reorient.geometry.obb` for the numbering).
-        up_axes_W: World directions that count as up, shape (k, 3) (:func:`object_up_axes`).
+        up_axes_W: World directions that count as up, shape (k, 3)
+            (:func:`reorient.geometry.objects.upright_axes`).
         table_z: Table height [m].
         base_xy: Robot base position in the plane, shape (2,) [m].
         tol: How far a vertex may dip below the table during the pivot [m].

@@ -253,10 +253,9 @@ def sclerp_path(
     r"""``n`` ScLERP poses with :math:`s_i = \sigma(i / (n - 1))`; returns shape (n, 8).
 
     The same interpolation as :func:`sclerp` at each :math:`s_i` (shorter path included), done by
-    pytransform3d's batch ScLERP in one call: 1.4 ms for 60 points with the conversion to poses,
-    against 28 ms for 60 calls of the single-pose function, which re-derives the screw of
-    :math:`D_{12}` and re-checks its inputs every time (a rigid pivot plans several such paths).
-    The two agree to 1e-15.
+    pytransform3d's batch ScLERP in one call, since the single-pose function re-derives the screw
+    of :math:`D_{12}` and re-checks its inputs every time and a rigid pivot plans several such
+    paths; the two agree to rounding error (see docs/history.md, ScLERP in batch).
     """
     _check_n(n)
     s = time_scaling(np.linspace(0.0, 1.0, int(n)), timing)

@@ -29,8 +29,8 @@ import numpy.typing as npt
 
 from reorient.sim.panda import ARM_JOINTS, FINGER_OPEN, HOME_Q, arm_joint_limits, panda_spec
 
-#: Largest distance from the shoulder (joint 2 axis, 0.333 m above the base) to the tcp [m]
-#: (0.947 m measured over random configurations, plus a margin).
+#: Largest distance from the shoulder (joint 2 axis, 0.333 m above the base) to the tcp [m]: the
+#: largest reach over random configurations, plus a margin (see docs/history.md, Reach limit).
 MAX_REACH = 0.96
 SHOULDER_W = np.array([0.0, 0.0, 0.333])
 
@@ -87,8 +87,9 @@ def _pose(X: npt.ArrayLike, name: str) -> np.ndarray:
 
 def _rotation_angle(R: np.ndarray) -> float:
     c = 0.5 * (np.trace(R) - 1.0)
-    # np.clip(c, -1, 1) of a scalar without its dispatch (a third of the cost of _errors); a NaN
-    # stays NaN as with np.clip (min and max return their first argument when it is NaN).
+    # np.clip(c, -1, 1) of a scalar without its dispatch, which is costly in this inner loop (see
+    # docs/history.md, IK inner loop); a NaN stays NaN as with np.clip (min and max return their
+    # first argument when it is NaN).
     return float(np.arccos(min(max(c, -1.0), 1.0)))
 
 
@@ -208,10 +209,9 @@ class PandaIK:
         every joint limit (the margin :meth:`solve_path` demands of each waypoint), else the first
         success, else the one with least error.
 
-        A start within the margin is a certain failure of the path that begins there: warm-started
-        from the arm's current configuration, one bottle's grasp converged to joint 1 = 2.894 rad
-        (limit 2.897) and both of its grasps failed "joint limit at waypoint 0", while every other
-        seed gave a solution about 1 rad from all limits.
+        A start within the margin is a certain failure of the path that begins there, and a seed
+        can converge to one where another seed finds a solution far from every limit (see
+        docs/history.md, Seeds clear of joint limits).
         """
         if not seeds:
             raise ValueError("Expected at least one seed")

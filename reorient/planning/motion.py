@@ -176,13 +176,12 @@ def plan_rrtconnect(
     The path is checked at the same resolution however it is found: every motion between two
     waypoints passes OMPL's ``checkMotion`` (states ``max_step`` apart along it). With ``direct``,
     the straight segment from start to goal is tried first and returned when free (the shortest
-    joint-space path, and what shortcutting converges to when nothing is in the way; about 3 in 4
-    of a trial's approaches). Otherwise RRTConnect searches, and the simplifier removes
-    waypoints (``reduceVertices``, ``collapseCloseVertices``) and pulls the path taut
-    (``ropeShortcutPath``). That is about a sixth of the collision checks of OMPL's
-    ``simplifyMax`` (which adds B-spline smoothing and repeated shortcut rounds) for paths as
-    short and about as long to execute: ruckig stops at every waypoint anyway, so smoothing the
-    corners of a path buys nothing here.
+    joint-space path, and what shortcutting converges to when nothing is in the way). Otherwise
+    RRTConnect searches, and the simplifier removes waypoints (``reduceVertices``,
+    ``collapseCloseVertices``) and pulls the path taut (``ropeShortcutPath``), with far fewer
+    collision checks than OMPL's ``simplifyMax`` (which adds B-spline smoothing and repeated
+    shortcut rounds): ruckig stops at every waypoint anyway, so smoothing the corners of a path
+    buys nothing here (see docs/history.md, Approach path shortcuts).
 
     Args:
         checker: The collision checker (its ``ignore_objects`` apply).

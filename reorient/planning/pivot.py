@@ -162,8 +162,9 @@ class PivotPlan:
     def hand_clearance(self, table_z: float, every: int = clearance.CLEARANCE_EVERY) -> float:
         """Smallest height of the hand and fingers above the table along the pivot [m].
 
-        See :meth:`hand_lowest_z`; about 3 ms per plan with the default ``every`` (21 of 60
-        waypoints; the first call in a process also compiles the robot model, about 0.04 s).
+        See :meth:`hand_lowest_z`; the default ``every`` checks 21 of 60 waypoints, and the first
+        call in a process also compiles the robot model (timings: see docs/history.md, Hand
+        clearance from the plan).
         """
         return float(self.hand_lowest_z(every)[1].min() - table_z)
 
@@ -177,7 +178,8 @@ def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) ->
     """Tcp poses of a rigid pivot: ScLERP from ``X_WG0`` to ``D(1) X_WG0``, shape (n, 4, 4).
 
     The hand carries the object, so it follows the constant screw even where a rolling object
-    would not (the bottle is lifted up to 2.4 mm off the table half way, and lands where it rolls).
+    would not: the bottle is lifted a little off the table half way, and lands where it rolls
+    (see docs/history.md, The slip path follows the roll).
     """
     dq = sclerp_path(
         pose_to_dual_quaternion(X_WG0),
@@ -197,12 +199,10 @@ def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> 
     closing axis (the pad hinges and the virtual joint), which is parallel to the edge.
 
     Nothing but the table contact and gravity sets the object's angle in such a grasp, so the path
-    must not lift it: on the arc about its box edge the bottle had to rise 3.1-3.6 mm half way, and
-    near the top of the arc, where its centre of mass passes under the grasp, it lost the table in
-    3 of 25 such scenes and swung on the pad hinges (up to 14 deg past upright, 28-42 mm final
-    error); the constant screw about the rolled axis still lifts it 2.4 mm, and 2 of them still
-    swung. Following the roll keeps its rim on the table all the way (the planned lowest point
-    stays at its starting height).
+    must not lift it, or the object can lose the table and swing on the pad hinges; following the
+    roll keeps its rim on the table all the way (the planned lowest point stays at its starting
+    height), which neither the arc about the box edge nor the constant screw does for the bottle
+    (see docs/history.md, The slip path follows the roll).
     """
     s = time_scaling(np.linspace(0.0, 1.0, n), timing)
     Xs = np.repeat(X_WG0[None], n, axis=0)
@@ -245,9 +245,9 @@ def _retreat(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray
     toward the robot base along the hand's x axis (the open fingers straddle the object along the
     closing axis y, so a move along x slides them off it), with and without the lift.
 
-    The sideways moves are for a tcp at the edge of the workspace: after a slip pivot far from the
-    base (0.82 m from the shoulder, elbow nearly straight, hand pointing down) the hand could rise
-    only 40 mm, less than any of the first three retreats asks.
+    The sideways moves are for a tcp at the edge of the workspace, where the nearly straight arm
+    cannot rise as far as any of the first three retreats asks (see docs/history.md, Sideways
+    retreat).
     """
     z = np.array([0.0, 0.0, 1.0])
     back = -X_WG_end[:3, 2]
@@ -360,8 +360,9 @@ def plan_pivot(
         screws: Iterable[PivotScrew] = [first]
     else:
         try:
-            # One edge report for the choice and the fallbacks (each call computed its own: the
-            # same screws, 2-4 ms each), after the same "already upright" check as before.
+            # One edge report for the choice and the fallbacks, which would each compute the same
+            # screws again, after the "already upright" check (see docs/history.md, One edge
+            # report per plan).
             report = edge_report(box, check_tilted(ups), table_z)
             first = choose_pivot_edge(box, ups, table_z, report=report)
         except ValueError as err:

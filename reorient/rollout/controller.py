@@ -2,9 +2,9 @@
 
 The arm actuators are position servos, ``tau = kp (ctrl - q) - kv qdot``, so a plain position
 command lags by ``kv / kp = 0.1 s``. Commanding ``ctrl = q_ref + (kv / kp) qdot_ref`` turns them
-into a PD tracker, ``tau = kp (q_ref - q) + kv (qdot_ref - qdot)``, which brought tracking error to
-about 0.2 mm in a prototype (``docs/history.md``). The gripper is closed and opened with ramps
-(a step close drove the fingers 11 mm into the object).
+into a PD tracker, ``tau = kp (q_ref - q) + kv (qdot_ref - qdot)``, which removes that lag (see
+docs/history.md, Servo feed-forward). The gripper is closed and opened with ramps, since a step
+close drives the fingers into the object (see docs/history.md, Gripper ramps).
 """
 
 from __future__ import annotations

@@ -176,8 +176,8 @@ def _hand_clearance(plan: PivotPlan, table_z: float) -> dict[str, float]:
     The minimum is usually where the fingers close on the object, before anything has turned, so
     it is the same for both grasp models; the end value shows where the turned hand has gone.
     The planned configurations stand in for the executed ones (the trace holds poses, not joint
-    positions; tracking error is about 0.2 mm), checked at every third waypoint: a few ms per
-    trial.
+    positions, and the servos track the plan closely: see docs/history.md, Servo feed-forward),
+    checked at every third waypoint (timings: see docs/history.md, Hand clearance from the plan).
     """
     _, z = plan.hand_lowest_z(CLEARANCE_EVERY)
     return {
@@ -232,9 +232,8 @@ def _reorient_one(
 ) -> None:
     i = res.index
     data = ctrl.data
-    # Plan from rest: a bottle planned on its landing pose had rolled up to 38 deg away from it by
-    # the time the fingers closed, which rolled it back, in full or in part: final yaw errors of
-    # 19-31 deg in 6 of 30 scenes, about 2 deg in the others.
+    # Plan from rest: a bottle planned on its landing pose rolls away from it before the fingers
+    # close, and closing them rolls it back only in part (see docs/history.md, Planning from rest).
     _wait_for_rest(scene, ctrl, i)
     t0 = time.perf_counter()
     X_WO = scene.object_pose(data, i)

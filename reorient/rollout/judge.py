@@ -64,10 +64,9 @@ REST_ANG_SPEED = 0.1
 #: Before planning, an object must be still: below both speeds [m/s], [rad/s] (stricter than
 #: the success test's, since the plan starts from the pose read then) for ``PLAN_REST_WINDOW``
 #: [s], waited for at most ``PLAN_REST_TIMEOUT`` [s]. A bottle dropped on its side is balanced
-#: for an instant on landing, where a plain settle already stops, then rolls 18-48 deg about its
-#: axis onto its resting side within about 3 s (a plan from the landing pose missed it by up to
-#: 38 deg); a pivot can also set a neighbour moving. The same speeds end
-#: :func:`reorient.rollout.controller.settle`.
+#: for an instant on landing, where a plain settle already stops, then rolls about its axis onto
+#: its resting side, and a pivot can also set a neighbour moving (see docs/history.md, Planning
+#: from rest). The same speeds end :func:`reorient.rollout.controller.settle`.
 PLAN_REST_SPEED = 0.002
 PLAN_REST_ANG_SPEED = 0.02
 PLAN_REST_WINDOW = 0.3
@@ -170,7 +169,7 @@ def seed_score(
     X_initial: npt.ArrayLike,
     obj: ObjectSpec | None = None,
 ) -> float:
-    """The original study's per-trial score [0-100], against the planned final pose.
+    """The seed report's per-trial score [0-100], against the planned final pose.
 
     .. math::
         S = 100 \\cdot \\tfrac12 \\Big[\\max\\big(0, 1 - \\tfrac{|\\theta_{err}|}{\\pi/2}\\big)
@@ -222,7 +221,7 @@ class TrialMetrics:
         tilt_deg: ``tilt_deg`` of the final pose [deg].
         position_error_m: Distance to the planned final position [m].
         yaw_error_deg: Yaw error against the planned final orientation [deg].
-        seed_score: The original study's score against the planned final pose [0-100].
+        seed_score: The seed report's score against the planned final pose [0-100].
         lowest_point_m: Lowest point above the table top [m].
         speed_m_s: Speed of the object's body origin [m/s].
         angular_speed_rad_s: Angular speed [rad/s].

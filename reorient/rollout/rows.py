@@ -29,7 +29,7 @@ class _RequiredRow(TypedDict):
     tilt_deg: float | None  # final tilt from upright [deg]
     position_error_m: float | None  # distance of the final position to the planned one [m]
     yaw_error_deg: float | None  # yaw error against the planned orientation [deg]
-    seed_score: float | None  # the seed study's pose-tracking score [0-100]
+    seed_score: float | None  # the seed report's pose-tracking score [0-100]
     plan_s: float  # wall time spent planning [s]
     sim_s: float  # simulated time spent on this object [s]
     wall_s: float  # wall time spent on this object [s]

@@ -21,8 +21,8 @@ from reorient.sim.scene import Scene
 class VideoRecorder:
     """A per-step callback that renders a frame every ``1 / fps`` of simulated time.
 
-    Shadows and reflections are off: with them llvmpipe renders about 4 frames/s at 640x480,
-    without them about 20 (measured on a 2-core CI machine).
+    Shadows and reflections are off, since they make software rendering (llvmpipe) several times
+    slower (see docs/history.md, Video render rate).
 
     Args:
         scene: The scene.

@@ -5,8 +5,8 @@ The Menagerie XML is never edited; everything on top of it is added here:
 - a ``tcp`` site between the fingertips on body ``hand`` (+z along the fingers, +y closing);
 - gravity compensation of the arm through its actuators (``gravcomp``, as the real robot's
   controller does), so the position servos track without sagging;
-- a stronger gripper servo (the stock gain of 100 N/m squeezes a 5 cm object with about 1.25 N per
-  finger, which does not hold it; 1000 N/m gives about 12 N per finger);
+- a stronger gripper servo (``GRIPPER_GAIN``, ten times the stock 100 N/m), since the stock gain
+  squeezes too weakly to hold the objects (see docs/history.md, Gripper gain);
 - for the rotational-slippage grasp model, hinges at the finger pads and a virtual revolute joint
   between the fingers (:func:`add_slippage_joints`).
 
@@ -48,11 +48,9 @@ PAD_FRICTION = (1.5, 0.01, 0.0001)
 PAD_HINGE_DAMPING = 1e-4
 PAD_HINGE_ARMATURE = 1e-5
 VIRTUAL_JOINT_DAMPING = 1e-4
-#: The slip joints have no limits. They would otherwise inherit the Menagerie default range of
-#: +-166 deg, and the pads keep the turn of every object pivoted before: after a cuboid and a
-#: cylinder they sat at +-160 deg, and the third object (the bottle) jammed them at the limit after
-#: 66-72 deg of its 90 deg pivot, hung off the table and landed 45 mm from its goal.
-#: Passive joints the slip variant adds (none is actuated).
+#: Passive joints the slip variant adds (none is actuated). They have no limits: the pads keep
+#: the turn of every object pivoted before, so a limit (the Menagerie default range of +-166 deg)
+#: would jam them after a few pivots (see docs/history.md, Slip joints without limits).
 SLIP_JOINTS = ("left_finger_pad_hinge", "right_finger_pad_hinge", "virtual_grasp_hinge")
 
 
@@ -128,7 +126,7 @@ def panda_spec(slip: bool = False) -> mujoco.MjSpec:
             if geom.type == mujoco.mjtGeom.mjGEOM_BOX:  # the five fingertip pads
                 geom.friction = PAD_FRICTION
     # Gravity compensation, as the real Panda's controller does: without it the position servos
-    # sag under the arm's weight by up to 0.01 rad (about 1 cm at the hand).
+    # sag under the arm's weight (see docs/history.md, Gravity compensation).
     for name in (
         "link1",
         "link2",

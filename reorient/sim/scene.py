@@ -14,10 +14,12 @@ Contact settings and why:
   two-pad grasp resists torques about the closing axis in the rigid mode.
 - object ``condim = 4`` with torsional friction 0.01 m: resists spinning about the contact normal,
   both in the fingers and on the pivot edge.
-- object ``solref = (0.005, 1)``: stiffer than the default 0.02 s; the edge creeps toward the grasp
-  by a few mm during the pivot through soft-contact compliance, and the stiffer contact cuts that
-  (0.005 s is still more than twice the 2 ms timestep, as MuJoCo requires for stability).
+- object ``solref = (0.005, 1)``: stiffer than the default 0.02 s, so the pivot edge creeps less
+  toward the grasp through soft-contact compliance (0.005 s is still more than twice the 2 ms
+  timestep, as MuJoCo requires for stability).
 - friction: objects 1.0, pads 1.5, table 0.6.
+
+What was seen with the defaults: docs/history.md, Contact settings.
 """
 
 from __future__ import annotations
