@@ -4,6 +4,7 @@ the roll of a rounded base over the table, and the objects (kinds, upright axes,
 """
 
 from reorient.geometry.edges import (
+    GRASP_MARGIN,
     GRIPPER_MAX_OPENING,
     PivotScrew,
     candidate_edges,
@@ -14,6 +15,12 @@ from reorient.geometry.edges import (
     grasp_width,
     ground_edges,
     pivot_screw,
+)
+from reorient.geometry.footprint import (
+    footprint,
+    inside,
+    polygon_gap,
+    rectangle,
 )
 from reorient.geometry.obb import (
     OrientedBox,
@@ -54,6 +61,7 @@ from reorient.geometry.screw import (
 )
 
 __all__ = [
+    "GRASP_MARGIN",
     "GRIPPER_MAX_OPENING",
     "OBJECT_KINDS",
     "TIME_SCALINGS",
@@ -72,14 +80,18 @@ __all__ = [
     "dual_quaternions_to_poses",
     "edge_report",
     "far_direction",
+    "footprint",
     "grasp_width",
     "ground_edges",
+    "inside",
     "lowest_point_height",
     "lowest_point_offset",
     "match_axes",
     "object_box",
     "pivot_screw",
+    "polygon_gap",
     "pose_to_dual_quaternion",
+    "rectangle",
     "resting_pose_on_table",
     "rolling_contact",
     "rotation_about",

@@ -9,6 +9,12 @@ other end, from above: the tool frame G (the ``tcp`` site) has
 - the tcp at mid-thickness of the grasped end, so the pads squeeze it across its width, raised
   if needed so the fingertips clear the table.
 
+When the object is to turn in the hand (rotational slippage), its far end sweeps an arc about the
+tcp: a point at distance ``d`` above the tcp and ``inset`` beyond it rises to about
+``sqrt(inset^2 + d^2)`` above it, and must stay below the palm (:func:`sweep_clearance`). The
+grasp is then moved nearer the top face, or nearer the end, until the sweep clears the palm by
+``SWEEP_MARGIN`` (:func:`grasp_candidates` with ``turn_in_hand``).
+
 During a rigid pivot this frame turns with the object about the edge, which is what drives the
 hand toward the table near the end (notebook 03); with rotational slippage only its position
 follows the arc.
@@ -19,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from reorient.geometry.edges import (
     GRASP_MARGIN,
@@ -28,6 +35,7 @@ from reorient.geometry.edges import (
     far_direction,
 )
 from reorient.geometry.obb import OrientedBox
+from reorient.sim.panda import palm_extent
 
 #: How far in from the object's far end face the tcp sits [m] (pads are 17 mm wide).
 GRASP_INSET = 0.015
@@ -35,6 +43,15 @@ GRASP_INSET = 0.015
 MIN_TCP_HEIGHT = 0.016
 #: Distance of the pregrasp above the grasp, along -z_G [m].
 PREGRASP_DISTANCE = 0.10
+#: Clearance kept between the palm and an object turning in the hand [m].
+SWEEP_MARGIN = 0.003
+#: Insets tried, in order, when the sweep needs the grasp nearer the end [m]; the pads are 17 mm
+#: wide, so 10 mm still puts them fully on the object.
+SWEEP_INSETS = (GRASP_INSET, 0.010)
+#: Step of the grasp's raise toward the top face while searching for a clear sweep [m].
+SWEEP_RAISE_STEP = 0.002
+#: Angle step of the sweep check [rad].
+SWEEP_ANGLE_STEP = np.deg2rad(5.0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,6 +85,43 @@ def _grasp_axes(box: OrientedBox, edge_index: int) -> tuple[np.ndarray, float, n
     return a, length, t if t[2] >= 0.0 else -t
 
 
+def _profile_points(box: OrientedBox) -> np.ndarray:
+    """Object points whose turn about the closing axis can reach the palm, in world, (k, 3):
+    the scan's points when the box has them, else its 12 edges sampled every 5 mm (a box's and a
+    lying cylinder's outline across the closing axis)."""
+    if box.points_W is not None:
+        return np.asarray(box.points_W, dtype=float)
+    s = np.linspace(0.0, 1.0, 2 + int(np.ceil(float(box.extents.max()) / 0.005)))[:, None, None]
+    e = box.edges  # (12, 2, 3)
+    return (e[None, :, 0] + s * (e[None, :, 1] - e[None, :, 0])).reshape(-1, 3)
+
+
+def sweep_clearance(
+    points_W: np.ndarray, X_WG: np.ndarray, axis_W: np.ndarray, theta: float
+) -> float:
+    """Smallest clearance between the palm and object points turning in the hand [m].
+
+    The object turns by ``theta`` [rad] about ``axis_W`` (the pivot axis ``u``, parallel to the
+    closing axis) through the tcp while the hand keeps its orientation, so in the tcp frame G a
+    point ``p_G`` moves to ``R(phi) p_G``. The palm is the slab ``|x_G| <= half-length`` at
+    ``z_G <= -gap`` (:func:`reorient.sim.panda.palm_extent`); the clearance is the height of the
+    highest point over it below the palm, minimised over ``phi`` in ``[0, theta]``. Negative: the
+    object would hit the palm.
+    """
+    gap, half = palm_extent()
+    R_WG = X_WG[:3, :3]
+    p_G = (points_W - X_WG[:3, 3]) @ R_WG
+    a_G = R_WG.T @ (axis_W / np.linalg.norm(axis_W))
+    near = np.linalg.norm(p_G, axis=1) < gap + half + 0.02  # farther points cannot reach it
+    best = np.inf
+    for phi in np.linspace(0.0, theta, 2 + int(theta / SWEEP_ANGLE_STEP)):
+        q = p_G[near] @ Rotation.from_rotvec(phi * a_G).as_matrix().T
+        over = q[np.abs(q[:, 0]) <= half]
+        if len(over):
+            best = min(best, float(over[:, 2].min() + gap))  # z_G of the palm is -gap
+    return best
+
+
 def grasp_candidates(
     box: OrientedBox,
     screw: PivotScrew,
@@ -75,6 +129,8 @@ def grasp_candidates(
     table_z: float,
     max_opening: float = GRIPPER_MAX_OPENING,
     margin: float = GRASP_MARGIN,
+    turn_in_hand: float = 0.0,
+    max_raise: float = 0.0,
 ) -> list[Grasp]:
     """Both grasps (closing axis along +u and -u) at the far end of the object from the edge.
 
@@ -85,6 +141,13 @@ def grasp_candidates(
         table_z: Table height [m].
         max_opening: Gripper opening [m].
         margin: Clearance the open fingers keep from the object [m].
+        turn_in_hand: How far the object turns in the hand during the pivot [rad]: ``theta``
+            with rotational slippage, 0 with a rigid grasp. When positive, the grasp is moved
+            (raised toward the top face by up to ``max_raise``, or nearer the end, in
+            ``SWEEP_INSETS``) until :func:`sweep_clearance` is at least ``SWEEP_MARGIN``; if
+            nothing clears, the grasp with the most clearance is returned, for the planner's
+            collision check of the held object to judge.
+        max_raise: How far above mid-thickness the tcp may move [m].
 
     Returns:
         Two grasps, ``closing_sign`` +1 first.
@@ -99,18 +162,26 @@ def grasp_candidates(
         )
     a, length, t = _grasp_axes(box, screw.edge_index)
     u = screw.u / np.linalg.norm(screw.u)
-    p = box.center + a * (0.5 * length - GRASP_INSET)
-    if box.points_W is not None:
-        # Centre the grasp on the object's points near the far end (the bottle's cap is off-centre).
-        pts = box.points_W
-        depth = (pts - p) @ a
-        near = np.abs(depth) <= 0.5 * GRASP_SLAB_DEPTH
-        if np.any(near):
-            for axis in (u, t):
-                proj = pts[near] @ axis
-                p = p + axis * (0.5 * (proj.min() + proj.max()) - p @ axis)
-    if p[2] - table_z < MIN_TCP_HEIGHT:
-        p = p + t * (MIN_TCP_HEIGHT - (p[2] - table_z)) / max(t[2], 1e-6)
+    if turn_in_hand <= 0.0:
+        p = _grasp_point(box, a, length, t, u, table_z, GRASP_INSET, 0.0)
+    else:
+        pts = _profile_points(box)
+        frame = np.eye(4)
+        frame[:3, :3] = np.column_stack([np.cross(u, -t), u, -t])  # x_G, y_G, z_G (sign +1)
+        best: tuple[float, np.ndarray] | None = None
+        raises = np.arange(0.0, max(0.0, max_raise) + 1e-9, SWEEP_RAISE_STEP)
+        for inset in SWEEP_INSETS:
+            for up in raises:
+                frame[:3, 3] = _grasp_point(box, a, length, t, u, table_z, inset, float(up))
+                c = sweep_clearance(pts, frame, screw.u, turn_in_hand)
+                if best is None or c > best[0]:
+                    best = (c, frame[:3, 3].copy())
+                if c >= SWEEP_MARGIN:
+                    break
+            if best[0] >= SWEEP_MARGIN:
+                break
+        assert best is not None
+        p = best[1]
     z_G = -t
     grasps = []
     for sign in (1, -1):
@@ -123,3 +194,32 @@ def grasp_candidates(
         pre[:3, 3] = p - PREGRASP_DISTANCE * z_G
         grasps.append(Grasp(X, pre, np.linalg.inv(X_WO) @ X, screw.grasp_width, sign))
     return grasps
+
+
+def _grasp_point(
+    box: OrientedBox,
+    a: np.ndarray,
+    length: float,
+    t: np.ndarray,
+    u: np.ndarray,
+    table_z: float,
+    inset: float,
+    raise_by: float,
+) -> np.ndarray:
+    """The tcp position: ``inset`` in from the far end, centred across and through the object
+    (on the scan's points near the end, when the box has them), raised by ``raise_by`` along the
+    thickness axis ``t``, and high enough for the fingertips to clear the table [m]."""
+    p = box.center + a * (0.5 * length - inset)
+    if box.points_W is not None:
+        # Centre the grasp on the object's points near the far end (the bottle's cap is off-centre).
+        pts = box.points_W
+        depth = (pts - p) @ a
+        near = np.abs(depth) <= 0.5 * GRASP_SLAB_DEPTH
+        if np.any(near):
+            for axis in (u, t):
+                proj = pts[near] @ axis
+                p = p + axis * (0.5 * (proj.min() + proj.max()) - p @ axis)
+    p = p + raise_by * t
+    if p[2] - table_z < MIN_TCP_HEIGHT:
+        p = p + t * (MIN_TCP_HEIGHT - (p[2] - table_z)) / max(t[2], 1e-6)
+    return p

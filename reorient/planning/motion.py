@@ -85,6 +85,13 @@ class CollisionChecker:
         self._masks: dict[frozenset[int], np.ndarray] = {}
         self._fingers = finger_qpos_adr(m)
         self.lower, self.upper = arm_joint_limits(m)
+        # The finger pads: box geoms of the fingers and of the slip variant's pad bodies; they
+        # are meant to touch a held object, the palm and the rest of the fingers are not.
+        finger_like = [b for b in range(m.nbody) if "finger" in m.body(b).name]
+        self._pads = np.isin(m.geom_bodyid, finger_like) & (
+            m.geom_type == mujoco.mjtGeom.mjGEOM_BOX
+        )
+        self._table = np.array([m.geom(g).name == "table" for g in range(m.ngeom)])
 
     def _collide(self, q: np.ndarray, gripper_opening: float) -> None:
         self.data.qpos[self.scene.arm_qpos_adr] = q
@@ -131,6 +138,61 @@ class CollisionChecker:
         """The colliding pairs at ``q`` as ``("body/geom", "body/geom")`` labels, for debugging."""
         self._collide(_arm_q(q, "q"), gripper_opening)
         return [(self._label(a), self._label(b)) for a, b in self._colliding_pairs(ignore_objects)]
+
+    def held_object_contacts(
+        self,
+        q: npt.ArrayLike,
+        gripper_opening: float,
+        index: int,
+        X_WO: npt.ArrayLike,
+        table_tol: float = 0.002,
+        object_tol: float = 0.001,
+    ) -> list[tuple[str, str]]:
+        """Contacts that a held object at ``X_WO`` must not make with the robot at ``q``.
+
+        The object ``index`` is moved to ``X_WO`` in this checker's private data (and put back
+        afterwards), then collided: it may touch the finger pads, and the table or another
+        object by less than ``table_tol`` or ``object_tol`` of penetration [m] (it stands on the
+        table, on its pivot edge); any contact with the palm or the rest of the fingers, or a
+        deeper one with the table or another object, is returned as ``("body/geom",
+        "body/geom")`` labels. The robot's own collisions are :meth:`is_free`'s.
+
+        Args:
+            q: Arm configuration, shape (7,) [rad].
+            gripper_opening: Opening of each finger [m].
+            index: The held object.
+            X_WO: Its pose, shape (4, 4).
+            table_tol: Allowed penetration into the table [m].
+            object_tol: Allowed penetration into another object [m].
+        """
+        X = np.asarray(X_WO, dtype=float)
+        d = self.data
+        a = self.scene.qpos_adr[index]
+        saved = d.qpos[a : a + 7].copy()
+        d.qpos[a : a + 3] = X[:3, 3]
+        mujoco.mju_mat2Quat(d.qpos[a + 3 : a + 7], np.ascontiguousarray(X[:3, :3]).ravel())
+        try:
+            self._collide(_arm_q(q, "q"), gripper_opening)
+            out = []
+            for c in d.contact[: d.ncon]:
+                g1, g2 = int(c.geom1), int(c.geom2)
+                if self._object[g1] != index:
+                    g1, g2 = g2, g1
+                if self._object[g1] != index or self._object[g2] == index:
+                    continue
+                if self._robot[g2]:
+                    bad = not self._pads[g2]
+                elif self._table[g2]:
+                    bad = c.dist < -table_tol
+                elif self._object[g2] >= 0:
+                    bad = c.dist < -object_tol
+                else:  # the floor, far below
+                    bad = False
+                if bad:
+                    out.append((self._label(g1), self._label(g2)))
+            return out
+        finally:
+            d.qpos[a : a + 7] = saved
 
     def min_distance_to(
         self, q: npt.ArrayLike, geom_ids: Collection[int], gripper_opening: float = FINGER_OPEN

@@ -29,6 +29,7 @@ from reorient.geometry.edges import (
     choose_pivot_edge,
     edge_report,
 )
+from reorient.geometry.obb import OrientedBox
 from reorient.geometry.objects import ObjectSpec, object_box
 from reorient.geometry.screw import (
     dual_quaternions_to_poses,
@@ -54,6 +55,11 @@ RETREAT_DISTANCE = 0.08  # [m] back along -z_G
 RETREAT_LIFT = 0.06  # [m] up along world +z
 RETREAT_DURATION = 1.2
 LINE_WAYPOINTS = 20
+#: A slip grasp on a cuboid keeps the tcp at least this far below the top face [m] (the pads
+#: reach 9 mm above the tcp).
+GRASP_PAD_DEPTH = 0.011
+#: Largest raise of a slip grasp above the axis of a round object [m].
+ROUND_GRASP_RAISE = 0.003
 
 
 class PlanningFailure(Exception):
@@ -167,6 +173,17 @@ class PivotPlan:
         clearance from the plan).
         """
         return float(self.hand_lowest_z(every)[1].min() - table_z)
+
+
+def max_grasp_raise(obj: ObjectSpec, box: OrientedBox) -> float:
+    """How far above mid-thickness a slip grasp may sit to keep a turning object off the palm
+    [m]: a flat-sided cuboid up to ``GRASP_PAD_DEPTH`` below its top face; a round one (cylinder,
+    bottle) only ``ROUND_GRASP_RAISE``, since pads above its axis squeeze it down and out of the
+    grasp."""
+    if obj.kind != "cuboid":
+        return ROUND_GRASP_RAISE
+    thickness = float(np.ptp(box.vertices[:, 2]))  # the grasp comes from above
+    return max(0.0, 0.5 * thickness - GRASP_PAD_DEPTH)
 
 
 def pivot_duration(theta: float) -> float:
@@ -291,16 +308,35 @@ def _check_free(
             raise PlanningFailure("plan", f"{what} collides at waypoint {k}: {pairs}")
 
 
+def _check_held(
+    checker: CollisionChecker | None,
+    q: np.ndarray,
+    opening: float,
+    index: int,
+    X_WO_path: np.ndarray,
+) -> None:
+    """Raise ``plan`` if the held object, at its planned poses along the pivot, hits the palm or
+    the fingers (other than the pads), sinks into the table or hits another object."""
+    if checker is None:
+        return
+    for k, (qk, X_WO) in enumerate(zip(q, X_WO_path, strict=True)):
+        bad = checker.held_object_contacts(qk, opening, index, X_WO)
+        if bad:
+            pairs = ", ".join(f"{a} - {b}" for a, b in bad[:2])
+            raise PlanningFailure("plan", f"held object collides at pivot waypoint {k}: {pairs}")
+
+
 def _plan_with_grasp(
     mode: str,
     ik: PandaIK,
     screw: PivotScrew,
     grasp: Grasp,
+    X_WO: np.ndarray,
     q_now: np.ndarray,
     timing: str,
     checker: CollisionChecker | None,
     object_index: int,
-) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3], ik.lower, ik.upper)]
     start = ik.solve_with_seeds(grasp.X_WG, seeds)
     if not start.success:
@@ -322,8 +358,15 @@ def _plan_with_grasp(
     _check_free(checker, pivot.q, closed, object_index, "pivot path")
     _check_free(checker, down.q, FINGER_OPEN, object_index, "descent")
     _check_free(checker, retreat, FINGER_OPEN, object_index, "retreat")
+    # The rigid grasp carries the object along the screw; in the slip grasp it rolls.
+    X_WO_path = (
+        object_path(screw, X_WO, PIVOT_WAYPOINTS, timing)
+        if mode == "slip"
+        else X_WG_path @ np.linalg.inv(grasp.X_OG)
+    )
+    _check_held(checker, pivot.q, 0.5 * grasp.width, object_index, X_WO_path)
     pivot = ik.path_manipulability(pivot)
-    return pivot, down.q[::-1].copy(), down.q[-1].copy(), retreat, X_WG_path
+    return pivot, down.q[::-1].copy(), down.q[-1].copy(), retreat, X_WG_path, X_WO_path
 
 
 def plan_pivot(
@@ -383,14 +426,21 @@ def plan_pivot(
     failures: list[PlanningFailure] = []
     for screw in screws:
         try:
-            grasps = grasp_candidates(box, screw, X_WO, table_z)
+            grasps = grasp_candidates(
+                box,
+                screw,
+                X_WO,
+                table_z,
+                turn_in_hand=screw.theta if mode == "slip" else 0.0,
+                max_raise=max_grasp_raise(obj, box),
+            )
         except GraspError as err:
             failures.append(PlanningFailure("grasp", str(err), screw))
             continue
         for grasp in grasps:
             try:
-                pivot, descent, q_pre, retreat, X_WG_path = _plan_with_grasp(
-                    mode, ik, screw, grasp, q_now, timing, checker, object_index
+                pivot, descent, q_pre, retreat, X_WG_path, X_WO_path = _plan_with_grasp(
+                    mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index
                 )
             except PlanningFailure as err:
                 failures.append(
@@ -404,12 +454,7 @@ def plan_pivot(
                 grasp=grasp,
                 X_WO_start=X_WO,
                 X_WO_goal=screw.displacement(1.0) @ X_WO,
-                # The rigid grasp carries the object along the screw; in the slip grasp it rolls.
-                X_WO_path=(
-                    object_path(screw, X_WO, PIVOT_WAYPOINTS, timing)
-                    if mode == "slip"
-                    else X_WG_path @ np.linalg.inv(grasp.X_OG)
-                ),
+                X_WO_path=X_WO_path,
                 X_WG_path=X_WG_path,
                 pivot_ik=pivot,
                 q_pregrasp=q_pre,

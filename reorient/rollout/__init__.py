@@ -17,9 +17,11 @@ from reorient.rollout.episode import (
     run_scene,
 )
 from reorient.rollout.judge import (
+    EDGE_SLIDE_DISTANCE,
     FAILURE_DESCRIPTIONS,
     FAILURE_REASONS,
     PLANNING_FAILURES,
+    TABLE_TOL_M,
     TrialMetrics,
     judge,
     judge_pivot,
@@ -35,17 +37,23 @@ from reorient.rollout.recording import (
     verify_recording,
 )
 from reorient.rollout.rows import (
+    PIVOT_KEYS,
     ROW_KEYS,
     TrialRow,
     trial_row,
 )
-from reorient.rollout.video import VideoRecorder
+from reorient.rollout.video import (
+    VideoRecorder,
+)
 
 __all__ = [
+    "EDGE_SLIDE_DISTANCE",
     "FAILURE_DESCRIPTIONS",
     "FAILURE_REASONS",
+    "PIVOT_KEYS",
     "PLANNING_FAILURES",
     "ROW_KEYS",
+    "TABLE_TOL_M",
     "TIMING_SPANS",
     "Controller",
     "ObjectResult",

@@ -17,6 +17,8 @@ finger names, the finger opening). Joint limits are read from the compiled model
 
 from __future__ import annotations
 
+from functools import cache
+
 import mujoco
 import numpy as np
 
@@ -156,3 +158,26 @@ def arm_joint_limits(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
 def finger_qpos_adr(model: mujoco.MjModel) -> list[int]:
     """``qpos`` addresses of the two finger joints in ``model``."""
     return [int(model.joint(n).qposadr[0]) for n in FINGER_JOINTS]
+
+
+@cache
+def palm_extent() -> tuple[float, float]:
+    """Where the palm is, seen from the tcp in the tcp frame G (``z_G`` along the fingers):
+    its distance above the tcp along ``-z_G`` and its half-length along ``x_G`` [m], from the
+    hand's collision mesh in the compiled model (37 and 32 mm for the Menagerie hand)."""
+    model = panda_spec().compile()
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    hand = model.body("hand").id
+    R_WH, p_WH = data.xmat[hand].reshape(3, 3), data.xpos[hand]
+    pts = []
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] != hand or model.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH:
+            continue
+        if model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0:
+            continue
+        k = model.geom_dataid[g]
+        v = model.mesh_vert[model.mesh_vertadr[k] : model.mesh_vertadr[k] + model.mesh_vertnum[k]]
+        pts.append(v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g])
+    local = (np.vstack(pts) - p_WH) @ R_WH  # the hand frame has the tcp's axes
+    return float(TCP_OFFSET - local[:, 2].max()), float(np.abs(local[:, 0]).max())

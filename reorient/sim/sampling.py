@@ -3,15 +3,21 @@
 Scene ``i`` of a run with seed ``S`` is drawn from ``np.random.default_rng([S, i])`` alone, so it
 is the same whatever the number of trials or workers.
 
-Ranges (all sizes graspable across the 80 mm opening with a 10 mm margin):
+Ranges (every grasp fits the 80 mm opening with a 10 mm margin):
 
-- cuboid: two short sides uniform in [40, 65] mm, the long side in [100, 180] mm; it lies on one
-  of the four faces parallel to its long axis (never on an end: that is upright);
-- cylinder: radius [20, 32] mm, height [100, 180] mm, lying on its side;
+- cuboid: the side along the pivot edge (the grasp width) uniform in ``CUBOID_WIDTH`` (30-70 mm),
+  the lying height in ``CUBOID_HEIGHT`` (30-110 mm), the length in ``CUBOID_LENGTH`` (90-260
+  mm) and at least ``LONG_RATIO`` times the other two, so that the long axis is the one to stand
+  up; it lies on a face along its long axis, the height vertical. The seed report's cuboid
+  (100 x 70 x 250 mm lying on its 70 x 250 face) is inside these ranges;
+- cylinder: radius ``CYLINDER_RADIUS`` (15-35 mm), height ``CYLINDER_HEIGHT`` (90-220 mm),
+  lying on its side (the report's: radius 30 mm, height 150 mm);
 - bottle: the YCB scan (0.097 x 0.067 x 0.191 m), lying on one of its four sides;
 - yaw uniform in [0, 2 pi);
-- position: the object's centre uniform in the reachable region ``REGION_X`` x ``REGION_Y``,
-  at least ``CLEARANCE`` between the footprints of any two objects (rejection sampling).
+- position: the object's centre uniform by area over the annulus ``REGION_RADIUS`` (0.30-0.70 m
+  from the robot base) at headings within ``REGION_HEADING_DEG`` (+-135 deg) of straight ahead
+  (+x), the tables all around the robot; footprints (:func:`reorient.geometry.footprint.
+  footprint`) at least ``CLEARANCE`` (20 mm) apart and from the robot base (rejection sampling).
 """
 
 from __future__ import annotations
@@ -22,18 +28,22 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from reorient.geometry.footprint import footprint, polygon_gap, rectangle
 from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, resting_pose_on_table
-from reorient.sim.scene import TABLE_Z
+from reorient.sim.scene import BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y, TABLE_Z
 
-#: Reachable region for object centres in world x and y [m].
-REGION_X = (0.40, 0.62)
-REGION_Y = (-0.35, 0.35)
-#: Minimum gap between object footprints [m] (room for the fingers and the pivot).
-CLEARANCE = 0.06
-CUBOID_SHORT = (0.040, 0.065)
-CUBOID_LONG = (0.100, 0.180)
-CYLINDER_RADIUS = (0.020, 0.032)
-CYLINDER_HEIGHT = (0.100, 0.180)
+#: Object centres: distance from the robot base [m] and largest heading from +x [deg].
+REGION_RADIUS = (0.30, 0.70)
+REGION_HEADING_DEG = 135.0
+#: Minimum gap between object footprints, and between a footprint and the robot base [m].
+CLEARANCE = 0.02
+CUBOID_WIDTH = (0.030, 0.070)
+CUBOID_HEIGHT = (0.030, 0.110)
+CUBOID_LENGTH = (0.090, 0.260)
+#: A cuboid's length is at least this times its width and height.
+LONG_RATIO = 1.2
+CYLINDER_RADIUS = (0.015, 0.035)
+CYLINDER_HEIGHT = (0.090, 0.220)
 
 
 @dataclass(frozen=True, eq=False)
@@ -50,10 +60,14 @@ def scene_rng(seed: int, index: int) -> np.random.Generator:
 
 
 def sample_object(kind: str, rng: np.random.Generator) -> ObjectSpec:
-    """Draw an object of ``kind`` with dimensions from the documented ranges."""
+    """Draw an object of ``kind`` with dimensions from the documented ranges.
+
+    A cuboid's body axes are (x, y, z) = (width along the pivot edge, lying height, length).
+    """
     if kind == "cuboid":
-        a, b = rng.uniform(*CUBOID_SHORT, size=2)
-        return ObjectSpec.cuboid(a, b, rng.uniform(*CUBOID_LONG))
+        w, h = rng.uniform(*CUBOID_WIDTH), rng.uniform(*CUBOID_HEIGHT)
+        lo = max(CUBOID_LENGTH[0], LONG_RATIO * max(w, h))
+        return ObjectSpec.cuboid(w, h, rng.uniform(lo, CUBOID_LENGTH[1]))
     if kind == "cylinder":
         return ObjectSpec.cylinder(rng.uniform(*CYLINDER_RADIUS), rng.uniform(*CYLINDER_HEIGHT))
     if kind == "bottle":
@@ -62,15 +76,21 @@ def sample_object(kind: str, rng: np.random.Generator) -> ObjectSpec:
 
 
 def lying_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
-    """A random non-upright resting orientation: the up axis horizontal, on a random side, random
-    yaw. Returns ``R_WO``, shape (3, 3)."""
+    """A random fallen orientation ``R_WO``, shape (3, 3): the up axis horizontal, random yaw.
+
+    A cuboid lies with its body y (the lying height of :func:`sample_object`) vertical, either
+    way up; a cylinder on its side; the bottle on any of its four sides.
+    """
+    yaw = Rotation.from_euler("z", rng.uniform(0.0, 2.0 * np.pi))
+    if spec.kind == "cuboid":
+        tip = Rotation.from_euler("x", rng.choice([-0.5, 0.5]) * np.pi)  # body z horizontal
+        return (yaw * tip).as_matrix()
     up = spec.upright_axes_O()[0]
     axis = int(np.argmax(np.abs(up)))
     # Tip the up axis down to horizontal about one of the two other body axes, either way.
     tip_axis = np.eye(3)[rng.choice([k for k in range(3) if k != axis])]
     tip = Rotation.from_rotvec(tip_axis * rng.choice([-0.5, 0.5]) * np.pi)
     spin = Rotation.from_rotvec(up * rng.integers(0, 4) * 0.5 * np.pi)  # which side lies down
-    yaw = Rotation.from_euler("z", rng.uniform(0.0, 2.0 * np.pi))
     return (yaw * tip * spin).as_matrix()
 
 
@@ -81,35 +101,38 @@ def lying_pose(spec: ObjectSpec, yaw_deg: float, xy: Sequence[float]) -> np.ndar
     return resting_pose_on_table(spec, R.as_matrix(), xy, TABLE_Z)
 
 
-def footprint_radius(spec: ObjectSpec) -> float:
-    """Radius of a circle around the object's centre that covers it lying down [m]."""
-    return 0.5 * float(np.linalg.norm(np.sort(spec.extents)[1:]))
+def sample_position(rng: np.random.Generator) -> np.ndarray:
+    """An object centre uniform by area over the sampled region (annulus sector), (2,) [m]."""
+    r0, r1 = REGION_RADIUS
+    r = np.sqrt(rng.uniform(r0**2, r1**2))
+    heading = np.deg2rad(rng.uniform(-REGION_HEADING_DEG, REGION_HEADING_DEG))
+    return r * np.array([np.cos(heading), np.sin(heading)])
+
+
+BASE_FOOTPRINT = rectangle(BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y)
 
 
 def sample_scene(
     kinds: Sequence[str], rng: np.random.Generator, max_tries: int = 1000
 ) -> list[PlacedObject]:
-    """Draw one fallen scene holding one object of each of ``kinds``, not overlapping.
+    """Draw one fallen scene holding one object of each of ``kinds``, apart from each other and
+    from the robot base by ``CLEARANCE``.
 
     Raises:
         ValueError: For an unknown kind, or if the objects cannot be placed apart.
     """
     specs = [sample_object(k, rng) for k in kinds]
     rotations = [lying_rotation(spec, rng) for spec in specs]
-    radii = [footprint_radius(spec) for spec in specs]
     for _ in range(max_tries):
-        xys: list[np.ndarray] = []
-        for r in radii:
-            xy = np.array([rng.uniform(*REGION_X), rng.uniform(*REGION_Y)])
-            if any(
-                np.linalg.norm(xy - c) < r + rc + CLEARANCE
-                for c, rc in zip(xys, radii[: len(xys)], strict=True)
-            ):
+        placed: list[PlacedObject] = []
+        prints: list[np.ndarray] = [BASE_FOOTPRINT]
+        for spec, R in zip(specs, rotations, strict=True):
+            X = resting_pose_on_table(spec, R, sample_position(rng), TABLE_Z)
+            fp = footprint(spec, X)
+            if any(polygon_gap(fp, other) < CLEARANCE for other in prints):
                 break
-            xys.append(xy)
-        if len(xys) == len(specs):
-            return [
-                PlacedObject(spec, resting_pose_on_table(spec, R, xy, TABLE_Z))
-                for spec, R, xy in zip(specs, rotations, xys, strict=True)
-            ]
+            placed.append(PlacedObject(spec, X))
+            prints.append(fp)
+        if len(placed) == len(specs):
+            return placed
     raise ValueError(f"could not place {len(specs)} objects apart in the region")

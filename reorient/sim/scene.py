@@ -1,8 +1,9 @@
 """Scene building with ``mujoco.MjSpec``: the Panda (:mod:`reorient.sim.panda`) on a table,
 and the objects to reorient.
 
-- a table whose top is the plane ``z = TABLE_Z`` with the robot base on it, a floor 0.75 m lower
-  (a floor at the table height would duplicate every contact);
+- a table all around the robot, whose top is the plane ``z = TABLE_Z`` with the robot base on it
+  at the world origin (``TABLE_X`` x ``TABLE_Y``), a floor 0.75 m lower (a floor at the table
+  height would duplicate every contact);
 - the objects as free bodies, with the contact settings below.
 
 Contact settings and why:
@@ -17,7 +18,12 @@ Contact settings and why:
 - object ``solref = (0.005, 1)``: stiffer than the default 0.02 s, so the pivot edge creeps less
   toward the grasp through soft-contact compliance (0.005 s is still more than twice the 2 ms
   timestep, as MuJoCo requires for stability).
-- friction: objects 1.0, pads 1.5, table 0.6.
+- friction in effect: object-table 0.6 (``TABLE_FRICTION``), object-pad 1.5 (``PAD_FRICTION``),
+  object-object 1.0 (``OBJECT_FRICTION``). MuJoCo takes the element-wise larger friction of two
+  geoms of equal ``priority``, and all contact parameters of the geom with the higher priority;
+  the table has priority 1 (with the objects' condim and solref), so its own friction is the
+  friction under every object, while pads (1.5) and objects (1.0) meet at the larger, the pads'.
+  ``tests/test_scene.py`` reads the friction of real contacts back from ``MjData.contact``.
 
 What was seen with the defaults: docs/history.md, Contact settings.
 """
@@ -49,10 +55,15 @@ from reorient.sim.panda import (
 
 #: Height of the table top in world [m]; the robot base stands on it at the world origin.
 TABLE_Z = 0.0
-#: Table top extent in world x and y [m] (min, max).
-TABLE_X = (-0.35, 1.05)
-TABLE_Y = (-0.75, 0.75)
+#: Table top extent in world x and y [m] (min, max): all around the robot base, past the
+#: sampled workspace (object centres up to 0.70 m from the base, objects up to 0.26 m long).
+TABLE_X = (-0.95, 0.95)
+TABLE_Y = (-0.95, 0.95)
 TABLE_THICKNESS = 0.05
+#: The robot base's footprint on the table in world x and y [m] (link0's collision mesh, 5 mm
+#: around it): no object may stand there.
+BASE_FOOTPRINT_X = (-0.16, 0.08)
+BASE_FOOTPRINT_Y = (-0.10, 0.10)
 FLOOR_Z = -0.75
 
 OBJECT_FRICTION = (1.0, 0.01, 0.0001)
@@ -153,6 +164,11 @@ def _add_table(spec: mujoco.MjSpec) -> None:
         pos=[0.5 * (TABLE_X[0] + TABLE_X[1]), 0.0, TABLE_Z - 0.5 * TABLE_THICKNESS],
         rgba=[0.55, 0.45, 0.35, 1.0],
         friction=TABLE_FRICTION,
+        # Its contact parameters win over the objects' (see the module docstring): its own
+        # friction, with the objects' condim and stiff solref.
+        priority=1,
+        condim=4,
+        solref=OBJECT_SOLREF,
     )
     wb.add_geom(
         name="floor",

@@ -16,14 +16,14 @@ from typing import Any
 import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
+from matplotlib.patches import Polygon
 
 from reorient.evaluation.compare import is_plannable
 from reorient.evaluation.stats import TARGETS, wilson_interval
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.judge import UPRIGHT_TOL_DEG
-from reorient.sim.sampling import REGION_X, REGION_Y
+from reorient.sim.sampling import REGION_HEADING_DEG, REGION_RADIUS
 
 #: One colour per grasp model.
 #: Colours of the two grasp models in every figure.
@@ -318,8 +318,12 @@ def _palette(n: int) -> list[Any]:
 
 
 def _region_patch() -> Any:
-    (x0, x1), (y0, y1) = REGION_X, REGION_Y
-    return Rectangle((y0, x0), y1 - y0, x1 - x0, fill=False, ls="--", ec="0.5", lw=0.8)
+    """The sampled region (annulus sector), drawn in the (y, x) axes of the failure map."""
+    (r0, r1), h = REGION_RADIUS, np.deg2rad(REGION_HEADING_DEG)
+    a = np.linspace(-h, h, 91)
+    xy = np.concatenate([r1 * np.column_stack([np.cos(a), np.sin(a)]),
+                         r0 * np.column_stack([np.cos(a[::-1]), np.sin(a[::-1])])])  # fmt: skip
+    return Polygon(xy[:, ::-1], closed=True, fill=False, ls="--", ec="0.5", lw=0.8)
 
 
 def write_plots(
