@@ -178,7 +178,7 @@ def grasp_candidates(
                     best = (c, frame[:3, 3].copy())
                 if c >= SWEEP_MARGIN:
                     break
-            if best[0] >= SWEEP_MARGIN:
+            if best is not None and best[0] >= SWEEP_MARGIN:
                 break
         assert best is not None
         p = best[1]
