@@ -36,7 +36,7 @@ import numpy as np
 from reorient.evaluation.stats import wilson_interval
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.pivot import PIVOT_MODES
-from reorient.rollout.judge import PLANNING_FAILURES  # labels that mean "no plan" for this pose
+from reorient.rollout.judge import EXCLUDED_LABELS, PLANNING_FAILURES
 from reorient.sim.sampling import PlacedObject, sample_scene, scene_rng
 
 PoseKey = tuple[int, int, int]  # (seed, scene, object_index)
@@ -134,7 +134,8 @@ def paired_rows(
         modes: The two modes to pair, in the order of each returned tuple.
 
     Returns:
-        ``(row_a, row_b)`` per pose present in both modes.
+        ``(row_a, row_b)`` per pose present in both modes (poses that are not trials, e.g.
+        already upright, are left out).
 
     Raises:
         ValueError: If ``modes`` is not two known modes, the rows hold fewer than both of them,
@@ -154,6 +155,8 @@ def paired_rows(
     pairs = []
     for key in keys:
         ra, rb = by_mode[a][key], by_mode[b][key]
+        if ra["failure"] in EXCLUDED_LABELS or rb["failure"] in EXCLUDED_LABELS:
+            continue  # not a trial (already upright)
         if ra["object"] != rb["object"]:
             raise ValueError(
                 f"pose {key}: object {ra['object']!r} in {a!r} but {rb['object']!r} in {b!r}; "

@@ -11,6 +11,7 @@ import numpy as np
 
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.pivot import PIVOT_MODES
+from reorient.rollout.judge import EXCLUDED_LABELS
 from reorient.rollout.rows import TrialRow
 
 #: The targets of the full study for the slip grasp model, per object class: binary
@@ -19,7 +20,7 @@ TARGETS = {
     "success_rate": 0.98,
     "ci95_low": 0.96,
     "tilt_deg_median": 1.0,
-    "position_error_m_median": 0.005,
+    "position_error_m_median": 0.002,
     "yaw_error_deg_median": 3.0,
 }
 
@@ -40,12 +41,18 @@ def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[f
 
 
 def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str, Any]:
-    """``{mode: {object: {trials, successes, success_rate, ci95, ...}}, wall_s, sim_s}``."""
+    """``{mode: {object: {trials, successes, success_rate, ci95, ...}}, wall_s, sim_s}``.
+
+    Rows labelled with one of :data:`reorient.rollout.judge.EXCLUDED_LABELS` (an object upright
+    before anything moved) are not trials: ``excluded`` counts them by label, and they are in no
+    other number. ``cycle_s_median`` is the median robot time per object over the executed ones.
+    """
     out: dict[str, Any] = {}
     for mode in sorted({r["mode"] for r in rows}):
         out[mode] = {}
         for kind in [k for k in OBJECT_KINDS if any(r["object"] == k for r in rows)]:
-            sel = [r for r in rows if r["mode"] == mode and r["object"] == kind]
+            mine = [r for r in rows if r["mode"] == mode and r["object"] == kind]
+            sel = [r for r in mine if r["failure"] not in EXCLUDED_LABELS]
             n, k = len(sel), sum(bool(r["success"]) for r in sel)
 
             def med(key: str, sel: list = sel) -> float | None:
@@ -64,6 +71,8 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
                 "position_error_m_median": med("position_error_m"),
                 "yaw_error_deg_median": med("yaw_error_deg"),
                 "failures": dict(Counter(r["failure"] for r in sel if not r["success"])),
+                "cycle_s_median": med("cycle_s"),
+                "excluded": dict(Counter(r["failure"] for r in mine if r not in sel)),
             }
     out["wall_s"] = round(wall_s, 2) if wall_s is not None else None
     out["sim_s"] = round(sum(r["sim_s"] for r in rows), 2)

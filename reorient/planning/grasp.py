@@ -50,6 +50,10 @@ SWEEP_MARGIN = 0.003
 SWEEP_INSETS = (GRASP_INSET, 0.010)
 #: Step of the grasp's raise toward the top face while searching for a clear sweep [m].
 SWEEP_RAISE_STEP = 0.002
+#: Pitches of the hand about the closing axis tried, in order [rad]: straight down first, then
+#: tilted either way (the hand's pitch is free; near the base a tilted hand keeps the elbow off
+#: its joint limit).
+GRASP_PITCHES = (0.0, np.deg2rad(25.0), -np.deg2rad(25.0))
 #: Angle step of the sweep check [rad].
 SWEEP_ANGLE_STEP = np.deg2rad(5.0)
 
@@ -142,15 +146,16 @@ def grasp_candidates(
         max_opening: Gripper opening [m].
         margin: Clearance the open fingers keep from the object [m].
         turn_in_hand: How far the object turns in the hand during the pivot [rad]: ``theta``
-            with rotational slippage, 0 with a rigid grasp. When positive, the grasp is moved
-            (raised toward the top face by up to ``max_raise``, or nearer the end, in
-            ``SWEEP_INSETS``) until :func:`sweep_clearance` is at least ``SWEEP_MARGIN``; if
-            nothing clears, the grasp with the most clearance is returned, for the planner's
-            collision check of the held object to judge.
+            with rotational slippage, 0 with a rigid grasp. The grasp is moved (raised toward
+            the top face by up to ``max_raise``, or nearer the end, in ``SWEEP_INSETS``) until
+            :func:`sweep_clearance` over that turn (for a rigid grasp: at the start, a tall
+            object's top against the palm) is at least ``SWEEP_MARGIN``; if nothing clears,
+            the grasp with the most clearance is returned, for the planner's collision check
+            of the held object to judge.
         max_raise: How far above mid-thickness the tcp may move [m].
 
     Returns:
-        Two grasps, ``closing_sign`` +1 first.
+        Two grasps (``closing_sign`` +1 first) per pitch of ``GRASP_PITCHES``, in that order.
 
     Raises:
         GraspError: The object is too wide for the gripper at the grasp location.
@@ -162,12 +167,13 @@ def grasp_candidates(
         )
     a, length, t = _grasp_axes(box, screw.edge_index)
     u = screw.u / np.linalg.norm(screw.u)
-    if turn_in_hand <= 0.0:
-        p = _grasp_point(box, a, length, t, u, table_z, GRASP_INSET, 0.0)
-    else:
-        pts = _profile_points(box)
+    pts = _profile_points(box)
+    grasps = []
+    for pitch in GRASP_PITCHES:
+        # Fingers down through the thickness axis, pitched about the closing axis.
+        z_G = Rotation.from_rotvec(pitch * u).apply(-t)
         frame = np.eye(4)
-        frame[:3, :3] = np.column_stack([np.cross(u, -t), u, -t])  # x_G, y_G, z_G (sign +1)
+        frame[:3, :3] = np.column_stack([np.cross(u, z_G), u, z_G])  # x_G, y_G, z_G (sign +1)
         best: tuple[float, np.ndarray] | None = None
         raises = np.arange(0.0, max(0.0, max_raise) + 1e-9, SWEEP_RAISE_STEP)
         for inset in SWEEP_INSETS:
@@ -182,17 +188,15 @@ def grasp_candidates(
                 break
         assert best is not None
         p = best[1]
-    z_G = -t
-    grasps = []
-    for sign in (1, -1):
-        y_G = sign * u
-        x_G = np.cross(y_G, z_G)
-        X = np.eye(4)
-        X[:3, :3] = np.column_stack([x_G, y_G, z_G])
-        X[:3, 3] = p
-        pre = X.copy()
-        pre[:3, 3] = p - PREGRASP_DISTANCE * z_G
-        grasps.append(Grasp(X, pre, np.linalg.inv(X_WO) @ X, screw.grasp_width, sign))
+        for sign in (1, -1):
+            y_G = sign * u
+            x_G = np.cross(y_G, z_G)
+            X = np.eye(4)
+            X[:3, :3] = np.column_stack([x_G, y_G, z_G])
+            X[:3, 3] = p
+            pre = X.copy()
+            pre[:3, 3] = p - PREGRASP_DISTANCE * z_G
+            grasps.append(Grasp(X, pre, np.linalg.inv(X_WO) @ X, screw.grasp_width, sign))
     return grasps
 
 

@@ -21,7 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from reorient.geometry.objects import ObjectSpec
+from reorient.geometry.edges import GRIPPER_MAX_OPENING, choose_pivot_edge
+from reorient.geometry.footprint import footprint, polygon_gap, rectangle
+from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, object_box
+from reorient.planning.grasp import grasp_candidates
 from reorient.planning.ik import PandaIK
 from reorient.planning.motion import CollisionChecker, plan_rrtconnect, time_parameterize
 from reorient.planning.pivot import (
@@ -40,6 +43,7 @@ from reorient.rollout.judge import (
     PLAN_REST_TIMEOUT,
     PLAN_REST_WINDOW,
     TrialMetrics,
+    disturbed,
     judge,
     judge_pivot,
     tilt_deg,
@@ -48,7 +52,7 @@ from reorient.rollout.recording import RolloutRecorder
 from reorient.rollout.video import VideoRecorder
 from reorient.sim.clearance import CLEARANCE_EVERY
 from reorient.sim.panda import FINGER_JOINTS, HOME_Q
-from reorient.sim.sampling import PlacedObject
+from reorient.sim.sampling import CLEARANCE, PlacedObject
 from reorient.sim.scene import Scene, build_scene
 
 #: Simulated time after the whole scene before judging [s] (at least 1 s, as the metric requires).
@@ -56,6 +60,13 @@ FINAL_HOLD = 1.0
 #: Hold after each retreat before the interim check [s].
 OBJECT_HOLD = 1.0
 RRT_TIMEOUT = 2.0
+#: Rounds of planning again, after every object has been tried, for objects whose planning
+#: failed with one of ``RETRY_FAILURES`` (a neighbour stood up since can free a grasp or path).
+RETRY_ROUNDS = 2
+RETRY_FAILURES = ("ik", "plan")
+#: Half the side of the square kept free around a grasp point for the fingers [m]: half the
+#: opening plus the fingers' thickness.
+GRASP_REACH = 0.5 * GRIPPER_MAX_OPENING + 0.02
 
 
 @dataclass
@@ -80,6 +91,13 @@ class ObjectResult:
         failure: Label from planning or execution ("" if none); the final judgement decides.
         X_WO_initial: Object pose after the scene settled, before anything moved, (4, 4).
         interim_success: Whether the object passed the success test after its own pivot.
+        X_WO_goal: The pose it is judged against: the plan's goal, or where it stood when its
+            turn came if another object's pivot had stood it up; None if never planned.
+        attempts: How many times it was planned (1 + retries; 0: not tried).
+        cycle_s: The robot's simulated time for it, from the start of its approach to the end
+            of its retreat [s] (planning excluded); None if nothing was executed.
+        disturbed_by: Index of the object being handled when this one was moved (or knocked off
+            the table) while it was not being handled, None if it never was.
     """
 
     index: int
@@ -99,6 +117,10 @@ class ObjectResult:
     pivot_trace: Trace | None = None
     failure: str = ""
     interim_success: bool = False
+    X_WO_goal: np.ndarray | None = None
+    attempts: int = 0
+    cycle_s: float | None = None
+    disturbed_by: int | None = None
 
 
 #: The spans of :attr:`SceneResult.timings`, in the order of a scene.
@@ -205,16 +227,21 @@ def _approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int, spa
     return planned
 
 
-def _wait_for_rest(scene: Scene, ctrl: Controller, i: int, step: float = 0.05) -> float:
-    """Hold the arm until object ``i`` has stayed at rest for ``PLAN_REST_WINDOW`` (at most
+def _wait_for_rest(
+    scene: Scene, ctrl: Controller, objects: Sequence[int], step: float = 0.05
+) -> float:
+    """Hold the arm until the ``objects`` have stayed at rest for ``PLAN_REST_WINDOW`` (at most
     ``PLAN_REST_TIMEOUT``; see :mod:`reorient.rollout.judge`). Returns the simulated time waited
     [s]."""
     data = ctrl.data
     calm, t_start = 0.0, data.time
     while calm < PLAN_REST_WINDOW and data.time - t_start < PLAN_REST_TIMEOUT:
         ctrl.hold(step)
-        v, w = scene.object_velocity(data, i)
-        still = np.linalg.norm(v) < PLAN_REST_SPEED and np.linalg.norm(w) < PLAN_REST_ANG_SPEED
+        speeds = [scene.object_velocity(data, i) for i in objects]
+        still = all(
+            np.linalg.norm(v) < PLAN_REST_SPEED and np.linalg.norm(w) < PLAN_REST_ANG_SPEED
+            for v, w in speeds
+        )
         calm = calm + step if still else 0.0
     return float(data.time - t_start)
 
@@ -234,7 +261,7 @@ def _reorient_one(
     data = ctrl.data
     # Plan from rest: a bottle planned on its landing pose rolls away from it before the fingers
     # close, and closing them rolls it back only in part (see docs/history.md, Planning from rest).
-    _wait_for_rest(scene, ctrl, i)
+    _wait_for_rest(scene, ctrl, [i])
     t0 = time.perf_counter()
     X_WO = scene.object_pose(data, i)
     try:
@@ -255,6 +282,7 @@ def _reorient_one(
         res.plan_s = time.perf_counter() - t0
     res.plan, res.edge, res.theta_deg = plan, plan.screw.edge_index, np.degrees(plan.screw.theta)
     t1 = time.perf_counter()
+    t_cycle = data.time  # planning takes no simulated time: the cycle starts with the approach
     try:
         res.plan_s += _approach(scene, ctrl, plan.q_pregrasp, seed, spans)
     except PlanningFailure:
@@ -271,6 +299,7 @@ def _reorient_one(
         res.extras.update(_hand_clearance(plan, scene.table_z))
     ctrl.gripper(close=False)
     ctrl.follow(dense_trajectory(plan.retreat, RETREAT_DURATION, ctrl.dt))
+    res.cycle_s = float(data.time - t_cycle)
     if failure:
         res.failure, res.detail = failure, detail
 
@@ -328,39 +357,34 @@ def run_scene(
             video = VideoRecorder(scene, video_path)
         cbs.append(video)
     ctrl = Controller(scene, data, cbs)
+    # Everything at rest before the first move, so that an object rolling onto its resting side
+    # is not taken for one disturbed by the first object's handling.
+    _wait_for_rest(scene, ctrl, range(len(placed)))
     edges = list(edges) if edges is not None else [None] * len(placed)
-    results = []
-    for i, p in enumerate(placed):
-        res = ObjectResult(i, p.spec.kind, p.spec.label(), mode, scene.object_pose(data, i))
-        res.extras.update(initial_pose_stats(p.spec, res.X_WO_initial))
-        t_sim, t_wall = data.time, time.perf_counter()
-        try:
-            if recorder is not None:
-                with spans("record_s"):
-                    recorder.log_plan_inputs(data, i)
-            _reorient_one(scene, ctrl, ik, res, mode, edges[i], timing, seed * 100 + i, spans)
-            ctrl.hold(OBJECT_HOLD)
-            assert res.plan is not None  # _reorient_one returns only with a plan
-            with spans("judge_s"):
-                interim = judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
-            res.interim_success = interim.success
-        except PlanningFailure as err:
-            res.failure, res.detail = err.reason, err.detail
-            if err.screw is not None:
-                res.edge, res.theta_deg = err.screw.edge_index, np.degrees(err.screw.theta)
-        except ValueError:
-            if edges[i] is not None:
-                raise  # the caller's edge for this object is out of range or not admissible
-            res.failure = "error"
-            res.detail = traceback.format_exc(limit=3)
-        except Exception as err:  # one trial must not end an evaluation of hundreds
-            res.failure = "error"
-            res.detail = f"{type(err).__name__}: {err} | {traceback.format_exc(limit=3)}"
-        res.sim_s, res.wall_s = data.time - t_sim, time.perf_counter() - t_wall
-        if recorder is not None and res.plan is not None:
-            with spans("record_s"):
-                recorder.log_plan_result(res.plan, res.pivot_trace)
-        results.append(res)
+    results = [
+        ObjectResult(i, p.spec.kind, p.spec.label(), mode, scene.object_pose(data, i))
+        for i, p in enumerate(placed)
+    ]
+    for res in results:
+        res.extras.update(initial_pose_stats(scene.objects[res.index], res.X_WO_initial))
+        if res.extras["initial_tilt_deg"] <= UPRIGHT_TOL_DEG:
+            res.failure, res.detail = "already_upright", "upright before anything moved"
+    order = handling_order(scene, data, edges)
+    for attempt in range(1 + RETRY_ROUNDS):
+        if attempt == 0:
+            todo = [i for i in order if results[i].failure != "already_upright"]
+        else:  # standing up a neighbour can free a grasp or a path: plan the failures again
+            todo = [i for i in order if _retry(results[i])]
+        for i in todo:
+            res = results[i]
+            before = [scene.object_pose(data, k) for k in range(len(results))]
+            _attempt(scene, ctrl, ik, res, mode, edges[i], timing, seed, attempt, spans, recorder)
+            for k, X in enumerate(before):
+                X_now = scene.object_pose(data, k)
+                if k != i and results[k].disturbed_by is None:
+                    results[k].disturbed_by = (
+                        i if disturbed(scene.objects[k], X, X_now, scene.table_z) else None
+                    )
     with contextlib.suppress(PlanningFailure):  # staying put is fine: judged where they are
         _approach(scene, ctrl, HOME_Q, seed * 100 + 99, spans)
     ctrl.hold(FINAL_HOLD)
@@ -377,16 +401,122 @@ def run_scene(
     return SceneResult(scene, results, wall, float(data.time), timings, ctrl.steps)
 
 
+def _retry(res: ObjectResult) -> bool:
+    """Whether an object is planned again: its last attempt failed in planning (``ik``,
+    ``plan``), so nothing was executed, and it has attempts left."""
+    return res.failure in RETRY_FAILURES and res.pivot_trace is None
+
+
+def _attempt(
+    scene: Scene,
+    ctrl: Controller,
+    ik: PandaIK,
+    res: ObjectResult,
+    mode: str,
+    edge: int | None,
+    timing: str,
+    seed: int,
+    attempt: int,
+    spans: Spans,
+    recorder: RolloutRecorder | None,
+) -> None:
+    """One attempt at object ``res.index``: plan, execute and check it; a failure is labelled in
+    ``res``, never raised (except the caller's own bad ``edge``)."""
+    i, data = res.index, ctrl.data
+    res.attempts += 1
+    res.failure, res.detail, res.plan = "", "", None
+    t_sim, t_wall = data.time, time.perf_counter()
+    try:
+        if recorder is not None:
+            with spans("record_s"):
+                recorder.log_plan_inputs(data, i)
+        X_now = scene.object_pose(data, i)
+        if tilt_deg(scene.objects[i], X_now) <= UPRIGHT_TOL_DEG:  # stood up by another's pivot
+            res.X_WO_goal = X_now
+        else:
+            rrt_seed = seed * 100 + i + 30 * attempt
+            _reorient_one(scene, ctrl, ik, res, mode, edge, timing, rrt_seed, spans)
+            ctrl.hold(OBJECT_HOLD)
+            assert res.plan is not None  # _reorient_one returns only with a plan
+            res.X_WO_goal = res.plan.X_WO_goal
+            with spans("judge_s"):
+                interim = judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
+            res.interim_success = interim.success
+    except PlanningFailure as err:
+        res.failure, res.detail = err.reason, err.detail
+        if err.screw is not None:
+            res.edge, res.theta_deg = err.screw.edge_index, np.degrees(err.screw.theta)
+    except ValueError:
+        if edge is not None:
+            raise  # the caller's edge for this object is out of range or not admissible
+        res.failure = "error"
+        res.detail = traceback.format_exc(limit=3)
+    except Exception as err:  # one trial must not end an evaluation of hundreds
+        res.failure = "error"
+        res.detail = f"{type(err).__name__}: {err} | {traceback.format_exc(limit=3)}"
+    res.sim_s += data.time - t_sim
+    res.wall_s += time.perf_counter() - t_wall
+    if recorder is not None and res.plan is not None:
+        with spans("record_s"):
+            recorder.log_plan_result(res.plan, res.pivot_trace)
+
+
+def handling_order(scene: Scene, data: Any, edges: Sequence[int | None] | None = None) -> list[int]:
+    """The order to handle the objects in: an object whose goal would block another's grasp
+    goes after it.
+
+    For each object the default pivot (or ``edges[i]``) gives its goal pose and its grasp point;
+    object ``i`` blocks object ``j`` when ``i``'s upright footprint at its goal comes within
+    ``CLEARANCE`` of the square ``GRASP_REACH`` around ``j``'s grasp point (the open fingers and
+    the pads). Blocked objects go first; the rest keep their scene order (a cycle, too).
+    """
+    n = len(scene.objects)
+    edges = list(edges) if edges is not None else [None] * n
+    goals: list[np.ndarray | None] = [None] * n
+    grips: list[np.ndarray | None] = [None] * n
+    for i, obj in enumerate(scene.objects):
+        X = scene.object_pose(data, i)
+        box = object_box(obj, X)
+        try:
+            screw = choose_pivot_edge(box, obj.upright_axes_W(X), scene.table_z, edge=edges[i])
+            g = grasp_candidates(box, screw, X, scene.table_z)[0].X_WG[:2, 3]
+        except ValueError:  # no admissible edge or grasp, already upright: no constraint
+            continue
+        goals[i] = footprint(obj, screw.displacement(1.0) @ X)
+        grips[i] = rectangle((g[0] - GRASP_REACH, g[0] + GRASP_REACH),
+                             (g[1] - GRASP_REACH, g[1] + GRASP_REACH))  # fmt: skip
+    after: dict[int, set[int]] = {i: set() for i in range(n)}  # i must wait for these
+    for i in range(n):
+        for j in range(n):
+            goal, grip = goals[i], grips[j]
+            if (
+                i != j
+                and goal is not None
+                and grip is not None
+                and polygon_gap(goal, grip) < CLEARANCE
+            ):
+                after[i].add(j)
+    order: list[int] = []
+    while len(order) < n:
+        ready = [i for i in range(n) if i not in order and after[i] <= set(order)]
+        order.append(ready[0] if ready else min(set(range(n)) - set(order)))
+    return order
+
+
 def _judge_all(scene: Scene, data: Any, results: Sequence[ObjectResult]) -> None:
     """The final judgement of every object, at the end of the scene."""
     for res in results:
-        X_plan = res.plan.X_WO_goal if res.plan is not None else res.X_WO_initial
+        X_plan = res.X_WO_goal if res.X_WO_goal is not None else res.X_WO_initial
+        if res.failure == "already_upright":
+            res.metrics = judge(scene, data, res.index, X_plan, res.X_WO_initial, res.failure)
+            continue
         final = judge(scene, data, res.index, X_plan, res.X_WO_initial)
         if not final.success:
-            # The final state decides success; the label says why it failed: knocked over after
-            # its own pivot had succeeded, else what went wrong while planning or executing it,
-            # else what is wrong with the final state.
-            label = "disturbed" if res.interim_success else res.failure
+            # The final state decides success; the label says why it failed: moved by another
+            # object's handling (or knocked over after its own pivot had succeeded), else what
+            # went wrong while planning or executing it, else what is wrong with the final state.
+            moved = res.disturbed_by is not None or res.interim_success
+            label = "disturbed" if moved else res.failure
             if label:
                 final = judge(scene, data, res.index, X_plan, res.X_WO_initial, label)
         res.metrics = final

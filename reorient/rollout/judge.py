@@ -4,7 +4,8 @@ robot, and how far the final pose is from the planned one.
 ``judge`` reads object ``i`` from the current ``MjData`` (the caller has simulated at least 1 s
 after release and retreat). Success is binary, as in ManiSkill's LiftPegUpright: upright within
 ``UPRIGHT_TOL_DEG``, lowest point within ``TABLE_TOL_M`` of the table top, at rest, touching no
-part of the robot, and no failure labelled during execution.
+part of the robot, within ``GOAL_DISTANCE`` (20 mm, horizontal) of the planned goal position,
+and no failure labelled during execution.
 
 Judgement order: a failure labelled during execution (``"no_edge"``, ``"grasp"``, ``"ik"``,
 ``"plan"``, ``"slip"``, ``"edge_slide"``, ``"error"``, or ``"disturbed"`` from the scene runner)
@@ -13,7 +14,12 @@ takes precedence; otherwise the reason is the first that applies to the final st
 1. ``"collision"``: the object touches the robot;
 2. ``"unstable"``: it is still moving;
 3. ``"not_on_table"``: its lowest point is not within 5 mm of the table top;
-4. ``"tipped"``: its tilt exceeds 5 degrees.
+4. ``"tipped"``: its tilt exceeds 5 degrees;
+5. ``"edge_slide"``: it stands more than ``GOAL_DISTANCE`` from its planned goal (its edge slid).
+
+An object upright before anything moved is not tried and is labelled ``"already_upright"``
+(:data:`EXCLUDED_LABELS`: left out of success rates). The scene runner labels ``"disturbed"``
+an object that another object's handling moved (:func:`disturbed`) and that failed in the end.
 
 The metric fields are computed for every trial, failed or not, so distributions can be plotted.
 Pose errors remove a cylinder's symmetry (spin about its axis, end-for-end flip) when the object is
@@ -44,10 +50,14 @@ FAILURE_DESCRIPTIONS: dict[str, str] = {
     "not_on_table": "lowest point off the table by > TABLE_TOL_M (on another object, the gripper)",
     "unstable": "still moving at the end (speed >= REST_SPEED or angular speed >= REST_ANG_SPEED)",
     "collision": "touching the robot at the end",
-    "disturbed": "fine when judged, failed at the scene's end: moved by a later manipulation",
+    "disturbed": "moved or knocked off by another object's handling (disturbed_by), failed at "
+    "the end",
     "error": "an unexpected exception in this trial, recorded instead of crashing the evaluation",
+    "already_upright": "upright before anything moved: not tried, left out of the success rate",
 }
 FAILURE_REASONS: tuple[str, ...] = tuple(FAILURE_DESCRIPTIONS)
+#: Labels of trials that are not attempts: counted apart, left out of success rates.
+EXCLUDED_LABELS: tuple[str, ...] = ("already_upright",)
 #: The labels of a trial that never moved the object: no plan was found for it.
 PLANNING_FAILURES: tuple[str, ...] = ("no_edge", "grasp", "ik", "plan")
 
@@ -77,6 +87,12 @@ SLIP_DISTANCE = 0.015
 SLIP_ANGLE = np.deg2rad(10.0)
 #: Edge slide: the pivot edge's midpoint moves more than this on the table [m].
 EDGE_SLIDE_DISTANCE = 0.02
+#: Success: the object ends within this horizontal distance of its planned goal position [m].
+GOAL_DISTANCE = 0.02
+#: Another object's handling disturbed an object that moved more than this [m] or turned more
+#: than this [deg] while it was not being handled.
+DISTURB_DISTANCE = 0.005
+DISTURB_ANGLE_DEG = 5.0
 
 
 def tilt_deg(obj: ObjectSpec, X_WO: npt.ArrayLike) -> float:
@@ -279,6 +295,7 @@ def judge(
             ("unstable", speed >= REST_SPEED or ang_speed >= REST_ANG_SPEED),
             ("not_on_table", abs(low) > TABLE_TOL_M),
             ("tipped", tilt > UPRIGHT_TOL_DEG),
+            ("edge_slide", goal_distance_m(X, X_planned) > GOAL_DISTANCE),
         )
         failure = next((name for name, failed in checks if failed), "")
     return TrialMetrics(
@@ -293,6 +310,28 @@ def judge(
         angular_speed_rad_s=ang_speed,
         touching=touching,
     )
+
+
+def goal_distance_m(X_final: npt.ArrayLike, X_planned: npt.ArrayLike) -> float:
+    """Horizontal distance between the final and the planned position of the object [m]."""
+    d = np.asarray(X_final, dtype=float)[:2, 3] - np.asarray(X_planned, dtype=float)[:2, 3]
+    return float(np.linalg.norm(d))
+
+
+def disturbed(
+    obj: ObjectSpec, X_before: npt.ArrayLike, X_after: npt.ArrayLike, table_z: float
+) -> bool:
+    """Whether an object not being handled was disturbed: it moved more than
+    ``DISTURB_DISTANCE`` or turned more than ``DISTURB_ANGLE_DEG``, or it is off the table."""
+    A, B = np.asarray(X_before, dtype=float), np.asarray(X_after, dtype=float)
+    moved = float(np.linalg.norm(B[:3, 3] - A[:3, 3]))
+    turn = float(np.degrees(_angle(A[:3, :3].T @ B[:3, :3])))
+    off = lowest_point_height(obj, B, table_z) < -TABLE_TOL_M
+    return moved > DISTURB_DISTANCE or turn > DISTURB_ANGLE_DEG or off
+
+
+def _angle(R: np.ndarray) -> float:
+    return float(np.arccos(np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)))
 
 
 def judge_pivot(

@@ -33,6 +33,9 @@ class _RequiredRow(TypedDict):
     plan_s: float  # wall time spent planning [s]
     sim_s: float  # simulated time spent on this object [s]
     wall_s: float  # wall time spent on this object [s]
+    attempts: int  # times it was planned: 1 + retries after the other objects (0: not tried)
+    cycle_s: float | None  # the robot's simulated time, approach to retreat [s]; null if none
+    disturbed_by: int | None  # object being handled when another's handling moved it, or null
     initial_x_m: float  # object origin before anything moved, world x [m]
     initial_y_m: float  # ... world y [m]
     initial_heading_deg: float  # direction of its first upright axis in the table plane [deg]
@@ -102,6 +105,9 @@ def trial_row(res: ObjectResult, scene: int, seed: int, scene_wall_s: float) -> 
         "plan_s": round(res.plan_s, 4),
         "sim_s": round(res.sim_s, 4),
         "wall_s": round(res.wall_s, 4),
+        "attempts": res.attempts,
+        "cycle_s": None if res.cycle_s is None else round(res.cycle_s, 4),
+        "disturbed_by": res.disturbed_by,
         **{k: _num(v) for k, v in res.extras.items()},
         "scene": scene,
         "seed": seed,

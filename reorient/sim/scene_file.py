@@ -10,7 +10,7 @@ orientation::
            "position": [0.50, 0.10], "orientation": [0.7071068, 0.7071068, 0.0, 0.0]},
           {"kind": "cylinder", "dimensions": [0.025, 0.14],
            "position": [0.45, -0.20, 0.025], "orientation": [0.7071068, 0.0, 0.7071068, 0.0]},
-          {"kind": "bottle", "position": [0.55, 0.25], "orientation": [0.7071068, 0.7071068, 0, 0]}
+          {"kind": "bottle", "position": [0.55, 0.35], "orientation": [0.7071068, 0.7071068, 0, 0]}
         ]}
       ]
     }
@@ -25,9 +25,23 @@ Keys of an object:
   touches the table, or ``[x, y, z]`` as given;
 - ``orientation``: the unit quaternion ``[w, x, y, z]`` (scalar first) of ``R_WO``.
 
+Each object must stand on the table, clear of the robot and of the other objects; a file that
+breaks one of these rules is refused, naming the scene, the object and the rule:
+
+- on the table: its footprint (:func:`reorient.geometry.footprint.footprint`, the outline of its
+  planning box seen from above, for the pose as resolved above) lies entirely on the table top
+  ``TABLE_X`` x ``TABLE_Y`` (:mod:`reorient.sim.scene`, +-0.95 m around the base), and with a
+  given ``z`` its lowest point is at most ``MAX_SINK`` (5 mm) below the table top and at most
+  ``MAX_DROP`` (0.3 m) above it;
+- clear of the robot base: its footprint is at least ``MIN_GAP`` (5 mm) from the base's footprint
+  ``BASE_FOOTPRINT_X`` x ``BASE_FOOTPRINT_Y``;
+- clear of the other objects of its scene: the footprints of any two are at least ``MIN_GAP``
+  (5 mm) apart (random scenes keep 20 mm, :data:`reorient.sim.sampling.CLEARANCE`).
+
 Each scene is settled under gravity before anything moves, as random scenes are, so a pose that is
-slightly off the table or not at rest is fine. :func:`write_scene_file` writes scenes in the same
-format (e.g. random ones from :func:`reorient.sim.sampling.sample_scene`, to edit by hand).
+slightly above the table (up to ``MAX_DROP``), slightly in it (up to ``MAX_SINK``) or not at rest is
+fine. :func:`write_scene_file` writes scenes in the same format (e.g. random ones from
+:func:`reorient.sim.sampling.sample_scene`, to edit by hand).
 """
 
 from __future__ import annotations
@@ -42,15 +56,35 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, resting_pose_on_table
+from reorient.geometry.footprint import footprint, inside, polygon_gap, rectangle
+from reorient.geometry.objects import (
+    OBJECT_KINDS,
+    ObjectSpec,
+    lowest_point_height,
+    resting_pose_on_table,
+)
 from reorient.sim.sampling import PlacedObject
-from reorient.sim.scene import TABLE_Z
+from reorient.sim.scene import BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y, TABLE_X, TABLE_Y, TABLE_Z
 
 #: Keys an object may have; ``dimensions`` is required except for the bottle.
 OBJECT_KEYS = ("kind", "dimensions", "position", "orientation")
 #: How far a quaternion's norm may be from 1 before the file is rejected (it is then normalised).
 QUATERNION_NORM_TOL = 1e-3
+#: Smallest gap between the footprints of two objects of a scene, and between an object's
+#: footprint and the robot base's [m]: closer (or overlapping) is refused.
+MIN_GAP = 0.005
+#: How far an object's lowest point may start below the table top [m] (a pose given in 3-D; the
+#: settling pushes it out).
+MAX_SINK = 0.005
+#: How far an object's lowest point may start above the table top [m] (a pose given in 3-D; it
+#: drops onto the table while the scene settles).
+MAX_DROP = 0.3
 _DIMENSIONS = {"cuboid": "[x, y, z]", "cylinder": "[radius, height]"}
+_BASE = rectangle(BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y)
+
+
+def _span(lo_hi: tuple[float, float]) -> str:
+    return f"{lo_hi[0]:.2f}..{lo_hi[1]:.2f}"
 
 
 class SceneFileError(ValueError):
@@ -107,7 +141,51 @@ def _object(entry: Any, where: str) -> PlacedObject:
     else:
         X_WO = np.eye(4)
         X_WO[:3, :3], X_WO[:3, 3] = R_WO, position
+    _check_placement(spec, X_WO, where)
     return PlacedObject(spec, X_WO)
+
+
+def _check_placement(spec: ObjectSpec, X_WO: np.ndarray, where: str) -> None:
+    """Refuse an object that is not on the table or stands on the robot base."""
+    height = lowest_point_height(spec, X_WO, TABLE_Z)
+    if height < -MAX_SINK:
+        raise SceneFileError(
+            f"{where}.position: its lowest point is {-1e3 * height:.1f} mm below the table top "
+            f"(z = {TABLE_Z:g} m); at most {1e3 * MAX_SINK:.0f} mm is allowed"
+        )
+    if height > MAX_DROP:
+        raise SceneFileError(
+            f"{where}.position: its lowest point is {height:.3f} m above the table top "
+            f"(z = {TABLE_Z:g} m); at most {MAX_DROP:g} m is allowed"
+        )
+    fp = footprint(spec, X_WO)
+    if not inside(fp, TABLE_X, TABLE_Y):
+        lo, hi = fp.min(axis=0), fp.max(axis=0)
+        raise SceneFileError(
+            f"{where}: not on the table: its footprint spans x {lo[0]:.3f}..{hi[0]:.3f}, "
+            f"y {lo[1]:.3f}..{hi[1]:.3f} m, the table top x {_span(TABLE_X)}, "
+            f"y {_span(TABLE_Y)} m"
+        )
+    gap = polygon_gap(fp, _BASE)
+    if gap < MIN_GAP:
+        raise SceneFileError(
+            f"{where}: on the robot base: its footprint is within {1e3 * MIN_GAP:.0f} mm of the "
+            f"base's (x {_span(BASE_FOOTPRINT_X)}, y {_span(BASE_FOOTPRINT_Y)} m; "
+            f"gap {1e3 * gap:.1f} mm)"
+        )
+
+
+def _check_apart(placed: Sequence[PlacedObject], where: str) -> None:
+    """Refuse two objects of one scene whose footprints are closer than ``MIN_GAP``."""
+    prints = [footprint(p.spec, p.X_WO) for p in placed]
+    for j in range(len(prints)):
+        for k in range(j):
+            gap = polygon_gap(prints[j], prints[k])
+            if gap < MIN_GAP:
+                raise SceneFileError(
+                    f"{where}.objects[{j}]: within {1e3 * MIN_GAP:.0f} mm of objects[{k}] "
+                    f"(gap {1e3 * gap:.1f} mm); objects must not overlap"
+                )
 
 
 def parse_scenes(doc: Any, source: str = "scene file") -> list[list[PlacedObject]]:
@@ -128,7 +206,9 @@ def parse_scenes(doc: Any, source: str = "scene file") -> list[list[PlacedObject
             raise SceneFileError(f'{where}: expected {{"objects": [...]}}, got {scene!r}')
         if not scene["objects"]:
             raise SceneFileError(f"{where}.objects: a scene needs at least one object")
-        out.append([_object(o, f"{where}.objects[{j}]") for j, o in enumerate(scene["objects"])])
+        placed = [_object(o, f"{where}.objects[{j}]") for j, o in enumerate(scene["objects"])]
+        _check_apart(placed, where)
+        out.append(placed)
     return out
 
 
@@ -175,5 +255,5 @@ def write_scene_file(scenes: Sequence[Sequence[PlacedObject]], path: str | Path)
     Path(path).write_text(json.dumps(doc, indent=1) + "\n")
 
 
-__all__ = ["OBJECT_KEYS", "SceneFileError", "file_digest", "load_scene_file", "parse_scenes",
-           "scene_to_dict", "write_scene_file"]  # fmt: skip
+__all__ = ["MAX_DROP", "MAX_SINK", "MIN_GAP", "OBJECT_KEYS", "SceneFileError", "file_digest",
+           "load_scene_file", "parse_scenes", "scene_to_dict", "write_scene_file"]  # fmt: skip
