@@ -1,6 +1,7 @@
 """The evaluation's files, resume behaviour, intervals and the command line."""
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -174,9 +175,7 @@ def test_the_committed_study_matches_its_rows_and_size():
     """data/results/study is what `evaluate --trials 300 --mode both` wrote: its summary is the
     summary of its rows, every class has at least 300 trials per grasp model, and the run is the
     documented one (regenerate with the command in the README)."""
-    from reorient.assets import DATA_DIR
-
-    folder = DATA_DIR / "results" / "study"
+    folder = Path(__file__).resolve().parents[1] / "data" / "results" / "study"
     rows = read_rows(folder / "trials.jsonl")
     stored = json.loads((folder / "summary.json").read_text())
     again = summarize(rows)

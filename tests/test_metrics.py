@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 from reorient.geometry.objects import ObjectSpec, lowest_point_height, resting_pose_on_table
 from reorient.rollout.controller import settle
 from reorient.rollout.judge import (
+    EXCLUDED_LABELS,
     FAILURE_REASONS,
     TrialMetrics,
     judge,
@@ -151,7 +152,8 @@ def test_failure_reasons_are_fixed():
     assert {"tipped", "not_on_table", "unstable", "collision", "disturbed", "error"} <= set(
         FAILURE_REASONS
     )
-    assert len(set(FAILURE_REASONS)) == len(FAILURE_REASONS) == 12
+    assert len(set(FAILURE_REASONS)) == len(FAILURE_REASONS) == 13
+    assert set(EXCLUDED_LABELS) == {"already_upright"} and "already_upright" in FAILURE_REASONS
     assert "failure" in TrialMetrics.__dataclass_fields__
 
 

@@ -6,9 +6,13 @@ import numpy as np
 import pytest
 
 from reorient.geometry.objects import lowest_point_height
+from reorient.sim import scene_file
 from reorient.sim.sampling import sample_scene, scene_rng
 from reorient.sim.scene import TABLE_Z
 from reorient.sim.scene_file import (
+    MAX_DROP,
+    MAX_SINK,
+    MIN_GAP,
     SceneFileError,
     load_scene_file,
     parse_scenes,
@@ -18,11 +22,17 @@ from reorient.sim.scene_file import (
 QUARTER_X = [0.7071068, 0.7071068, 0.0, 0.0]  # 90 degrees about x: a body-z axis lies along -y
 
 
-def _doc(**obj):
+def _cuboid(**obj):
+    """The 50 x 60 x 150 mm cuboid lying on its 50 x 150 face, long axis along -y: at (x, y) its
+    footprint is x +- 25 mm by y +- 75 mm."""
     base = {"kind": "cuboid", "dimensions": [0.05, 0.06, 0.15], "position": [0.5, 0.1],
             "orientation": QUARTER_X}  # fmt: skip
     base.update(obj)
-    return {"scenes": [{"objects": [{k: v for k, v in base.items() if v is not None}]}]}
+    return {k: v for k, v in base.items() if v is not None}
+
+
+def _doc(**obj):
+    return {"scenes": [{"objects": [_cuboid(**obj)]}]}
 
 
 def test_written_scenes_load_back_identically(tmp_path):
@@ -83,3 +93,104 @@ def test_malformed_documents_are_rejected(tmp_path):
     path.write_text(json.dumps(_doc(kind="sphere")))
     with pytest.raises(SceneFileError, match=r"bad.json: scenes\[0\]\.objects\[0\]\.kind"):
         load_scene_file(path)
+
+
+def test_the_documented_example_loads():
+    doc = scene_file.__doc__
+    assert doc is not None
+    example = json.loads(doc[doc.index("    {") : doc.index("Keys of an object")])
+    (scene,) = parse_scenes(example, "example")
+    assert [p.spec.kind for p in scene] == ["cuboid", "cylinder", "bottle"]
+    for p in scene:
+        assert abs(lowest_point_height(p.spec, p.X_WO, TABLE_Z)) < 1e-6
+
+
+def test_a_valid_scene_at_the_limits_loads(tmp_path):
+    """Objects 6 mm apart and 6 mm from the robot base, one footprint reaching to 1 mm of the
+    table's edge, one given 4 mm into the table and one 0.25 m above it: all accepted."""
+    objects = [
+        _cuboid(position=[0.5, 0.1]),  # y 0.025..0.175
+        _cuboid(position=[0.5, 0.1 + 0.15 + 0.006]),  # 6 mm beyond the first along y
+        _cuboid(position=[0.08 + 0.006 + 0.025, 0.0]),  # 6 mm in front of the base
+        _cuboid(position=[0.949 - 0.025, -0.5]),  # footprint x up to 0.949
+        _cuboid(position=[0.5, -0.3, 0.03 - 0.004]),  # lowest point 4 mm below the table top
+        _cuboid(position=[-0.5, 0.3, 0.03 + 0.25]),  # dropped from 0.25 m
+    ]
+    path = tmp_path / "ok.json"
+    path.write_text(json.dumps({"scenes": [{"objects": objects}]}))
+    (scene,) = load_scene_file(path)
+    assert len(scene) == len(objects)
+    heights = [lowest_point_height(p.spec, p.X_WO, TABLE_Z) for p in scene]
+    assert heights[4] == pytest.approx(-0.004, abs=1e-9)
+    assert heights[5] == pytest.approx(0.25, abs=1e-9)
+
+
+def test_placement_rules_are_five_mm_and_three_tenths_of_a_metre():
+    assert MIN_GAP == 0.005 and MAX_SINK == 0.005 and MAX_DROP == 0.3
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        # Centre on the table, footprint past its +x edge (0.95 m): x 0.905..0.955.
+        (
+            {"position": [0.93, 0.0]},
+            r"objects\[0\]: not on the table: its footprint spans "
+            r"x 0\.905\.\.0\.955, y -0\.075\.\.0\.075 m, the table top x -0\.95\.\.0\.95",
+        ),
+        # Long axis along -y, centre 0.9 m out: y 0.825..0.975.
+        ({"position": [0.3, 0.9]}, r"objects\[0\]: not on the table: .*y 0\.825\.\.0\.975"),
+        ({"position": [1.5, 0.0]}, r"objects\[0\]: not on the table"),
+        # 60 mm lying height, centre at 20 mm: the lowest point 10 mm into the table.
+        (
+            {"position": [0.5, 0.1, 0.02]},
+            r"objects\[0\]\.position: its lowest point is 10\.0 mm "
+            r"below the table top \(z = 0 m\); at most 5 mm is allowed",
+        ),
+        (
+            {"position": [0.5, 0.1, 0.03 + 0.31]},
+            r"objects\[0\]\.position: its lowest point is "
+            r"0\.310 m above the table top \(z = 0 m\); at most 0\.3 m is allowed",
+        ),
+        # On the base (x -0.16..0.08, y -0.10..0.10), and 3 mm in front of it.
+        (
+            {"position": [0.0, 0.0]},
+            r"objects\[0\]: on the robot base: its footprint is within "
+            r"5 mm of the base's \(x -0\.16\.\.0\.08, y -0\.10\.\.0\.10 m; gap 0\.0 mm\)",
+        ),
+        (
+            {"position": [0.08 + 0.003 + 0.025, 0.0]},
+            r"objects\[0\]: on the robot base: .*gap 3\.0 mm",
+        ),
+        # Behind the base, overhanging its back edge (x -0.16): x -0.175..-0.125.
+        ({"position": [-0.15, 0.0]}, r"objects\[0\]: on the robot base: .*gap 0\.0 mm"),
+    ],
+)
+def test_objects_off_the_table_or_on_the_base_are_rejected(change, message):
+    with pytest.raises(SceneFileError, match=r"^f\.json: scenes\[0\]\." + message):
+        parse_scenes(_doc(**change), "f.json")
+
+
+def test_objects_too_close_together_are_rejected_naming_both(tmp_path):
+    near = _cuboid(position=[0.5, 0.1 + 0.15 + 0.0012])  # 1.2 mm beyond the first along y
+    doc = {"scenes": [{"objects": [_cuboid()]}, {"objects": [_cuboid(), near]}]}
+    path = tmp_path / "scene.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(
+        SceneFileError,
+        match=r"^.*scene\.json: scenes\[1\]\.objects\[1\]: within 5 mm of objects\[0\] "
+        r"\(gap 1\.2 mm\); objects must not overlap$",
+    ):
+        load_scene_file(path)
+    # Overlapping, the later of the two named first: object 2 lies across object 0.
+    across = _cuboid(position=[0.52, 0.1], orientation=[1.0, 0.0, 0.0, 0.0])
+    far = _cuboid(position=[0.5, -0.3])
+    with pytest.raises(
+        SceneFileError,
+        match=r"^f\.json: scenes\[0\]\.objects\[2\]: within 5 mm of objects\[0\] "
+        r"\(gap 0\.0 mm\); objects must not overlap$",
+    ):
+        parse_scenes({"scenes": [{"objects": [_cuboid(), far, across]}]}, "f.json")
+    # The same pair 6 mm apart is fine.
+    apart = _cuboid(position=[0.5, 0.1 + 0.15 + 0.006])
+    assert len(parse_scenes({"scenes": [{"objects": [_cuboid(), apart]}]})[0]) == 2

@@ -1,0 +1,125 @@
+"""The scene runner's rules: objects already upright are not trials, a moved object is labelled
+``disturbed`` with the index of the object being handled then, planning failures are retried
+after the neighbours, and the handling order lets a blocked grasp go first."""
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from reorient.evaluation.stats import summarize
+from reorient.geometry.edges import choose_pivot_edge
+from reorient.geometry.objects import ObjectSpec, object_box, resting_pose_on_table
+from reorient.planning.ik import PandaIK
+from reorient.rollout.episode import handling_order, run_scene
+from reorient.rollout.judge import GOAL_DISTANCE, disturbed, goal_distance_m
+from reorient.rollout.rows import trial_row
+from reorient.sim.sampling import PlacedObject, lying_pose
+from reorient.sim.scene import TABLE_Z, build_scene
+
+
+@pytest.fixture(scope="module")
+def ik():
+    return PandaIK()
+
+
+def _rows(result):
+    return [trial_row(o, 0, 0, result.wall_s) for o in result.objects]
+
+
+def test_an_object_upright_at_the_start_is_not_a_trial(ik):
+    standing = ObjectSpec.cuboid(0.05, 0.05, 0.15)
+    X = resting_pose_on_table(standing, np.eye(3), [0.5, 0.1], TABLE_Z)
+    result = run_scene([PlacedObject(standing, X)], mode="slip", ik=ik)
+    (obj,) = result.objects
+    assert obj.metrics is not None and obj.metrics.failure == "already_upright"
+    assert obj.attempts == 0 and obj.cycle_s is None and obj.plan is None
+    summary = summarize(_rows(result))
+    assert summary["slip"]["cuboid"]["trials"] == 0
+    assert summary["slip"]["cuboid"]["excluded"] == {"already_upright": 1}
+
+
+def test_a_moved_object_is_disturbed_by_the_one_being_handled(ik):
+    # Object 1 is too wide for the hand (a planning failure, not retried). While object 0 is
+    # being pivoted, a per-step callback shoves object 1 across the table: it must end labelled
+    # "disturbed", attributed to object 0, not with its own "grasp" label.
+    box = ObjectSpec.cuboid(0.05, 0.05, 0.15)
+    wide = ObjectSpec.cuboid(0.095, 0.05, 0.15)
+    placed = [
+        PlacedObject(box, lying_pose(box, 0, [0.5, 0.0])),
+        PlacedObject(wide, lying_pose(wide, 90, [0.45, -0.3])),
+    ]
+    pushed = []
+
+    def shove(data):
+        # After the first object's pivot has begun (its approach takes a few seconds).
+        if 4.0 < data.time < 4.1:
+            a = result_scene.qvel_adr[1]
+            data.qvel[a : a + 3] = [0.0, -0.5, 0.0]
+            pushed.append(data.time)
+
+    result_scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed], slip=True)
+    result = run_scene(placed, mode="slip", ik=ik, callbacks=[shove])
+    assert pushed, "the shove happened"
+    first, second = result.objects
+    assert first.metrics is not None and first.metrics.success, first.detail
+    assert second.disturbed_by == 0
+    assert second.metrics is not None and second.metrics.failure == "disturbed"
+    assert _rows(result)[1]["disturbed_by"] == 0
+
+
+def test_disturbed_rule_thresholds():
+    box = ObjectSpec.cuboid(0.05, 0.05, 0.15)
+    X = lying_pose(box, 0, [0.5, 0.0])
+    nudged, moved, turned, off = X.copy(), X.copy(), X.copy(), X.copy()
+    nudged[0, 3] += 0.003
+    moved[0, 3] += 0.01
+    turned[:3, :3] = Rotation.from_euler("z", 8, degrees=True).as_matrix() @ X[:3, :3]
+    off[2, 3] -= 0.2
+    assert not disturbed(box, X, nudged, TABLE_Z)
+    assert disturbed(box, X, moved, TABLE_Z)
+    assert disturbed(box, X, turned, TABLE_Z)
+    assert disturbed(box, X, off, TABLE_Z)
+    far = X.copy()
+    far[1, 3] += GOAL_DISTANCE + 0.001
+    assert goal_distance_m(far, X) > GOAL_DISTANCE >= goal_distance_m(nudged, X)
+
+
+def _blocked_scene():
+    """Object 0 lies along x; object 1 lies across its near end, 20 mm from its side, where the
+    open fingers of object 0's grasp come down. Object 1 stands up farther along +y."""
+    a = ObjectSpec.cuboid(0.05, 0.05, 0.15)
+    b = ObjectSpec.cuboid(0.05, 0.05, 0.15)
+    X_a = resting_pose_on_table(
+        a, Rotation.from_euler("y", 90, degrees=True).as_matrix(), [0.5, 0.0], TABLE_Z
+    )
+    X_b = resting_pose_on_table(
+        b, Rotation.from_euler("x", 90, degrees=True).as_matrix(), [0.44, 0.12], TABLE_Z
+    )
+    return [PlacedObject(a, X_a), PlacedObject(b, X_b)]
+
+
+def test_a_grasp_blocked_by_a_neighbour_succeeds_once_it_is_stood_up(ik):
+    placed = _blocked_scene()
+    box = object_box(placed[0].spec, placed[0].X_WO)
+    far = choose_pivot_edge(box, placed[0].spec.upright_axes_W(placed[0].X_WO), TABLE_Z)
+    result = run_scene(placed, mode="slip", ik=ik, edges=[far.edge_index, None])
+    a, b = result.objects
+    assert b.metrics is not None and b.metrics.success, b.detail
+    assert a.attempts >= 2  # blocked at first, planned again after object 1 stood up
+    assert a.metrics is not None and a.metrics.success, a.detail
+    assert a.cycle_s is not None and a.cycle_s > 0.0
+    assert _rows(result)[0]["attempts"] == a.attempts
+
+
+def test_handling_order_puts_a_blocked_grasp_first():
+    # Object 0 stands up where object 1's fingers must go: object 1 goes first.
+    a = ObjectSpec.cuboid(0.05, 0.05, 0.15)
+    b = ObjectSpec.cuboid(0.05, 0.05, 0.15)
+    R = Rotation.from_euler("y", 90, degrees=True).as_matrix()
+    X_a = resting_pose_on_table(a, R, [0.42, 0.0], TABLE_Z)  # its far end at x = 0.495
+    X_b = resting_pose_on_table(b, R, [0.60, 0.0], TABLE_Z)  # grasped at its near end, x = 0.54
+    scene = build_scene([a, b], [X_a, X_b])
+    data = scene.make_data()
+    assert handling_order(scene, data) == [1, 0]
+    alone = build_scene([a], [X_a])
+    assert handling_order(alone, alone.make_data()) == [0]
