@@ -179,14 +179,17 @@ def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float]:
     ``initial_x_m``, ``initial_y_m``: its origin on the table [m] (world, robot base at 0);
     ``initial_heading_deg``: the direction in the table plane of its first upright axis (the axis
     that should end up vertical), ``atan2(y, x)`` in (-180, 180] [deg] (0: pointing away from the
-    base along +x); ``initial_tilt_deg``: its tilt from upright [deg].
+    base along +x); ``initial_tilt_deg``: its tilt from upright [deg]; ``initial_height_m``:
+    its height as it lies, the vertical extent of its planning box [m].
     """
     up = obj.upright_axes_W(X_WO)[0]
+    z = object_box(obj, X_WO).vertices[:, 2]
     return {
         "initial_x_m": float(X_WO[0, 3]),
         "initial_y_m": float(X_WO[1, 3]),
         "initial_heading_deg": float(np.degrees(np.arctan2(up[1], up[0]))),
         "initial_tilt_deg": tilt_deg(obj, X_WO),
+        "initial_height_m": float(z.max() - z.min()),
     }
 
 

@@ -40,6 +40,7 @@ class _RequiredRow(TypedDict):
     initial_y_m: float  # ... world y [m]
     initial_heading_deg: float  # direction of its first upright axis in the table plane [deg]
     initial_tilt_deg: float  # its tilt from upright then [deg]
+    initial_height_m: float  # its height as it lay then (vertical extent of its box) [m]
     scene: int  # scene index in the run
     seed: int  # run seed
     scene_wall_s: float  # wall time of the whole scene [s]
