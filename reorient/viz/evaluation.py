@@ -312,6 +312,138 @@ def plot_success_by_radial_angle(
     return fig
 
 
+def _binned(
+    values: np.ndarray, ok: np.ndarray, edges: np.ndarray
+) -> tuple[list[float], list[float], list[float], list[float], list[int]]:
+    """Per bin of ``values``: centre, success rate, and the rate's distance to the lower and
+    upper end of its Wilson 95% interval, and the count (empty bins left out)."""
+    idx = np.clip(np.digitize(values, edges) - 1, 0, len(edges) - 2)
+    centre, rate, lo, hi, count = [], [], [], [], []
+    for b in range(len(edges) - 1):
+        n, k = int(np.sum(idx == b)), int(np.sum(ok[idx == b]))
+        if n:
+            interval = wilson_interval(k, n)
+            centre.append(0.5 * (edges[b] + edges[b + 1]))
+            rate.append(k / n)
+            lo.append(max(0.0, k / n - interval[0]))
+            hi.append(max(0.0, interval[1] - k / n))
+            count.append(n)
+    return centre, rate, lo, hi, count
+
+
+#: Colours of the object classes in the success-by figures.
+KIND_COLORS = {"cuboid": "tab:red", "cylinder": "tab:blue", "bottle": "goldenrod"}
+
+
+def distance_m(row: Mapping[str, Any]) -> float:
+    """Distance of the object's initial centre from the robot base in the table plane [m]."""
+    return float(np.hypot(row["initial_x_m"], row["initial_y_m"]))
+
+
+def position_heading_deg(row: Mapping[str, Any]) -> float:
+    """Heading of the object's initial centre seen from the base, from +x [deg]."""
+    return float(np.degrees(np.arctan2(row["initial_y_m"], row["initial_x_m"])))
+
+
+def plot_success_by_position(
+    rows: Sequence[Mapping[str, Any]], fig: Figure | None = None
+) -> Figure:
+    """Success rate against the object's distance from the base and its heading (where it lies
+    around the robot), per class, one row of two panels per grasp model, Wilson 95% intervals.
+
+    Args:
+        rows: ``trials.jsonl`` rows with the initial pose keys.
+        fig: Draw into this figure (a new one if None).
+    """
+    modes = _modes(rows)
+    fig = fig or Figure(figsize=(10.0, 3.2 * len(modes)), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(modes), 2, sharey=True))
+    (r0, r1), h = REGION_RADIUS, REGION_HEADING_DEG
+    for row_axes, mode in zip(axes, modes, strict=True):
+        for ax, fn, edges, label in (
+            (row_axes[0], distance_m, np.linspace(r0, r1, 9), "distance from the base [m]"),
+            (row_axes[1], position_heading_deg, np.linspace(-h, h, 13),
+             "heading of the object from the base [deg] (0: straight ahead)"),
+        ):  # fmt: skip
+            for kind in _kinds(rows):
+                sel = [r for r in rows if r["mode"] == mode and r["object"] == kind
+                       and r.get("initial_x_m") is not None]  # fmt: skip
+                if not sel:
+                    continue
+                vals = np.array([fn(r) for r in sel])
+                ok = np.array([bool(r["success"]) for r in sel])
+                c, rate, lo, hi, _ = _binned(vals, ok, edges)
+                ax.errorbar(c, rate, yerr=[lo, hi], marker=KIND_MARKERS[kind], ms=4, capsize=2,
+                            color=KIND_COLORS[kind], label=f"{kind} ({len(sel)})")  # fmt: skip
+            ax.set_xlabel(label, fontsize=8)
+            ax.set_ylim(-0.03, 1.05)
+            ax.grid(alpha=0.3)
+        row_axes[0].set_ylabel(f"{mode}: success rate")
+        row_axes[1].legend(fontsize=7, loc="lower right")
+    return fig
+
+
+def plot_success_by_height(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) -> Figure:
+    """Success rate against the object's height as it lies (``initial_height_m``), per class,
+    one panel per grasp model, Wilson 95% intervals per 10 mm bin."""
+    modes = _modes(rows)
+    fig = fig or Figure(figsize=(5.2 * len(modes), 3.4), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(modes), sharey=True))
+    edges = np.arange(0.020, 0.1201, 0.010)
+    for ax, mode in zip(axes, modes, strict=True):
+        for kind in _kinds(rows):
+            sel = [r for r in rows if r["mode"] == mode and r["object"] == kind
+                   and r.get("initial_height_m") is not None]  # fmt: skip
+            if not sel:
+                continue
+            vals = np.array([r["initial_height_m"] for r in sel])
+            ok = np.array([bool(r["success"]) for r in sel])
+            c, rate, lo, hi, _ = _binned(vals, ok, edges)
+            mm = 1e3 * np.array(c)
+            ax.errorbar(mm, rate, yerr=[lo, hi], marker=KIND_MARKERS[kind], ms=4, capsize=2,
+                        color=KIND_COLORS[kind], label=f"{kind} ({len(sel)})")  # fmt: skip
+        ax.set_xlabel("height as it lies [mm]")
+        ax.set_title(mode, fontsize=9)
+        ax.set_ylim(-0.03, 1.05)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("success rate")
+    if axes[-1].get_legend_handles_labels()[0]:
+        axes[-1].legend(fontsize=7, loc="lower left")
+    return fig
+
+
+def plot_reach_map(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) -> Figure:
+    """Where the robot can plan a pivot at all: the fraction of trials with no planning failure
+    (:func:`reorient.evaluation.compare.is_plannable`) per cell of distance and heading around
+    the base, all classes together, one polar panel per grasp model (the sampled region)."""
+    modes = _modes(rows)
+    fig = fig or Figure(figsize=(4.8 * len(modes), 4.4), layout="constrained")
+    (r0, r1), h = REGION_RADIUS, np.deg2rad(REGION_HEADING_DEG)
+    r_edges, a_edges = np.linspace(r0, r1, 9), np.linspace(-h, h, 13)
+    mesh = None
+    for j, mode in enumerate(modes):
+        ax = fig.add_subplot(1, len(modes), j + 1, projection="polar")
+        sel = [r for r in rows if r["mode"] == mode and r.get("initial_x_m") is not None]
+        d = np.array([distance_m(r) for r in sel])
+        a = np.radians([position_heading_deg(r) for r in sel])
+        ok = np.array([is_plannable(r) for r in sel], dtype=float)
+        n, _, _ = np.histogram2d(a, d, [a_edges, r_edges])
+        k, _, _ = np.histogram2d(a, d, [a_edges, r_edges], weights=ok)
+        frac = np.where(n > 0, k / np.maximum(n, 1), np.nan)
+        mesh = ax.pcolormesh(a_edges, r_edges, frac.T, cmap="RdYlGn", vmin=0.0, vmax=1.0)
+        ax.set_theta_zero_location("N")  # type: ignore[attr-defined]  # +x (ahead) at the top
+        ax.set_thetamin(-REGION_HEADING_DEG)  # type: ignore[attr-defined]
+        ax.set_thetamax(REGION_HEADING_DEG)  # type: ignore[attr-defined]
+        ax.set_rorigin(0.0)  # type: ignore[attr-defined]
+        ax.set_ylim(0.0, r1)
+        ax.set_title(f"{mode}: plannable {int(ok.sum())} of {len(sel)}", fontsize=9)
+    if mesh is not None:
+        fig.colorbar(mesh, ax=fig.axes, shrink=0.7, label="fraction of trials planned")
+    fig.suptitle("Reach map: trials with a plan, by where the object lay (base at the centre, "
+                 "0 deg = +x, straight ahead)", fontsize=9)  # fmt: skip
+    return fig
+
+
 def _palette(n: int) -> list[Any]:
     cmap = matplotlib.colormaps["tab10"]
     return [cmap((i + 3) % 10) for i in range(n)]
@@ -329,8 +461,8 @@ def _region_patch() -> Any:
 def write_plots(
     rows: Sequence[Mapping[str, Any]], summary: dict[str, Any], folder: str | Path
 ) -> list[Path]:
-    """Write ``success.png``, ``errors.png``, ``failure_map.png`` and ``radial_angle.png`` into
-    ``folder``.
+    """Write ``success.png``, ``errors.png``, ``failure_map.png``, ``radial_angle.png``,
+    ``reach_map.png``, ``success_by_position.png`` and ``success_by_height.png`` into ``folder``.
 
     Returns:
         The paths written.
@@ -343,12 +475,11 @@ def write_plots(
         ("errors", plot_errors(rows)),
         ("failure_map", plot_failure_map(rows)),
         ("radial_angle", plot_success_by_radial_angle(rows)),
+        ("reach_map", plot_reach_map(rows)),
+        ("success_by_position", plot_success_by_position(rows)),
+        ("success_by_height", plot_success_by_height(rows)),
     ):
         path = folder / f"{name}.png"
         fig.savefig(path, dpi=120)
         paths.append(path)
     return paths
-
-
-__all__ = ["executed", "plot_errors", "plot_failure_map", "plot_success",
-           "plot_success_by_radial_angle", "radial_angle_deg", "write_plots"]  # fmt: skip
