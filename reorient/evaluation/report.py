@@ -12,20 +12,26 @@ from reorient.planning.pivot import PIVOT_MODES
 def format_summary(summary: dict[str, Any], markdown: bool = False) -> str:
     """A table of a summary: one row per mode and object class.
 
-    Columns: trials, successes and rate with its Wilson 95% interval, the study's score (mean),
-    median tilt [deg], position error [mm] and yaw error [deg] over all trials, failure counts.
+    Columns: trials, successes and rate with its Wilson 95% interval, the seed report's score
+    (mean), median tilt [deg], position error [mm] and yaw error [deg] over all trials, the median
+    robot time per executed object [s], failure counts (and objects left out of the trials, e.g.
+    ``already_upright 2 (excluded)``).
 
     Args:
         summary: As returned by :func:`summarize` or :func:`evaluate`.
         markdown: A Markdown table (for the README) instead of aligned plain text.
     """
     head = ["mode", "object", "trials", "success", "95% CI", "score", "tilt deg", "pos mm",
-            "yaw deg", "failures"]  # fmt: skip
+            "yaw deg", "cycle s", "failures"]  # fmt: skip
     body = []
     for mode in [m for m in PIVOT_MODES if m in summary]:
         for kind, s in summary[mode].items():
             lo, hi = s["ci95"]
             fails = ", ".join(f"{k} {v}" for k, v in sorted(s["failures"].items()))
+            excluded = ", ".join(
+                f"{k} {v} (excluded)" for k, v in sorted(s.get("excluded", {}).items())
+            )
+            fails = ", ".join(x for x in (fails, excluded) if x)
 
             def num(key: str, scale: float = 1.0, digits: int = 2, s: dict = s) -> str:
                 v = s.get(key)
@@ -33,10 +39,10 @@ def format_summary(summary: dict[str, Any], markdown: bool = False) -> str:
 
             body.append([
                 mode, kind, str(s["trials"]),
-                f"{s['successes']} ({100 * s['success_rate']:.1f}%)",
+                f"{s['successes']} ({100 * (s['success_rate'] or 0.0):.1f}%)",
                 f"[{100 * lo:.1f}, {100 * hi:.1f}]", num("seed_score_mean", digits=1),
                 num("tilt_deg_median"), num("position_error_m_median", 1e3, 1),
-                num("yaw_error_deg_median"), fails or "-",
+                num("yaw_error_deg_median"), num("cycle_s_median", digits=1), fails or "-",
             ])  # fmt: skip
     if markdown:
         lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
