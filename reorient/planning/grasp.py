@@ -53,7 +53,7 @@ SWEEP_RAISE_STEP = 0.002
 #: Pitches of the hand about the closing axis tried, in order [rad]: straight down first, then
 #: tilted either way (the hand's pitch is free; near the base a tilted hand keeps the elbow off
 #: its joint limit).
-GRASP_PITCHES = (0.0, np.deg2rad(25.0), -np.deg2rad(25.0))
+GRASP_PITCHES = tuple(np.deg2rad(a) for a in (0.0, 25.0, -25.0, 50.0, -50.0))
 #: Angle step of the sweep check [rad].
 SWEEP_ANGLE_STEP = np.deg2rad(5.0)
 

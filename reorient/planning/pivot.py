@@ -55,6 +55,9 @@ RETREAT_DISTANCE = 0.08  # [m] back along -z_G
 RETREAT_LIFT = 0.06  # [m] up along world +z
 RETREAT_DURATION = 1.2
 LINE_WAYPOINTS = 20
+#: How far below the object's arc a slip grasp's tcp is commanded at upright [m] (0 at the start,
+#: ``sin^2`` of the angle turned in between), so the hand presses the object onto its edge.
+SLIP_PRESS_DEPTH = 0.002
 #: A slip grasp on a cuboid keeps the tcp at least this far below the top face [m] (the pads
 #: reach 9 mm above the tcp).
 GRASP_PAD_DEPTH = 0.011
@@ -226,6 +229,9 @@ def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> 
     for k, sk in enumerate(s):
         D = screw.path_displacement(sk)
         Xs[k, :3, 3] = D[:3, :3] @ X_WG0[:3, 3] + D[:3, 3]
+        # Press the object onto its edge as it rises: the hand carries more of its weight the
+        # more upright it is, and the edge holds only by friction against the remaining load.
+        Xs[k, 2, 3] -= SLIP_PRESS_DEPTH * np.sin(sk * screw.theta) ** 2
     return Xs
 
 

@@ -63,6 +63,8 @@ RRT_TIMEOUT = 2.0
 #: Rounds of planning again, after every object has been tried, for objects whose planning
 #: failed with one of ``RETRY_FAILURES`` (a neighbour stood up since can free a grasp or path).
 RETRY_ROUNDS = 2
+#: ``disturbed_by`` of an object moved by the arm's way home after the last object.
+HOME_MOVE = -1
 RETRY_FAILURES = ("ik", "plan")
 #: Half the side of the square kept free around a grasp point for the fingers [m]: half the
 #: opening plus the fingers' thickness.
@@ -97,7 +99,8 @@ class ObjectResult:
         cycle_s: The robot's simulated time for it, from the start of its approach to the end
             of its retreat [s] (planning excluded); None if nothing was executed.
         disturbed_by: Index of the object being handled when this one was moved (or knocked off
-            the table) while it was not being handled, None if it never was.
+            the table) while it was not being handled (``HOME_MOVE``, -1: by the arm's way home
+            after the last object), None if it never was.
     """
 
     index: int
@@ -388,9 +391,14 @@ def run_scene(
                     results[k].disturbed_by = (
                         i if disturbed(scene.objects[k], X, X_now, scene.table_z) else None
                     )
+    before = [scene.object_pose(data, k) for k in range(len(results))]
     with contextlib.suppress(PlanningFailure):  # staying put is fine: judged where they are
         _approach(scene, ctrl, HOME_Q, seed * 100 + 99, spans)
     ctrl.hold(FINAL_HOLD)
+    for k, X in enumerate(before):  # moved by the way home: attributed to it (index -1)
+        X_now = scene.object_pose(data, k)
+        if results[k].disturbed_by is None and disturbed(scene.objects[k], X, X_now, scene.table_z):
+            results[k].disturbed_by = HOME_MOVE
     with spans("record_s"):
         for closer in (recorder, video):
             if closer is not None:

@@ -35,7 +35,7 @@ class _RequiredRow(TypedDict):
     wall_s: float  # wall time spent on this object [s]
     attempts: int  # times it was planned: 1 + retries after the other objects (0: not tried)
     cycle_s: float | None  # the robot's simulated time, approach to retreat [s]; null if none
-    disturbed_by: int | None  # object being handled when another's handling moved it, or null
+    disturbed_by: int | None  # object being handled when it was moved (-1: the way home), or null
     initial_x_m: float  # object origin before anything moved, world x [m]
     initial_y_m: float  # ... world y [m]
     initial_heading_deg: float  # direction of its first upright axis in the table plane [deg]
