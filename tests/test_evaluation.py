@@ -135,7 +135,8 @@ def test_scene_file_evaluation_plots_and_report(tmp_path, capsys):
     assert row["initial_x_m"] == pytest.approx(0.5, abs=0.01)
     assert row["initial_tilt_deg"] == pytest.approx(90.0, abs=1.0)
     assert sorted(p.name for p in (out / "plots").iterdir()) == [
-        "errors.png", "failure_map.png", "radial_angle.png", "success.png"]  # fmt: skip
+        "errors.png", "failure_map.png", "radial_angle.png", "reach_map.png", "success.png",
+        "success_by_height.png", "success_by_position.png"]  # fmt: skip
     assert json.loads((out / "run.json").read_text())["scene_file"] == "scenes.json"
     # The same folder refuses another run; report reprints the table from the rows.
     with pytest.raises(ValueError, match="holds results of a different run"):
@@ -162,13 +163,18 @@ def test_format_summary_markdown_has_one_row_per_mode_and_class():
     rows = [
         {"mode": m, "object": k, "scene": i, "success": i % 2 == 0, "failure": "" if i % 2 == 0
          else "ik", "seed_score": 50.0, "tilt_deg": 1.0, "position_error_m": 0.001,
-         "yaw_error_deg": 0.5, "sim_s": 1.0}
+         "yaw_error_deg": 0.5, "sim_s": 1.0, "cycle_s": 8.0 if i % 2 == 0 else None}
         for m in ("rigid", "slip") for k in ("cuboid", "bottle") for i in range(4)
     ]  # fmt: skip
-    table = format_summary(summarize(rows), markdown=True).splitlines()
+    rows.append({**rows[0], "scene": 9, "success": False, "failure": "already_upright"})
+    summary = summarize(rows)
+    assert summary["rigid"]["cuboid"]["trials"] == 4  # the upright one is not a trial
+    assert summary["rigid"]["cuboid"]["excluded"] == {"already_upright": 1}
+    assert summary["rigid"]["cuboid"]["cycle_s_median"] == 8.0  # over the executed ones
+    table = format_summary(summary, markdown=True).splitlines()
     assert len(table) == 2 + 4
     assert table[2] == ("| rigid | cuboid | 4 | 2 (50.0%) | [15.0, 85.0] | 50.0 | 1.00 | 1.0 "
-                        "| 0.50 | ik 2 |")  # fmt: skip
+                        "| 0.50 | 8.0 | ik 2, already_upright 1 (excluded) |")  # fmt: skip
 
 
 def test_the_committed_study_matches_its_rows_and_size():

@@ -12,9 +12,10 @@ from reorient.geometry.objects import (
     object_box,
     resting_pose_on_table,
 )
+from reorient.geometry.screw import time_scaling
 from reorient.planning.grasp import GraspError, grasp_candidates
 from reorient.planning.ik import PandaIK
-from reorient.planning.pivot import PlanningFailure, plan_pivot
+from reorient.planning.pivot import SLIP_PRESS_DEPTH, PlanningFailure, plan_pivot, slip_press
 from reorient.rollout.episode import run_scene
 from reorient.rollout.judge import FAILURE_REASONS, tilt_deg
 from reorient.sim.panda import HOME_Q
@@ -156,8 +157,12 @@ def test_slip_plan_rolls_the_bottle_on_its_rim(ik):
     assert tilt_deg(BOTTLE, plan.X_WO_goal) < 0.5  # the goal stands cap up on the table
     assert lowest_point_height(BOTTLE, plan.X_WO_goal, TABLE_Z) == pytest.approx(0.0, abs=1e-6)
     p_O = np.append(plan.grasp.X_OG[:3, 3], 1.0)
-    for X_WO, X_WG in zip(plan.X_WO_path, plan.X_WG_path, strict=True):
-        np.testing.assert_allclose(X_WG[:3, 3], (X_WO @ p_O)[:3], atol=1e-9)  # grasp point
+    s = time_scaling(np.linspace(0.0, 1.0, len(plan.X_WG_path)), plan.timing)
+    press = slip_press(s, plan.screw.theta)
+    for X_WO, X_WG, dz in zip(plan.X_WO_path, plan.X_WG_path, press, strict=True):
+        # The grasp point on the object, pressed straight down by at most SLIP_PRESS_DEPTH.
+        np.testing.assert_allclose(X_WG[:3, 3] + [0, 0, dz], (X_WO @ p_O)[:3], atol=1e-9)
+        assert 0.0 <= dz <= SLIP_PRESS_DEPTH
         np.testing.assert_allclose(X_WG[:3, :3], plan.grasp.X_WG[:3, :3])  # hand orientation
 
 

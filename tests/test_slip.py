@@ -6,8 +6,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from reorient.geometry.objects import ObjectSpec
+from reorient.geometry.screw import time_scaling
 from reorient.planning.ik import PandaIK
-from reorient.planning.pivot import plan_pivot
+from reorient.planning.pivot import SLIP_PRESS_DEPTH, plan_pivot, slip_press
 from reorient.rollout.episode import run_scene
 from reorient.sim.panda import ARM_JOINTS, HOME_Q, SLIP_JOINTS
 from reorient.sim.sampling import PlacedObject, lying_pose
@@ -60,10 +61,14 @@ def test_slip_plan_keeps_the_hand_orientation_and_follows_the_arc():
     X_WO = lying_pose(CUBOID, 30, [0.5, 0.1])
     plan = plan_pivot(CUBOID, X_WO, 0, ik, HOME_Q, TABLE_Z, mode="slip")
     R0 = plan.X_WG_path[0, :3, :3]
-    for X in plan.X_WG_path:
+    s = time_scaling(np.linspace(0.0, 1.0, len(plan.X_WG_path)), plan.timing)
+    press = slip_press(s, plan.screw.theta)
+    assert press[0] == 0.0 and press.max() == pytest.approx(SLIP_PRESS_DEPTH, rel=1e-6)
+    for X, dz in zip(plan.X_WG_path, press, strict=True):
         np.testing.assert_allclose(X[:3, :3], R0, atol=1e-12)
-        # The grasp point stays at a fixed distance from the edge axis.
-        d = X[:3, 3] - plan.screw.point
+        # The grasp point, but for the press straight down, stays at a fixed distance from the
+        # edge axis.
+        d = X[:3, 3] + [0.0, 0.0, dz] - plan.screw.point
         d0 = plan.X_WG_path[0, :3, 3] - plan.screw.point
         assert (
             abs(

@@ -133,10 +133,12 @@ class PivotPlan:
         t = np.asarray(t, dtype=float)
         tau = np.clip((t - t[0]) / self.duration, 0.0, 1.0)
         move = self.screw.path_displacement if self.mode == "slip" else self.screw.displacement
-        D = np.array([move(s) for s in time_scaling(tau, self.timing)])
+        s = time_scaling(tau, self.timing)
+        D = np.array([move(sk) for sk in s])
         X_WG = D @ self.X_WG_path[0]
         if self.mode == "slip":
             X_WG[:, :3, :3] = self.X_WG_path[0, :3, :3]
+            X_WG[:, 2, 3] -= slip_press(s, self.screw.theta)
         return X_WG, D @ self.X_WO_start
 
     def hand_lowest_z(self, every: int = 1) -> tuple[np.ndarray, np.ndarray]:
@@ -229,10 +231,19 @@ def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> 
     for k, sk in enumerate(s):
         D = screw.path_displacement(sk)
         Xs[k, :3, 3] = D[:3, :3] @ X_WG0[:3, 3] + D[:3, 3]
-        # Press the object onto its edge as it rises: the hand carries more of its weight the
-        # more upright it is, and the edge holds only by friction against the remaining load.
-        Xs[k, 2, 3] -= SLIP_PRESS_DEPTH * np.sin(sk * screw.theta) ** 2
+        Xs[k, 2, 3] -= slip_press(sk, screw.theta)
     return Xs
+
+
+def slip_press(s: npt.ArrayLike, theta: float) -> np.ndarray:
+    """How far below the object's path the slip grasp's tcp goes at path parameter ``s`` [m]:
+    ``SLIP_PRESS_DEPTH * sin^2(s theta)``.
+
+    The hand presses the object onto its edge as it rises: the more upright the object, the more
+    of its weight the hand carries, and the edge holds only by friction against what is left
+    (see docs/history.md, Pressing the object onto its edge).
+    """
+    return SLIP_PRESS_DEPTH * np.sin(np.asarray(s, dtype=float) * theta) ** 2
 
 
 def object_path(screw: PivotScrew, X_WO: np.ndarray, n: int, timing: str) -> np.ndarray:
