@@ -10,8 +10,8 @@ from reorient.geometry.objects import ObjectSpec, object_box, resting_pose_on_ta
 from reorient.planning.grasp import (
     SWEEP_MARGIN,
     SWEEP_RAISE_STEP,
-    _profile_points,
     grasp_candidates,
+    profile_points,
     sweep_clearance,
 )
 from reorient.planning.ik import PandaIK, seeds_toward
@@ -76,7 +76,7 @@ def test_lying_poses_have_body_y_vertical():
 
 def test_tall_box_slip_grasp_is_raised_until_its_sweep_clears_the_palm():
     X_WO, box, screw = _setup(TALL)
-    pts = _profile_points(box)  # the points grasp_candidates sweeps
+    pts = profile_points(box)  # the points grasp_candidates sweeps
     assert abs(screw.u @ X_WO[:3, 0]) == pytest.approx(1.0)  # the edge runs along the width
     assert screw.grasp_width == pytest.approx(0.05)
     plain = _straight_down(grasp_candidates(box, screw, X_WO, TABLE_Z, turn_in_hand=0.0))
@@ -108,7 +108,7 @@ def test_tall_box_slip_grasp_is_raised_until_its_sweep_clears_the_palm():
 
 def test_flat_box_slip_grasp_stays_at_mid_height():
     X_WO, box, screw = _setup(FLAT)
-    pts = _profile_points(box)
+    pts = profile_points(box)
     plain = _straight_down(grasp_candidates(box, screw, X_WO, TABLE_Z, turn_in_hand=0.0))
     max_raise = max_grasp_raise(FLAT, box)
     assert max_raise == pytest.approx(0.02 - GRASP_PAD_DEPTH)  # a raise was allowed

@@ -89,7 +89,7 @@ def _grasp_axes(box: OrientedBox, edge_index: int) -> tuple[np.ndarray, float, n
     return a, length, t if t[2] >= 0.0 else -t
 
 
-def _profile_points(box: OrientedBox) -> np.ndarray:
+def profile_points(box: OrientedBox) -> np.ndarray:
     """Object points whose turn about the closing axis can reach the palm, in world, (k, 3):
     the scan's points when the box has them, else its 12 edges sampled every 5 mm (a box's and a
     lying cylinder's outline across the closing axis)."""
@@ -167,7 +167,7 @@ def grasp_candidates(
         )
     a, length, t = _grasp_axes(box, screw.edge_index)
     u = screw.u / np.linalg.norm(screw.u)
-    pts = _profile_points(box)
+    pts = profile_points(box)
     grasps = []
     for pitch in GRASP_PITCHES:
         # Fingers down through the thickness axis, pitched about the closing axis.

@@ -42,8 +42,9 @@ from reorient.sim.scene import Scene
 FAILURE_DESCRIPTIONS: dict[str, str] = {
     "no_edge": "no admissible pivot edge for this pose",
     "grasp": "no grasp fits the object at the chosen edge",
-    "ik": "IK fails or crosses a joint limit on the pivot or the approach",
-    "plan": "RRTConnect found no collision-free approach",
+    "ik": "IK fails or crosses a joint limit on the pivot, the descent or the retreat",
+    "plan": "no collision-free motion: the approach (RRTConnect), or the descent, the pivot or the "
+    "retreat would touch the table or another object, or the held object would hit the hand",
     "slip": "the object slipped in or out of the grasp during the pivot",
     "edge_slide": "the pivot edge slid on the table",
     "tipped": "upright was reached but the object fell over: tilt > UPRIGHT_TOL_DEG at the end",
@@ -58,7 +59,8 @@ FAILURE_DESCRIPTIONS: dict[str, str] = {
 FAILURE_REASONS: tuple[str, ...] = tuple(FAILURE_DESCRIPTIONS)
 #: Labels of trials that are not attempts: counted apart, left out of success rates.
 EXCLUDED_LABELS: tuple[str, ...] = ("already_upright",)
-#: The labels of a trial that never moved the object: no plan was found for it.
+#: The labels of a trial that never moved the object: no plan was found for it. When several
+#: edges and grasps were tried, the label is the last one's; the detail lists every attempt.
 PLANNING_FAILURES: tuple[str, ...] = ("no_edge", "grasp", "ik", "plan")
 
 # Every tolerance of the task, in one place. The upright tolerance is part of what "upright"

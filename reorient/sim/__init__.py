@@ -21,6 +21,7 @@ from reorient.sim.panda import (
     add_slippage_joints,
     arm_joint_limits,
     finger_qpos_adr,
+    palm_extent,
     panda_spec,
 )
 from reorient.sim.sampling import (
@@ -85,6 +86,7 @@ __all__ = [
     "load_scene_file",
     "lying_pose",
     "lying_rotation",
+    "palm_extent",
     "panda_spec",
     "parse_scenes",
     "robot_lowest_points",

@@ -22,7 +22,7 @@ from reorient.evaluation.compare import is_plannable
 from reorient.evaluation.stats import TARGETS, wilson_interval
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.pivot import PIVOT_MODES
-from reorient.rollout.judge import UPRIGHT_TOL_DEG
+from reorient.rollout.judge import EXCLUDED_LABELS, UPRIGHT_TOL_DEG
 from reorient.sim.sampling import REGION_HEADING_DEG, REGION_RADIUS
 
 #: One colour per grasp model.
@@ -36,6 +36,12 @@ MEDIAN_TARGETS = {
 }
 #: Errors below this are drawn at it on the log axes (exact zeros have no logarithm).
 ERROR_FLOOR = {"tilt_deg": 1e-3, "position_error_m": 1e-5, "yaw_error_deg": 1e-3}
+
+
+def trials_only(rows: Sequence[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
+    """The rows that are trials: without those labelled with one of
+    :data:`reorient.rollout.judge.EXCLUDED_LABELS` (objects already upright)."""
+    return [r for r in rows if r.get("failure") not in EXCLUDED_LABELS]
 
 
 def _modes(rows: Sequence[Mapping[str, Any]]) -> list[str]:
@@ -120,6 +126,7 @@ def plot_errors(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) ->
         rows: ``trials.jsonl`` rows.
         fig: Draw into this figure (a new one if None).
     """
+    rows = trials_only(rows)
     fig = fig or Figure(figsize=(11, 3.6), layout="constrained")
     axes = fig.subplots(1, 3)
     panels = [
@@ -180,6 +187,7 @@ def plot_failure_map(rows: Sequence[Mapping[str, Any]], fig: Figure | None = Non
         rows: ``trials.jsonl`` rows with ``initial_x_m``, ``initial_y_m``, ``initial_heading_deg``.
         fig: Draw into this figure (a new one if None).
     """
+    rows = trials_only(rows)
     modes = _modes(rows)
     fig = fig or Figure(figsize=(4.6 * len(modes), 8.4), layout="constrained")
     reasons = sorted({r["failure"] for r in rows if not r["success"]})
@@ -242,8 +250,8 @@ def plot_failure_map(rows: Sequence[Mapping[str, Any]], fig: Figure | None = Non
                 lw=0.3,
                 **kw,  # type: ignore[arg-type]
             )
-        pax.set_theta_zero_location("N")  # type: ignore[attr-defined]  # a PolarAxes  # 0 deg (+x, away from the base) at the top
-        pax.set_title(f"{mode}: heading of the up axis (0: away from the base)", fontsize=9)
+        pax.set_theta_zero_location("N")  # type: ignore[attr-defined]  # 0 deg (+x) at the top
+        pax.set_title(f"{mode}: heading of the up axis in the world (0: +x)", fontsize=9)
         pax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(-0.15, -0.15))
     return fig
 
@@ -273,6 +281,7 @@ def plot_success_by_radial_angle(
         fig: Draw into this figure (a new one if None).
         bin_deg: Bin width [deg].
     """
+    rows = trials_only(rows)
 
     modes = _modes(rows)
     fig = fig or Figure(figsize=(5.2 * len(modes), 3.6), layout="constrained")
@@ -355,6 +364,7 @@ def plot_success_by_position(
         rows: ``trials.jsonl`` rows with the initial pose keys.
         fig: Draw into this figure (a new one if None).
     """
+    rows = trials_only(rows)
     modes = _modes(rows)
     fig = fig or Figure(figsize=(10.0, 3.2 * len(modes)), layout="constrained")
     axes = np.atleast_2d(fig.subplots(len(modes), 2, sharey=True))
@@ -386,6 +396,7 @@ def plot_success_by_position(
 def plot_success_by_height(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) -> Figure:
     """Success rate against the object's height as it lies (``initial_height_m``), per class,
     one panel per grasp model, Wilson 95% intervals per 10 mm bin."""
+    rows = trials_only(rows)
     modes = _modes(rows)
     fig = fig or Figure(figsize=(5.2 * len(modes), 3.4), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(modes), sharey=True))
@@ -416,6 +427,7 @@ def plot_reach_map(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None)
     """Where the robot can plan a pivot at all: the fraction of trials with no planning failure
     (:func:`reorient.evaluation.compare.is_plannable`) per cell of distance and heading around
     the base, all classes together, one polar panel per grasp model (the sampled region)."""
+    rows = trials_only(rows)
     modes = _modes(rows)
     fig = fig or Figure(figsize=(4.8 * len(modes), 4.4), layout="constrained")
     (r0, r1), h = REGION_RADIUS, np.deg2rad(REGION_HEADING_DEG)
