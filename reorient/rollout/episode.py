@@ -61,7 +61,8 @@ FINAL_HOLD = 1.0
 OBJECT_HOLD = 1.0
 RRT_TIMEOUT = 2.0
 #: Rounds of planning again, after every object has been tried, for objects whose planning
-#: failed with one of ``RETRY_FAILURES`` (a neighbour stood up since can free a grasp or path).
+#: failed with one of ``RETRY_FAILURES`` when another object has moved since (a neighbour stood
+#: up can free a grasp or path).
 RETRY_ROUNDS = 2
 #: ``disturbed_by`` of an object moved by the arm's way home after the last object.
 HOME_MOVE = -1
@@ -376,14 +377,17 @@ def run_scene(
         if res.extras["initial_tilt_deg"] <= UPRIGHT_TOL_DEG:
             res.failure, res.detail = "already_upright", "upright before anything moved"
     order = handling_order(scene, data, edges)
+    # The poses of all objects when each object was last planned.
+    seen: dict[int, list[np.ndarray]] = {}
     for attempt in range(1 + RETRY_ROUNDS):
         if attempt == 0:
             todo = [i for i in order if results[i].failure != "already_upright"]
         else:  # standing up a neighbour can free a grasp or a path: plan the failures again
-            todo = [i for i in order if _retry(results[i])]
+            todo = [i for i in order if i in seen and _retry(scene, data, results[i], seen[i])]
         for i in todo:
             res = results[i]
             before = [scene.object_pose(data, k) for k in range(len(results))]
+            seen[i] = before
             _attempt(scene, ctrl, ik, res, mode, edges[i], timing, seed, attempt, spans, recorder)
             for k, X in enumerate(before):
                 X_now = scene.object_pose(data, k)
@@ -412,10 +416,18 @@ def run_scene(
     return SceneResult(scene, results, wall, float(data.time), timings, ctrl.steps)
 
 
-def _retry(res: ObjectResult) -> bool:
+def _retry(scene: Scene, data: Any, res: ObjectResult, seen: Sequence[np.ndarray]) -> bool:
     """Whether an object is planned again: its last attempt failed in planning (``ik``,
-    ``plan``), so nothing was executed, and it has attempts left."""
-    return res.failure in RETRY_FAILURES and res.pivot_trace is None
+    ``plan``), so nothing was executed, and another object has moved since (:func:`disturbed`:
+    stood up, pushed), which may have freed its grasp or path; planning an unchanged scene
+    again would repeat the same failure."""
+    if res.failure not in RETRY_FAILURES or res.pivot_trace is not None:
+        return False
+    return any(
+        disturbed(scene.objects[k], X, scene.object_pose(data, k), scene.table_z)
+        for k, X in enumerate(seen)
+        if k != res.index
+    )
 
 
 def _attempt(
