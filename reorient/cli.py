@@ -1,10 +1,16 @@
-"""Command line: ``python -m reorient demo``, ``evaluate`` and ``report``."""
+"""Command line: ``python -m reorient demo``, ``evaluate`` and ``report``.
+
+Bad input gets one line on stderr naming the flag, what was wrong and what is valid, and exit
+status 2; Ctrl-C stops cleanly (status 130), saying what was kept.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -15,12 +21,61 @@ from reorient.evaluation.stats import summarize
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
-from reorient.rollout.recording import verify_recording
+from reorient.rollout.recording import rerun_executable, verify_recording
 from reorient.sim.sampling import sample_scene, scene_rng
 from reorient.sim.scene_file import load_scene_file
 from reorient.viz.evaluation import write_plots
 
 MODE_CHOICES = (*PIVOT_MODES, "both")  # "both": the two grasp models on the same scenes
+#: Width of the demo's table and wrapped details [characters].
+WIDTH = 100
+#: What the demo's columns mean, printed under its table.
+DEMO_LEGEND = (
+    "edge: the box edge pivoted about (0-11); upright: the success test; tilt, pos, yaw: final "
+    "errors against the planned goal; score: the seed report's pose score (0-100); cycle: robot "
+    "time from approach to retreat [s]; '-': the object was never moved"
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (no usage block) and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _non_negative(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be 0 or more, got {value}")
+    return value
+
+
+def _positive(text: str) -> int:
+    value = _non_negative(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError("must be at least 1, got 0")
+    return value
+
+
+def _check_writable(
+    parser: argparse.ArgumentParser, flag: str, path: str | None, folder: bool
+) -> None:
+    """Refuse, before anything runs, an output path that cannot be written."""
+    if path is None:
+        return
+    target = Path(path) if folder else Path(path).parent
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        probe = target / f".reorient-write-test-{os.getpid()}"
+        probe.touch()
+        probe.unlink()
+    except OSError as err:
+        parser.error(f"{flag} {path}: cannot write there ({err.strerror or err}); choose a "
+                     "writable path")  # fmt: skip
 
 
 def _modes(mode: str) -> list[str]:
@@ -38,33 +93,68 @@ def _objects(text: str) -> list[str]:
     return kinds
 
 
+def _num(value: float, scale: float, digits: int, moved: bool) -> str:
+    return f"{scale * value:.{digits}f}" if moved else "-"
+
+
 def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    modes = ["slip", "rigid"] if args.mode == "both" else [args.mode]
+    for mode in modes:
+        _check_writable(parser, "--rrd", _per_mode(args.rrd, mode, modes), folder=False)
+        _check_writable(parser, "--video", _per_mode(args.video, mode, modes), folder=False)
     placed = sample_scene(args.objects or list(OBJECT_KINDS), scene_rng(args.seed, 0))
-    modes = _modes(args.mode)
-    print(
-        f"{'mode':5} {'object':9} {'edge':>4} {'success':>7} {'tilt deg':>8} {'pos mm':>7} "
-        f"{'yaw deg':>7} {'score':>6}  failure"
-    )
-    outputs = []
+    head = (f"{'mode':5} {'object':8} {'edge':>4} {'upright':>7} {'tilt deg':>8} {'pos mm':>6} "
+            f"{'yaw deg':>7} {'score':>5} {'cycle s':>7}  result")  # fmt: skip
+    print(head)
+    print("-" * len(head))
+    outputs, totals, details = [], [], []
     for mode in modes:
         rrd, video = _per_mode(args.rrd, mode, modes), _per_mode(args.video, mode, modes)
         result = run_scene(placed, mode=mode, seed=args.seed, rrd_path=rrd, video_path=video)
         for obj in result.objects:
             m = obj.metrics
             assert m is not None
-            detail = f" ({obj.detail})" if obj.detail else ""
+            moved = obj.pivot_trace is not None
+            cycle = "-" if obj.cycle_s is None else f"{obj.cycle_s:.1f}"
             print(
-                f"{mode:5} {obj.kind:9} {obj.edge:4d} {m.success!s:>7} {m.tilt_deg:8.2f} "
-                f"{1e3 * m.position_error_m:7.1f} {m.yaw_error_deg:7.2f} {m.seed_score:6.1f}  "
-                f"{m.failure or '-'}{detail[:160]}"
+                f"{mode:5} {obj.kind:8} {obj.edge if obj.edge >= 0 else '-':>4} "
+                f"{'yes' if m.success else 'no':>7} {_num(m.tilt_deg, 1.0, 2, moved):>8} "
+                f"{_num(m.position_error_m, 1e3, 1, moved):>6} "
+                f"{_num(m.yaw_error_deg, 1.0, 2, moved):>7} {_num(m.seed_score, 1.0, 1, moved):>5} "
+                f"{cycle:>7}  {m.failure or 'ok'}"
             )
-        print(f"{mode}: simulated {result.sim_s:.1f} s in {result.wall_s:.1f} s wall time")
+            if obj.detail:
+                details.append(f"{mode} {obj.kind} ({m.failure}): {obj.detail}")
+        ok = sum(bool(o.metrics and o.metrics.success) for o in result.objects)
+        fails: dict[str, int] = {}
+        for o in result.objects:
+            if o.metrics is not None and not o.metrics.success:
+                fails[o.metrics.failure] = fails.get(o.metrics.failure, 0) + 1
+        why = ", ".join(f"{v} {k}" for k, v in sorted(fails.items()))
+        totals.append(f"{mode}: {ok}/{len(result.objects)} upright" + (f" ({why})" if why else ""))
+        outputs.append(f"{mode}: simulated {result.sim_s:.1f} s in {result.wall_s:.1f} s")
         if rrd is not None:
             verify_recording(rrd)
-            outputs += [f"recording: {rrd} (open with: rerun {rrd})"]
-        outputs += [f"video: {video}"] if video else []
+            outputs.append(f"recording: {rrd}")
+        if video:
+            outputs.append(f"video: {video}")
+    print("\n".join(textwrap.wrap(DEMO_LEGEND, WIDTH)))
+    for line in details:
+        print(textwrap.fill(line, WIDTH, subsequent_indent="    "))
     print("\n".join(outputs))
+    if args.rrd is not None:
+        viewer = os.path.relpath(rerun_executable()) if _under_cwd(rerun_executable()) else "rerun"
+        print(f"open a recording with: {viewer} {_per_mode(args.rrd, modes[0], modes)}")
+    print("; ".join(totals))
     return 0
+
+
+def _under_cwd(path: str) -> bool:
+    try:
+        Path(path).resolve().relative_to(Path.cwd().resolve())
+    except ValueError:
+        return False
+    return True
 
 
 def _per_mode(path: str | None, mode: str, modes: list[str]) -> str | None:
@@ -80,6 +170,7 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         parser.error("--objects and --scene exclude each other: a scene file names its objects")
     objects = None if args.scene is not None else (args.objects or list(OBJECT_KINDS))
     trials = args.trials if args.trials is not None or args.scene is not None else 50
+    _check_writable(parser, "--out", args.out, folder=True)
     try:
         summary = evaluate(
             _modes(args.mode), objects, trials, args.seed, args.out, workers=args.workers,
@@ -87,6 +178,12 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         )  # fmt: skip
     except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
         parser.error(str(err))
+    except KeyboardInterrupt:
+        rows = read_rows(Path(args.out) / "trials.jsonl")
+        done = len({(r["mode"], r["scene"]) for r in rows if r.get("seed") == args.seed})
+        print(f"\ninterrupted: {done} scene rollouts are saved in {args.out}; run the same "
+              "command to resume", file=sys.stderr)  # fmt: skip
+        return 130
     if not args.no_plots:
         out = Path(args.out)
         n = trials if trials is not None else len(load_scene_file(args.scene))
@@ -124,27 +221,39 @@ def _report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (subcommands ``demo`` and ``evaluate``)."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="python -m reorient",
         description="Reorient fallen objects upright with a simulated Franka Panda by pivoting.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    common = argparse.ArgumentParser(add_help=False)
+    common = _Parser(add_help=False)
     common.add_argument(
         "--mode", choices=MODE_CHOICES, default="rigid",
-        help="grasp model: rigid, slip (rotational slippage) or both on the same scenes",
+        help="grasp model: rigid, slip (rotational slippage) or both on the same scenes "
+        "(default: rigid; demo: both)",
     )  # fmt: skip
     common.add_argument(
         "--objects", type=_objects, default=None,
         help=f"comma-separated kinds, one of each per scene (default {','.join(OBJECT_KINDS)})",
     )  # fmt: skip
-    common.add_argument("--seed", type=int, default=0, help="seed of the random fallen poses")
+    common.add_argument(
+        "--seed", type=_non_negative, default=0, help="seed of the random fallen poses (>= 0)"
+    )
     demo = sub.add_parser("demo", parents=[common], help="one scene, printed and recorded")
-    demo.add_argument("--rrd", default="runs/demo.rrd", help="Rerun recording to write")
-    demo.add_argument("--video", default=None, help="also render an MP4 of the rollout here")
+    demo.set_defaults(mode="both")
+    demo.add_argument(
+        "--rrd", default="runs/demo.rrd",
+        help="Rerun recording to write (with --mode both: one per mode, e.g. runs/demo_slip.rrd "
+        "and runs/demo_rigid.rrd)",
+    )  # fmt: skip
+    demo.add_argument(
+        "--video", default=None,
+        help="also render an MP4 of the rollout here (with --mode both: NAME_slip.mp4 and "
+        "NAME_rigid.mp4)",
+    )  # fmt: skip
     ev = sub.add_parser("evaluate", parents=[common], help="success rate over random scenes")
     ev.add_argument(
-        "--trials", type=int, default=None,
+        "--trials", type=_positive, default=None,
         help="number of scenes (default 50; with --scene, all scenes of the file)",
     )  # fmt: skip
     ev.add_argument(
@@ -152,7 +261,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the explicit scenes of this JSON file (format: reorient/sim/scene_file.py)",
     )  # fmt: skip
     ev.add_argument("--out", default="runs/evaluate", help="output folder")
-    ev.add_argument("--workers", type=int, default=1, help="parallel processes")
+    ev.add_argument("--workers", type=_positive, default=1, help="parallel processes")
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.add_argument("--no-plots", action="store_true", help="do not write DIR/plots/*.png")
     ev.add_argument("--markdown", action="store_true", help="print the table as Markdown")
@@ -174,7 +283,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     commands = {"demo": _demo, "evaluate": _evaluate, "report": _report}
-    return commands[args.command](args, parser)
+    try:
+        return commands[args.command](args, parser)
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -332,7 +332,8 @@ class RolloutRecorder:
         self.close()
 
 
-def _rerun_executable() -> str:
+def rerun_executable() -> str:
+    """The Rerun viewer executable: the one installed next to this Python, else on PATH."""
     local = Path(sys.executable).parent / "rerun"
     if local.exists():
         return str(local)
@@ -350,7 +351,7 @@ def verify_recording(path: str | Path) -> None:
     """
     if not Path(path).is_file():
         raise RuntimeError(f"no recording at {path}")
-    cmd = [_rerun_executable(), "rrd", "verify", str(path)]
+    cmd = [rerun_executable(), "rrd", "verify", str(path)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120, check=False)
     if res.returncode != 0:
         raise RuntimeError(f"rerun rrd verify {path} failed:\n{res.stdout}\n{res.stderr}")
