@@ -13,9 +13,11 @@ CHECK_VENV ?= $(or $(TMPDIR),/tmp)/reorient-install-check
 setup: $(VENV)/.installed
 
 $(VENV)/.installed: pyproject.toml
+	@echo "setup: creating $(VENV) and installing reorient[dev] from pyproject.toml (1-4 minutes)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	@echo "setup: done"
 	touch $@
 
 demo: setup
@@ -30,8 +32,9 @@ lint: setup
 test: lint
 	REORIENT_SMOKE=1 MPLBACKEND=Agg $(BIN)/python -m pytest
 
+# JupyterLab refuses to run as root unless told (containers often run as root).
 notebooks: setup
-	$(BIN)/jupyter lab notebooks
+	$(BIN)/jupyter lab notebooks $(if $(filter 0,$(shell id -u)),--allow-root)
 
 # The wheel must carry what the code needs (robot model, bottle): install it as a user would and
 # run the demo from an empty folder outside the checkout.
