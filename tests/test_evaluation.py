@@ -1,13 +1,15 @@
 """The evaluation's files, resume behaviour, intervals and the command line."""
 
 import json
+import time
 from pathlib import Path
 
 import pytest
 
 from reorient.cli import main
+from reorient.evaluation import runner
 from reorient.evaluation.report import format_summary
-from reorient.evaluation.runner import evaluate, read_rows
+from reorient.evaluation.runner import TrialsFileWarning, evaluate, read_rows
 from reorient.evaluation.stats import summarize, wilson_interval
 from reorient.rollout.recording import verify_recording
 from reorient.rollout.rows import PIVOT_KEYS, ROW_KEYS
@@ -47,10 +49,143 @@ def test_evaluate_writes_rows_and_summary_and_resumes(tmp_path):
     # A killed run leaves a truncated line; the rerun ignores it and only runs the missing scene.
     with (out / "trials.jsonl").open("a") as fh:
         fh.write('{"object": "cub')
-    evaluate(["rigid"], ["cuboid"], trials=3, seed=3, out=out, progress=False)
+    again = evaluate(["rigid"], ["cuboid"], trials=3, seed=3, out=out, progress=False)
     rows = read_rows(out / "trials.jsonl")
     assert sorted(r["scene"] for r in rows) == [0, 1, 2]
     assert summarize(rows)["rigid"]["cuboid"]["trials"] == 3
+    # The summary's wall time is that of both runs.
+    assert summary["runs"] == 1 and again["runs"] == 2
+    assert again["wall_s"] >= summary["wall_s"] > 0
+    assert json.loads((out / "summary.json").read_text())["wall_s"] == again["wall_s"]
+
+
+def _fake_scenes(monkeypatch, sleep_s: float = 0.0, stop_at: int = -1) -> list[tuple[str, int]]:
+    """Replace the simulation by rows made up at once (after ``sleep_s``; Ctrl-C in call
+    ``stop_at``); returns the ``(mode, scene)`` s run."""
+    calls: list[tuple[str, int]] = []
+
+    def fake(mode, objects, seed, index, placed=None):
+        time.sleep(sleep_s)
+        if len(calls) == stop_at:
+            raise KeyboardInterrupt
+        calls.append((mode, index))
+        kinds = list(objects) if placed is None else [p.spec.kind for p in placed]
+        return [{"object": k, "mode": mode, "object_index": j, "success": True, "failure": "",
+                 "detail": f"call {len(calls)}", "sim_s": 1.0, "scene": index, "seed": seed}
+                for j, k in enumerate(kinds)]  # fmt: skip
+
+    monkeypatch.setattr(runner, "run_one_scene", fake)
+    return calls
+
+
+def _keys(rows):
+    return [(r["mode"], r["scene"], r["object_index"]) for r in rows]
+
+
+def test_read_rows_warns_about_each_unreadable_line_and_keeps_the_rest(tmp_path):
+    rows = [{"mode": "slip", "scene": i, "object_index": 0, "note": "x" * 20} for i in range(4)]
+    lines = [json.dumps(r) for r in rows]
+    path = tmp_path / "trials.jsonl"
+    # Line 2 was cut in half (by an old run that appended after it), the last line too.
+    path.write_text("\n".join([lines[0], lines[1][:30], lines[2], lines[3], lines[3][:17]]))
+    with pytest.warns(TrialsFileWarning, match=r"trials\.jsonl line \d: not a JSON row") as caught:
+        got = read_rows(path)
+    assert got == [rows[0], rows[2], rows[3]]
+    messages = [str(w.message) for w in caught]
+    assert messages == [
+        f"{path} line 2: not a JSON row (cut short? 30 characters); skipped",
+        f"{path} line 5: not a JSON row (cut short? 17 characters); skipped",
+    ]
+    assert read_rows(tmp_path / "missing.jsonl") == []
+
+
+def test_a_resume_reruns_a_scene_whose_rows_were_cut_and_loses_none(tmp_path, monkeypatch):
+    calls = _fake_scenes(monkeypatch)
+    out, kinds, modes = tmp_path / "cut", ["cuboid", "cylinder", "bottle"], ["rigid", "slip"]
+    evaluate(modes, kinds, 2, seed=1, out=out, progress=False)
+    path = out / "trials.jsonl"
+    lines = path.read_text().splitlines()
+    assert len(lines) == 12 and len(calls) == 4
+    # A kill cut the last scene's block (slip scene 1): its last row is missing and the one before
+    # is cut in half; an old run had cut rigid scene 0's second row and appended after it.
+    cut = [*lines[:1], lines[1][:40], *lines[2:10], lines[10][:25]]
+    path.write_text("\n".join(cut))
+    calls.clear()
+    with pytest.warns(TrialsFileWarning) as caught:
+        again = evaluate(modes, kinds, 2, seed=1, out=out, progress=False)
+    messages = "\n".join(str(w.message) for w in caught)
+    assert "line 2: not a JSON row" in messages
+    assert "rigid scene 0 (rows for object indices [0, 2] of 3)" in messages
+    assert "slip scene 1 (rows for object indices [0] of 3)" in messages
+    assert calls == [("rigid", 0), ("slip", 1)]  # only the cut scenes, each once
+    rows = read_rows(path)  # no warning: the file is clean again
+    assert sorted(_keys(rows)) == sorted((m, i, j) for m in modes for i in range(2)
+                                         for j in range(3))  # fmt: skip
+    # The finished scenes are kept as they were; the cut ones are whole, from the rerun.
+    assert path.read_text().splitlines()[:6] == [lines[i] for i in (3, 4, 5, 6, 7, 8)]
+    redone = [r for r in rows if (r["mode"], r["scene"]) in calls]
+    assert len(redone) == 6 and {r["detail"] for r in redone} == {"call 1", "call 2"}
+    assert again["rigid"]["cuboid"]["trials"] == again["slip"]["bottle"]["trials"] == 2
+    # A further rerun finds everything done and changes nothing.
+    before = path.read_text()
+    evaluate(modes, kinds, 2, seed=1, out=out, progress=False)
+    assert path.read_text() == before and calls == [("rigid", 0), ("slip", 1)]
+
+
+def test_a_resume_of_a_scene_file_run_counts_each_scene_s_objects(tmp_path, monkeypatch):
+    calls = _fake_scenes(monkeypatch)
+    cylinder = {"kind": "cylinder", "dimensions": [0.025, 0.12], "position": [0.5, 0.0],
+                "orientation": [0.7071068, 0.7071068, 0.0, 0.0]}  # fmt: skip
+    cuboid = {**cylinder, "kind": "cuboid", "dimensions": [0.05, 0.06, 0.1], "position": [0.5, 0.2]}
+    scenes = tmp_path / "scenes.json"
+    scenes.write_text(json.dumps({"scenes": [{"objects": [cylinder]},
+                                             {"objects": [cylinder, cuboid]}]}))  # fmt: skip
+    out = tmp_path / "file_run"
+    evaluate(["slip"], None, None, seed=0, out=out, progress=False, scene_file=scenes)
+    path = out / "trials.jsonl"
+    lines = path.read_text().splitlines()
+    assert _keys(read_rows(path)) == [("slip", 0, 0), ("slip", 1, 0), ("slip", 1, 1)]
+    path.write_text("\n".join(lines[:2]) + "\n")  # scene 1 lost its second row
+    with pytest.warns(
+        TrialsFileWarning, match=r"slip scene 1 \(rows for object indices \[0\] of 2"
+    ):
+        evaluate(["slip"], None, None, seed=0, out=out, progress=False, scene_file=scenes)
+    assert _keys(read_rows(path)) == [("slip", 0, 0), ("slip", 1, 0), ("slip", 1, 1)]
+    assert calls == [("slip", 0), ("slip", 1), ("slip", 1)]
+
+
+def test_the_summary_adds_up_the_wall_time_of_every_run(tmp_path, monkeypatch):
+    _fake_scenes(monkeypatch, sleep_s=0.05)
+    out = tmp_path / "timed"
+    first = evaluate(["rigid"], ["cuboid"], 2, seed=2, out=out, progress=False)
+    assert first["runs"] == 1 and first["wall_s"] >= 0.1
+    path = out / "trials.jsonl"
+    path.write_text(path.read_text().splitlines()[0][:10])  # a kill cut the file short
+    second = evaluate(["rigid"], ["cuboid"], 2, seed=2, out=out, progress=False)
+    assert second["runs"] == 2 and second["wall_s"] >= first["wall_s"] + 0.1
+    assert json.loads((out / "summary.json").read_text()) == second
+    # A summary written while a run was going on (then killed) counts too.
+    stored = {**second, "wall_s": 100.0, "runs": 3}
+    (out / "summary.json").write_text(json.dumps(stored))
+    third = evaluate(["rigid"], ["cuboid"], 3, seed=2, out=out, progress=False)
+    assert third["runs"] == 4 and 100.05 <= third["wall_s"] < 110
+    # A rerun with nothing left to do adds neither a run nor time.
+    assert evaluate(["rigid"], ["cuboid"], 3, seed=2, out=out, progress=False)["runs"] == 4
+
+
+def test_an_interrupted_run_leaves_a_summary_with_its_time(tmp_path, monkeypatch):
+    calls = _fake_scenes(monkeypatch, sleep_s=0.05, stop_at=2)
+    out = tmp_path / "stopped"
+    with pytest.raises(KeyboardInterrupt):
+        evaluate(["rigid"], ["cuboid"], 4, seed=2, out=out, progress=False)
+    stopped = json.loads((out / "summary.json").read_text())
+    assert stopped["runs"] == 1 and stopped["rigid"]["cuboid"]["trials"] == 2
+    assert stopped["wall_s"] >= 0.1
+    assert calls == [("rigid", 0), ("rigid", 1)]
+    _fake_scenes(monkeypatch, sleep_s=0.05)  # the resume runs the other two
+    resumed = evaluate(["rigid"], ["cuboid"], 4, seed=2, out=out, progress=False)
+    assert resumed["runs"] == 2 and resumed["rigid"]["cuboid"]["trials"] == 4
+    assert resumed["wall_s"] >= stopped["wall_s"] + 0.1
 
 
 def test_evaluate_rejects_bad_choices(tmp_path):
@@ -62,10 +197,11 @@ def test_evaluate_rejects_bad_choices(tmp_path):
 
 def test_demo_prints_a_row_per_object_and_writes_a_valid_recording(tmp_path, capsys):
     rrd = tmp_path / "demo.rrd"
-    assert main(["demo", "--objects", "cuboid", "--seed", "1", "--rrd", str(rrd)]) == 0
-    out = capsys.readouterr().out
-    assert out.splitlines()[0].split()[:4] == ["mode", "object", "edge", "success"]
-    assert out.splitlines()[1].split()[:2] == ["rigid", "cuboid"]
+    argv = ["demo", "--mode", "rigid", "--objects", "cuboid", "--seed", "1", "--rrd", str(rrd)]
+    assert main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].split()[:4] == ["mode", "object", "edge", "upright"]
+    assert set(lines[1]) == {"-"} and lines[2].split()[:2] == ["rigid", "cuboid"]
     verify_recording(rrd)
 
 

@@ -3,18 +3,24 @@
 Scene ``i`` of a run with seed ``S`` is drawn from ``(S, i)`` alone
 (:func:`reorient.sim.sampling.scene_rng`), so it is the same whatever ``trials`` and ``workers``
 are. Each finished scene is appended to ``DIR/trials.jsonl`` at once (one JSON object per object per
-scene); a rerun with the same arguments skips the scenes already there, so a killed run resumes
-without repeating or losing a finished scene. ``DIR/summary.json`` is rewritten from all rows at the
-end.
+scene); a rerun with the same arguments skips the scenes whose rows are all there and runs the
+others again (first removing the rows of a scene that a kill cut short), so a killed run resumes
+without repeating or losing a scene. ``DIR/summary.json`` is rewritten from the rows after each
+scene and at the end; its ``wall_s`` adds up the wall time of all the runs that built the folder
+(``runs`` of them). Unreadable lines of ``trials.jsonl`` are warned about
+(:class:`TrialsFileWarning`), never skipped silently.
 """
 
 from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
+import warnings
+from collections import defaultdict
+from collections.abc import Callable, Iterator, Sequence
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -65,25 +71,78 @@ def _star(args: tuple) -> list[TrialRow]:
     return run_one_scene(*args)
 
 
+class TrialsFileWarning(UserWarning):
+    """Something in an evaluation folder that could not be read, or was skipped or removed: a
+    line of ``trials.jsonl`` that is not a JSON row (cut short by a kill), an unfinished scene."""
+
+
 def _drop_partial_line(path: Path) -> None:
-    """Cut a last line that a killed run left without its newline, so appends start clean."""
+    """Cut a last line that a killed run left without its newline, so appends start clean.
+
+    A last line that is a whole JSON row (only its newline missing) is kept and gets the newline.
+    """
     if not path.exists() or path.stat().st_size == 0:
         return
     data = path.read_bytes()
-    if not data.endswith(b"\n"):
-        path.write_bytes(data[: data.rfind(b"\n") + 1])
+    if data.endswith(b"\n"):
+        return
+    cut = data.rfind(b"\n") + 1
+    if _parse_row(data[cut:]) is not None:
+        with path.open("ab") as fh:
+            fh.write(b"\n")
+    else:
+        path.write_bytes(data[:cut])
 
 
-def read_rows(path: Path) -> list[TrialRow]:
-    """Rows of a ``trials.jsonl`` file; a truncated last line (a killed run) is ignored."""
-    rows = []
+def _parse_row(line: bytes) -> dict[str, Any] | None:
+    """The JSON object on ``line``, or None if it is not one."""
+    try:
+        row = json.loads(line)
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        return None
+    return row if isinstance(row, dict) else None
+
+
+def _scan(path: Path) -> tuple[list[tuple[bytes, TrialRow]], list[tuple[int, bytes]]]:
+    """The readable rows of ``path`` with their lines, and the unreadable ``(number, line)`` s.
+
+    Blank lines are neither.
+    """
+    good: list[tuple[bytes, TrialRow]] = []
+    bad: list[tuple[int, bytes]] = []
     if path.exists():
-        for line in path.read_text().splitlines():
-            try:
-                rows.append(json.loads(line))
-            except json.JSONDecodeError:
+        for number, line in enumerate(path.read_bytes().splitlines(), start=1):
+            if not line.strip():
                 continue
-    return rows
+            row = _parse_row(line)
+            if row is None:
+                bad.append((number, line))
+            else:
+                good.append((line, row))  # type: ignore[arg-type]
+    return good, bad
+
+
+def _warn_unreadable(path: Path, bad: Sequence[tuple[int, bytes]], stacklevel: int) -> None:
+    for number, line in bad:
+        warnings.warn(
+            f"{path} line {number}: not a JSON row (cut short? {len(line)} characters); skipped",
+            TrialsFileWarning,
+            stacklevel=stacklevel,
+        )
+
+
+def read_rows(path: Path, *, warn: bool = True) -> list[TrialRow]:
+    """Rows of a ``trials.jsonl`` file, in file order.
+
+    A line that is not a JSON object (a line that a killed run cut short) is skipped with an
+    :class:`TrialsFileWarning` naming the file and the line number (``warn=False``: silently).
+    A missing file has no rows.
+    """
+    path = Path(path)
+    good, bad = _scan(path)
+    if warn:
+        _warn_unreadable(path, bad, stacklevel=3)
+    return [row for _, row in good]
 
 
 def select_rows(
@@ -116,6 +175,79 @@ def _check_run(folder: Path, run: dict[str, Any]) -> None:
         path.write_text(json.dumps(run, indent=2) + "\n")
 
 
+def _write_atomic(path: Path, data: bytes) -> None:
+    """Replace ``path`` by ``data`` so that a kill leaves either the old or the new file."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def _resume_rows(
+    path: Path, seed: int, modes: Sequence[str], trials: int, sizes: Callable[[int], int | None]
+) -> tuple[list[TrialRow], set[tuple[str, int]]]:
+    """Read ``trials.jsonl`` for a resume: its rows and the finished ``(mode, scene)`` s.
+
+    A scene is finished when its rows are exactly object indices ``0 .. sizes(scene) - 1``. The
+    rows of an unfinished scene of this run (a kill cut its block) are removed from the file, with
+    its unreadable lines, so that the scene runs again whole; an unfinished scene outside this run
+    (another mode, a later scene) is kept and warned about.
+    """
+    _drop_partial_line(path)
+    good, bad = _scan(path)
+    _warn_unreadable(path, bad, stacklevel=4)
+    groups: dict[tuple[str, int], list[TrialRow]] = defaultdict(list)
+    for _, row in good:
+        if row.get("seed") == seed and "mode" in row and "scene" in row:
+            groups[(row["mode"], row["scene"])].append(row)
+    done: set[tuple[str, int]] = set()
+    redo: dict[tuple[str, int], str] = {}
+    for (mode, scene), group in groups.items():
+        n = sizes(scene)
+        indices = sorted(r.get("object_index", -1) for r in group)
+        if n is not None and indices == list(range(n)):
+            done.add((mode, scene))
+            continue
+        have = f"rows for object indices {indices} of {n if n is not None else '?'}"
+        if mode in modes and scene < trials:
+            redo[(mode, scene)] = f"{mode} scene {scene} ({have})"
+        else:
+            warnings.warn(
+                f"{path}: {mode} scene {scene} is incomplete ({have}) and not part of this run; "
+                "kept as it is",
+                TrialsFileWarning,
+                stacklevel=3,
+            )
+    if redo or bad:
+        keep = [(line, r) for line, r in good if (r.get("mode"), r.get("scene")) not in redo]
+        _write_atomic(path, b"".join(line + b"\n" for line, _ in keep))
+        what = [f"unreadable line(s) {[n for n, _ in bad]}"] if bad else []
+        what += [f"the rows of {', '.join(redo.values())}, which run again"] if redo else []
+        warnings.warn(f"{path}: removed {' and '.join(what)}", TrialsFileWarning, stacklevel=3)
+        good = keep
+    return [r for _, r in good], done
+
+
+def _previous_wall(folder: Path) -> tuple[float, int]:
+    """``(wall_s, runs)`` of the runs recorded in ``folder/summary.json``; (0, 0) if none."""
+    path = folder / "summary.json"
+    if not path.exists():
+        return 0.0, 0
+    try:
+        old = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        warnings.warn(
+            f"{path} is not valid JSON; the wall time of the runs before this one is lost",
+            TrialsFileWarning,
+            stacklevel=3,
+        )
+        return 0.0, 0
+    wall = old.get("wall_s") if isinstance(old, dict) else None
+    if not isinstance(wall, (int, float)):
+        return 0.0, 0
+    runs = old.get("runs", 1)  # a summary from before ``runs`` was kept: one run
+    return float(wall), runs if isinstance(runs, int) and runs >= 1 else 1
+
+
 def evaluate(
     modes: Sequence[str],
     objects: Sequence[str] | None,
@@ -127,6 +259,18 @@ def evaluate(
     scene_file: str | Path | None = None,
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
+
+    A rerun with the same arguments into the same folder resumes: it runs only the scenes that
+    are not finished there. A scene is finished when all its rows are in ``trials.jsonl`` (one
+    per object, object indices ``0 .. n-1``); the rows of a scene that a kill cut short are
+    removed from the file (with any unreadable line, each warned about) and the scene runs
+    again, so that every ``(mode, scene, object_index)`` is there exactly once.
+
+    ``summary.json`` is rewritten after every finished scene and at the end. Its ``wall_s`` is
+    the total wall time of all the runs that built the folder: the previous ``summary.json``'s
+    ``wall_s`` (if the folder had one) plus this run's time; ``runs`` counts those runs (a rerun
+    that finds every scene finished adds neither). A killed run's time counts up to its last
+    finished scene.
 
     Args:
         modes: Grasp models to run, each on the same scenes.
@@ -143,7 +287,9 @@ def evaluate(
             instead of random ones.
 
     Returns:
-        The summary (also written to ``out/summary.json``).
+        The summary (also written to ``out/summary.json``): that of :func:`summarize` over this
+        run's rows, with ``wall_s`` and ``runs`` as above and ``run`` (the contents of
+        ``run.json``).
 
     Raises:
         ValueError: For an unknown mode or object kind, a bad count, a malformed scene file
@@ -180,16 +326,33 @@ def evaluate(
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     _check_run(folder, run)
-    path = folder / "trials.jsonl"
-    _drop_partial_line(path)
-    rows = read_rows(path)
-    done = {(r["mode"], r["scene"]) for r in rows if r.get("seed") == seed}
     kinds = tuple(objects or ())
+
+    def size(index: int) -> int | None:
+        """Objects (rows) in scene ``index``."""
+        if explicit is None:
+            return len(kinds)
+        return len(explicit[index]) if 0 <= index < len(explicit) else None
+
+    path = folder / "trials.jsonl"
+    rows, done = _resume_rows(path, seed, modes, trials, size)
     jobs = [
         (m, kinds, seed, i, None if explicit is None else explicit[i])
         for m, i in _pending(done, modes, trials)
     ]
+    wall_before, runs_before = _previous_wall(folder)
+    counted = bool(jobs) or runs_before == 0  # a rerun with nothing left to do is not a run
+    runs = runs_before + counted
     t0 = time.perf_counter()
+
+    def write_summary() -> dict[str, Any]:
+        wall = wall_before + (time.perf_counter() - t0 if counted else 0.0)
+        summary = summarize(select_rows(rows, seed, trials, modes), wall)
+        summary["runs"] = runs
+        summary["run"] = run
+        _write_atomic(folder / "summary.json", (json.dumps(summary, indent=2) + "\n").encode())
+        return summary
+
     bar = None
     if progress:
         bar = tqdm(
@@ -209,6 +372,7 @@ def evaluate(
                     fh.write(json.dumps(row) + "\n")
                 fh.flush()
                 rows.extend(scene_rows)
+                write_summary()  # so that a killed run's time still counts
                 if bar is not None:
                     bar.update(1)
         finally:
@@ -216,8 +380,4 @@ def evaluate(
                 pool.terminate()
             if bar is not None:
                 bar.close()
-    mine = select_rows(rows, seed, trials, modes)
-    summary = summarize(mine, time.perf_counter() - t0)
-    summary["run"] = run
-    (folder / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    return summary
+    return write_summary()
