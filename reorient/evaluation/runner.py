@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import signal
 import os
 import sys
 import time
@@ -364,7 +365,10 @@ def evaluate(
             results: Iterator = map(_star, jobs)
             pool = None
         else:
-            pool = mp.get_context("spawn").Pool(workers)
+            # Workers ignore Ctrl-C: the parent stops them and says what was saved.
+            pool = mp.get_context("spawn").Pool(
+                workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN)
+            )
             results = pool.imap_unordered(_star, jobs)
         try:
             for scene_rows in results:
