@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
-import signal
 import os
+import signal
 import sys
 import time
 import warnings
