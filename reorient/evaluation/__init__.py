@@ -18,6 +18,7 @@ from reorient.evaluation.report import (
     format_targets,
 )
 from reorient.evaluation.runner import (
+    TrialsFileWarning,
     evaluate,
     read_rows,
     run_one_scene,
@@ -34,6 +35,7 @@ __all__ = [
     "TARGETS",
     "Comparison",
     "ModeStats",
+    "TrialsFileWarning",
     "check_targets",
     "compare_modes",
     "evaluate",

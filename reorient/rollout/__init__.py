@@ -38,6 +38,7 @@ from reorient.rollout.judge import (
 )
 from reorient.rollout.recording import (
     RolloutRecorder,
+    rerun_executable,
     verify_recording,
 )
 from reorient.rollout.rows import (
@@ -76,6 +77,7 @@ __all__ = [
     "judge",
     "judge_pivot",
     "position_error_m",
+    "rerun_executable",
     "robot_contacts",
     "rotation_error_rad",
     "run_scene",
