@@ -44,7 +44,8 @@ install-check:
 	$(CHECK_VENV)/bin/python -m pip install --quiet --upgrade pip
 	$(CHECK_VENV)/bin/python -m pip install --quiet .
 	cd $$(mktemp -d) && MPLBACKEND=Agg $(CHECK_VENV)/bin/python -m reorient demo \
-		--objects cuboid,cylinder,bottle --rrd demo.rrd && test -s demo.rrd
+		--objects cuboid,cylinder,bottle --rrd demo.rrd && test -s demo_slip.rrd \
+		&& test -s demo_rigid.rrd
 	rm -rf $(CHECK_VENV)
 
 clean:
