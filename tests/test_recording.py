@@ -8,11 +8,14 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
 from reorient.geometry.obb import OrientedBox
 from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
+from reorient.rollout.episode import run_scene
 from reorient.rollout.recording import RolloutRecorder, _xyzw_from_wxyz, verify_recording
+from reorient.sim.sampling import PlacedObject, lying_pose
 from reorient.sim.scene import TABLE_Z, build_scene
 
 SIZE = (0.05, 0.06, 0.16)
@@ -87,3 +90,25 @@ def test_verify_rejects_a_broken_file(tmp_path):
         verify_recording(bad)
     with pytest.raises(RuntimeError):
         verify_recording(tmp_path / "missing.rrd")
+
+
+def test_a_scene_recording_names_objects_and_overlays_plan_and_pivot(tmp_path):
+    # One slip rollout written through run_scene: the blueprint is sent with the recording, and
+    # the per-object series are named after the object and hold planned and actual heights.
+    obj = ObjectSpec.cuboid(*SIZE)
+    path = tmp_path / "scene.rrd"
+    result = run_scene(
+        [PlacedObject(obj, lying_pose(obj, 30, [0.5, 0.1]))], mode="slip", rrd_path=path
+    )
+    assert result.objects[0].metrics is not None and result.objects[0].metrics.success
+    verify_recording(path)
+    ents = _entities(path)
+    series = "/metrics/object_0_cuboid"
+    assert {f"{series}/height_planned_m", f"{series}/height_actual_m"} <= ents
+    assert "/metrics/gripper/opening_m" in ents
+    assert any(e.startswith("/world/plan/object_0_cuboid/screw_axis") for e in ents)
+    assert "/blueprint_panel" in ents  # the layout travels with the recording
+    rec = RolloutRecorder(result.scene, tmp_path / "other.rrd")
+    assert rec.object_name(0) == "object_0_cuboid"
+    assert isinstance(rec.blueprint(), rrb.Blueprint)
+    rec.close()

@@ -356,7 +356,7 @@ def run_scene(
 
         def log_step(d: Any) -> None:
             if recorder.log_state(d):
-                recorder.log_scalars({"gripper_opening_m": float(d.qpos[fingers].sum())})
+                recorder.log_scalars({"gripper/opening_m": float(d.qpos[fingers].sum())})
 
         cbs.append(log_step)
     if video_path is not None:

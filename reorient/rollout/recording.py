@@ -7,7 +7,13 @@ can write at once, e.g. in notebooks and tests. Entity layout:
   from ``data.xpos``/``data.xquat``); ``world/bodies/<body>/<geom>``: its visual geoms, static, each
   with its fixed pose in the body frame;
 - ``world/<name>``: boxes, edges, screw axes, paths and frames drawn by the planner;
-- ``metrics/<name>``: scalar time series; ``log``: text messages.
+- ``metrics/<name>``: scalar time series (``metrics/object_<i>_<kind>/...`` per object: the
+  planned and actual height of its centre during its pivot and the position errors;
+  ``metrics/gripper/opening_m``); ``log``: text messages.
+
+Every recording carries a blueprint (:meth:`RolloutRecorder.blueprint`), the viewer's layout: a
+large 3-D view of the table seen from behind the robot, and one time-series panel per object,
+named after it.
 
 MuJoCo quaternions are ``(w, x, y, z)``, Rerun's ``(x, y, z, w)``; :func:`_xyzw_from_wxyz` is the
 only place that converts between them (see ``docs/conventions.md``).
@@ -26,6 +32,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 import rerun as rr
+import rerun.blueprint as rrb
 
 from reorient.geometry.edges import candidate_edges, ground_edges
 from reorient.geometry.objects import object_box
@@ -33,6 +40,9 @@ from reorient.planning.pivot import PivotPlan
 from reorient.rollout.controller import Trace
 from reorient.sim.scene import Scene
 
+#: The 3-D view's camera: where it stands and what it looks at, in world [m].
+CAMERA_POSITION = (-0.9, -1.1, 1.0)
+CAMERA_TARGET = (0.35, 0.0, 0.05)
 #: An 8-bit RGB colour.
 Rgb = tuple[int, int, int]
 #: Geom group of the Panda's collision-only geoms (never drawn).
@@ -133,6 +143,31 @@ class RolloutRecorder:
         self._static_done = False
         self._closed = False
         self.rec.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        self.rec.send_blueprint(self.blueprint())
+
+    def object_name(self, i: int) -> str:
+        """The entity name of object ``i``: ``object_<i>_<kind>``, e.g. ``object_2_bottle``."""
+        return f"object_{i}_{self.scene.objects[i].kind}"
+
+    def blueprint(self) -> rrb.Blueprint:
+        """The viewer's layout: the 3-D scene large on the left, seen from behind the robot, and
+        a column of time-series panels, one per object (planned and actual height of its centre,
+        position errors) and one for the gripper."""
+        series = [
+            rrb.TimeSeriesView(origin=f"metrics/{name}", name=name)
+            for name in (self.object_name(i) for i in range(len(self.scene.objects)))
+        ]
+        series.append(rrb.TimeSeriesView(origin="metrics/gripper", name="gripper"))
+        eye = rrb.EyeControls3D(position=CAMERA_POSITION, look_target=CAMERA_TARGET,
+                                eye_up=(0.0, 0.0, 1.0))  # fmt: skip
+        return rrb.Blueprint(
+            rrb.Horizontal(
+                rrb.Spatial3DView(origin="world", name="scene", eye_controls=eye),
+                rrb.Vertical(*series),
+                column_shares=[3, 1],
+            ),
+            collapse_panels=True,
+        )
 
     def log_static_scene(self) -> None:
         """Log every visual geom once, static, under its body (a second call does nothing).
@@ -264,7 +299,7 @@ class RolloutRecorder:
         obj = scene.objects[i]
         X_WO = scene.object_pose(data, i)
         box = object_box(obj, X_WO)
-        name = f"plan/object_{i}"
+        name = f"plan/{self.object_name(i)}"
         self.log_obb(f"{name}/obb", box)
         self.log_edges(
             f"{name}/ground_edges",
@@ -284,7 +319,7 @@ class RolloutRecorder:
     def log_plan_result(self, plan: PivotPlan, trace: Trace | None) -> None:
         """Log a pivot plan (chosen edge, screw axis, planned paths) and, when it was executed,
         the actual paths and the position errors against the plan on the ``sim_time`` line."""
-        name = f"plan/object_{plan.object_index}"
+        name = f"plan/{self.object_name(plan.object_index)}"
         screw = plan.screw
         self.log_edges(
             f"{name}/chosen_edge",
@@ -301,14 +336,17 @@ class RolloutRecorder:
         self.log_path(f"{name}/actual_tcp", X_WG[:, :3, 3], color=(0, 120, 0))
         self.log_path(f"{name}/actual_object", X_WO[:, :3, 3], color=(160, 60, 0))
         X_WG_plan, X_WO_plan = plan.planned_poses_at(t)
+        series = self.object_name(plan.object_index)
         err_O = np.linalg.norm(X_WO[:, :3, 3] - X_WO_plan[:, :3, 3], axis=1)
         err_G = np.linalg.norm(X_WG[:, :3, 3] - X_WG_plan[:, :3, 3], axis=1)
         for k in range(len(t)):
             self.set_time(float(t[k]))
             self.log_scalars(
                 {
-                    f"object_{plan.object_index}/position_error_m": float(err_O[k]),
-                    f"object_{plan.object_index}/tcp_error_m": float(err_G[k]),
+                    f"{series}/height_planned_m": float(X_WO_plan[k, 2, 3]),
+                    f"{series}/height_actual_m": float(X_WO[k, 2, 3]),
+                    f"{series}/position_error_m": float(err_O[k]),
+                    f"{series}/tcp_error_m": float(err_G[k]),
                 }
             )
 
