@@ -3,20 +3,21 @@
 #   make test            lint, unit tests and the notebooks (smoke mode)
 #   make lint            ruff, mypy (zero errors) and the import-layer contract (lint-imports)
 #   make install-check   pip install . (not editable) into a fresh venv, run the demo elsewhere
+#   make lock            refresh constraints.txt, the tested versions setup and CI install
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 CHECK_VENV ?= $(or $(TMPDIR),/tmp)/reorient-install-check
 
-.PHONY: setup demo test lint notebooks install-check clean
+.PHONY: setup demo test lint notebooks install-check lock clean
 
 setup: $(VENV)/.installed
 
-$(VENV)/.installed: pyproject.toml
+$(VENV)/.installed: pyproject.toml constraints.txt
 	@echo "setup: creating $(VENV) and installing reorient[dev] from pyproject.toml (1-4 minutes)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[dev]"
 	@echo "setup: done"
 	touch $@
 
@@ -42,10 +43,21 @@ install-check:
 	rm -rf $(CHECK_VENV)
 	$(PYTHON) -m venv $(CHECK_VENV)
 	$(CHECK_VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(CHECK_VENV)/bin/python -m pip install --quiet .
+	$(CHECK_VENV)/bin/python -m pip install --quiet -c constraints.txt .
 	cd $$(mktemp -d) && MPLBACKEND=Agg $(CHECK_VENV)/bin/python -m reorient demo \
 		--objects cuboid,cylinder,bottle --rrd demo.rrd && test -s demo_slip.rrd \
 		&& test -s demo_rigid.rrd
+	rm -rf $(CHECK_VENV)
+
+# Newest versions pyproject.toml allows, installed into a scratch venv and frozen.
+lock:
+	rm -rf $(CHECK_VENV)
+	$(PYTHON) -m venv $(CHECK_VENV)
+	$(CHECK_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(CHECK_VENV)/bin/python -m pip install --quiet ".[dev]"
+	head -2 constraints.txt > constraints.new
+	$(CHECK_VENV)/bin/python -m pip freeze --exclude-editable | grep -v '^reorient' >> constraints.new
+	mv constraints.new constraints.txt
 	rm -rf $(CHECK_VENV)
 
 clean:
