@@ -21,7 +21,9 @@ from reorient.evaluation.stats import summarize
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
+from reorient.rollout.progress import ProgressBar
 from reorient.rollout.recording import rerun_executable, verify_recording
+from reorient.rollout.video import VIDEO_FPS, VIDEO_SIZE
 from reorient.sim.sampling import sample_scene, scene_rng
 from reorient.sim.scene_file import load_scene_file
 from reorient.viz.evaluation import write_plots
@@ -110,7 +112,10 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     outputs, totals, details = [], [], []
     for mode in modes:
         rrd, video = _per_mode(args.rrd, mode, modes), _per_mode(args.video, mode, modes)
-        result = run_scene(placed, mode=mode, seed=args.seed, rrd_path=rrd, video_path=video)
+        result = run_scene(
+            placed, mode=mode, seed=args.seed, rrd_path=rrd, video_path=video,
+            progress=ProgressBar(f"{mode:5}"),
+        )  # fmt: skip
         for obj in result.objects:
             m = obj.metrics
             assert m is not None
@@ -248,7 +253,8 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     demo.add_argument(
         "--video", default=None,
-        help="also render an MP4 of the rollout here (with --mode both: NAME_slip.mp4 and "
+        help=f"also render an MP4 of the rollout here, {VIDEO_FPS} frames per simulated second at "
+        f"{VIDEO_SIZE[0]} x {VIDEO_SIZE[1]} px (with --mode both: NAME_slip.mp4 and "
         "NAME_rigid.mp4)",
     )  # fmt: skip
     ev = sub.add_parser("evaluate", parents=[common], help="success rate over random scenes")

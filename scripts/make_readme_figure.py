@@ -7,9 +7,9 @@ per-step callback keeps a copy of the joint state every 10 ms of simulated time.
 the run the four moments are chosen from the executed pivot's times (``pivot_trace.t``): the
 hand coming down before the grasp, a third and two thirds of the pivot, and after the release.
 Each is restored with ``mujoco.mj_forward`` and drawn by the renderer of the project's own video
-writer, :class:`reorient.rollout.video.VideoRecorder` (shadows and reflections off), with its
-camera aimed at the box. The frames are joined into one PNG with few colours, so that the file
-stays small.
+writer, :class:`reorient.rollout.video.FrameRenderer` (shadows and reflections off, 4 samples
+per pixel), with its camera aimed at the box. The frames are joined into one PNG with few
+colours, so that the file stays small.
 
 Rendering is offscreen (EGL or OSMesa) when there is no display:
 :func:`reorient.config.select_offscreen_gl` runs before anything imports MuJoCo.
@@ -27,7 +27,6 @@ from reorient.config import select_offscreen_gl
 select_offscreen_gl()  # before the first 'import mujoco'
 
 import argparse  # noqa: E402
-import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -41,7 +40,7 @@ import numpy as np  # noqa: E402
 
 from reorient.geometry.objects import ObjectSpec  # noqa: E402
 from reorient.rollout.episode import run_scene  # noqa: E402
-from reorient.rollout.video import VideoRecorder  # noqa: E402
+from reorient.rollout.video import FrameRenderer  # noqa: E402
 from reorient.sim.sampling import PlacedObject, lying_pose  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
@@ -116,21 +115,18 @@ def main() -> None:
 
     scene = result.scene
     data = scene.make_data()
+    render = FrameRenderer(scene, args.width, args.height, samples=4)
+    cam = render.camera
+    goal = obj.X_WO_goal if obj.X_WO_goal is not None else obj.X_WO_initial
+    middle = 0.5 * (obj.X_WO_initial[:3, 3] + goal[:3, 3])  # between lying and standing
+    cam.lookat[:] = middle + np.array([0.0, 0.0, args.lift])
+    cam.distance, cam.azimuth, cam.elevation = args.distance, args.azimuth, args.elevation
     frames = []
-    with tempfile.TemporaryDirectory() as tmp:
-        video = VideoRecorder(scene, Path(tmp) / "unused.mp4", width=args.width, height=args.height)
-        cam = video.camera
-        goal = obj.X_WO_goal if obj.X_WO_goal is not None else obj.X_WO_initial
-        middle = 0.5 * (obj.X_WO_initial[:3, 3] + goal[:3, 3])  # between lying and standing
-        cam.lookat[:] = middle + np.array([0.0, 0.0, args.lift])
-        cam.distance, cam.azimuth, cam.elevation = args.distance, args.azimuth, args.elevation
-        for t in moments:
-            data.qpos[:] = keeper.at(t)
-            mujoco.mj_forward(scene.model, data)
-            video.renderer.update_scene(data, cam)
-            frames.append(video.renderer.render().copy())
-            video.writer.send(np.ascontiguousarray(frames[-1]))  # a valid (discarded) MP4
-        video.close()
+    for t in moments:
+        data.qpos[:] = keeper.at(t)
+        mujoco.mj_forward(scene.model, data)
+        frames.append(render(data))
+    render.close()
     save_png(np.concatenate(frames, axis=1), args.out, args.colors)
     print(
         f"{args.out}: {args.out.stat().st_size / 1024:.0f} KB, {len(frames)} frames at "

@@ -36,6 +36,9 @@ from reorient.rollout.judge import (
     tilt_deg,
     yaw_error_deg,
 )
+from reorient.rollout.progress import (
+    ProgressBar,
+)
 from reorient.rollout.recording import (
     RolloutRecorder,
     rerun_executable,
@@ -48,6 +51,9 @@ from reorient.rollout.rows import (
     trial_row,
 )
 from reorient.rollout.video import (
+    VIDEO_FPS,
+    VIDEO_SIZE,
+    FrameRenderer,
     VideoRecorder,
 )
 
@@ -61,8 +67,12 @@ __all__ = [
     "ROW_KEYS",
     "TABLE_TOL_M",
     "TIMING_SPANS",
+    "VIDEO_FPS",
+    "VIDEO_SIZE",
     "Controller",
+    "FrameRenderer",
     "ObjectResult",
+    "ProgressBar",
     "RolloutRecorder",
     "SceneResult",
     "Spans",

@@ -48,6 +48,7 @@ from reorient.rollout.judge import (
     judge_pivot,
     tilt_deg,
 )
+from reorient.rollout.progress import ProgressBar
 from reorient.rollout.recording import RolloutRecorder
 from reorient.rollout.video import VideoRecorder
 from reorient.sim.clearance import CLEARANCE_EVERY
@@ -321,6 +322,7 @@ def run_scene(
     rrd_path: str | Path | None = None,
     video_path: str | Path | None = None,
     callbacks: list | None = None,
+    progress: ProgressBar | None = None,
 ) -> SceneResult:
     """Build, settle and run one scene; every object gets a judged :class:`ObjectResult`.
 
@@ -334,6 +336,7 @@ def run_scene(
         rrd_path: Write a Rerun recording of the rollout there (``.rrd``), or None.
         video_path: Render an MP4 of the rollout there (offscreen), or None.
         callbacks: Extra per-step callbacks, called with the ``MjData`` after each step.
+        progress: A progress bar to draw while the rollout runs, or None.
     """
     if mode not in PIVOT_MODES:
         raise ValueError(f"Unknown mode {mode!r}; valid modes: {PIVOT_MODES}")
@@ -345,7 +348,7 @@ def run_scene(
         data = scene.make_data()
     with spans("settle_s"):
         settle(scene, data)
-    cbs = list(callbacks or [])
+    cbs = list(callbacks or []) + ([progress] if progress is not None else [])
     recorder: RolloutRecorder | None = None
     video: VideoRecorder | None = None
     if rrd_path is not None:
@@ -382,13 +385,19 @@ def run_scene(
     for attempt in range(1 + RETRY_ROUNDS):
         if attempt == 0:
             todo = [i for i in order if results[i].failure != "already_upright"]
+            if progress is not None:
+                progress.start(len(todo), float(data.time))
         else:  # standing up a neighbour can free a grasp or a path: plan the failures again
             todo = [i for i in order if i in seen and _retry(scene, data, results[i], seen[i])]
+            if progress is not None:
+                progress.add_objects(len(todo))
         for i in todo:
             res = results[i]
             before = [scene.object_pose(data, k) for k in range(len(results))]
             seen[i] = before
             _attempt(scene, ctrl, ik, res, mode, edges[i], timing, seed, attempt, spans, recorder)
+            if progress is not None:
+                progress.object_done()
             for k, X in enumerate(before):
                 X_now = scene.object_pose(data, k)
                 if k != i and results[k].disturbed_by is None:
@@ -404,7 +413,7 @@ def run_scene(
         if results[k].disturbed_by is None and disturbed(scene.objects[k], X, X_now, scene.table_z):
             results[k].disturbed_by = HOME_MOVE
     with spans("record_s"):
-        for closer in (recorder, video):
+        for closer in (recorder, video, progress):
             if closer is not None:
                 closer.close()
     with spans("judge_s"):
