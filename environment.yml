@@ -22,6 +22,7 @@ dependencies:
   - jupyterlab>=4
   - ipykernel>=6
   - nbformat>=5
+  - rerun-notebook>=0.41  # the notebook viewer widget (reorient.viz.viewer)
   - pip:
       # not on conda-forge (mink, daqp, import-linter) or without Python bindings there (ompl 2)
       - mink>=1.0
