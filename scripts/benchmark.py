@@ -13,6 +13,11 @@ Prints, in one run:
 4. evaluation throughput (trials per minute, a trial being one object) for 1 and 2 workers, from
    :func:`reorient.evaluation.runner.evaluate` into a temporary folder.
 
+With ``--json FILE`` the headline numbers of the same run are also written as JSON:
+``{"wall_over_mj_step": {"rigid": x, "slip": y}, "trials_per_min": {"1": a, "2": b},
+"cycle_s_median": {"rigid": c, "slip": d}}`` (parts 3, 4 and 2: the median robot time per
+object over the part-2 scenes).
+
 Nothing is patched: the package measures its own spans. For a finer split of one span, profile
 it, e.g. ``python -m cProfile -s cumtime -m reorient demo --rrd runs/p.rrd | head -40``.
 
@@ -21,11 +26,13 @@ Usage::
     .venv/bin/python scripts/benchmark.py                     # defaults: about 1-2 minutes
     .venv/bin/python scripts/benchmark.py --scenes 6 --mode slip --seed 1
     .venv/bin/python scripts/benchmark.py --sections steps,scene   # skip the evaluation part
+    .venv/bin/python scripts/benchmark.py --json runs/benchmark.json
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import platform
 import tempfile
@@ -157,27 +164,47 @@ def span_table(runs: dict[str, list[SceneResult]]) -> list[str]:
     return lines
 
 
+def wall_over_mj_step(runs: Sequence[SceneResult]) -> float:
+    """Mean wall time of the scenes over their mean physics time (``mj_step`` inside the
+    controller plus the initial settle)."""
+    wall = float(np.mean([r.wall_s for r in runs]))
+    return wall / float(np.mean([r.timings["mj_step_s"] + r.timings["settle_s"] for r in runs]))
+
+
+def cycle_median(runs: Sequence[SceneResult]) -> float:
+    """Median robot time per object (``cycle_s``) over the objects that were moved."""
+    cycles = [o.cycle_s for r in runs for o in r.objects if o.cycle_s is not None]
+    return float(np.median(cycles)) if cycles else float("nan")
+
+
 def ratio_lines(runs: dict[str, list[SceneResult]]) -> list[str]:
     """Part 3: wall time over physics time and over simulated time, per run label."""
     lines = [f"{'run':12} {'wall s':>8} {'mj_step s':>10} {'sim s':>8} {'wall/mj_step':>13} "
-             f"{'wall/sim time':>14}"]  # fmt: skip
+             f"{'wall/sim time':>14} {'cycle s':>8}"]  # fmt: skip
     for lab, rs in runs.items():
         wall = float(np.mean([r.wall_s for r in rs]))
         phys = float(np.mean([r.timings["mj_step_s"] + r.timings["settle_s"] for r in rs]))
         sim = float(np.mean([r.sim_s for r in rs]))
-        lines.append(f"{lab:12} {wall:8.3f} {phys:10.3f} {sim:8.2f} {wall / phys:13.2f} "
-                     f"{wall / sim:14.4f}")  # fmt: skip
-    lines.append("(physics time: mj_step inside the controller plus the initial settle)")
+        lines.append(f"{lab:12} {wall:8.3f} {phys:10.3f} {sim:8.2f} {wall_over_mj_step(rs):13.2f} "
+                     f"{wall / sim:14.4f} {cycle_median(rs):8.2f}")  # fmt: skip
+    lines.append("(physics time: mj_step inside the controller plus the initial settle; cycle s: "
+                 "median robot time per object moved)")  # fmt: skip
     return lines
 
 
 def throughput_lines(
-    modes: Sequence[str], objects: Sequence[str], scenes: int, seed: int, workers: Sequence[int]
+    modes: Sequence[str],
+    objects: Sequence[str],
+    scenes: int,
+    seed: int,
+    workers: Sequence[int],
+    rates: dict[str, float] | None = None,
 ) -> list[str]:
     """Part 4: trials per minute of :func:`reorient.evaluation.runner.evaluate` per worker count.
 
     Each run starts from an empty temporary folder, so it includes process start-up (imports and
     the IK model compile in each worker) and the pool's tail, as a real evaluation does once.
+    The trials per minute are also stored in ``rates`` (by worker count) when given.
     """
     lines = [f"{'workers':>7} {'scenes':>6} {'trials':>6} {'wall s':>8} {'trials/min':>11} "
              f"{'900 trials in':>14}"]  # fmt: skip
@@ -188,6 +215,8 @@ def throughput_lines(
             wall = time.perf_counter() - t0
             trials = len(read_rows(Path(tmp) / "trials.jsonl"))
         rate = 60.0 * trials / wall
+        if rates is not None:
+            rates[str(k)] = rate
         lines.append(f"{k:7d} {summary['scenes']:6d} {trials:6d} {wall:8.1f} {rate:11.1f} "
                      f"{900 / rate:10.1f} min")  # fmt: skip
     return lines
@@ -208,6 +237,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--workers", default="1,2", help="comma-separated worker counts (part 4)")
     p.add_argument("--no-rrd", action="store_true", help="skip the scene with a Rerun recording")
     p.add_argument("--sections", default=",".join(SECTIONS), help=f"subset of {SECTIONS}")
+    p.add_argument("--json", type=Path, default=None, metavar="FILE",
+                   help="also write the headline numbers to FILE as JSON")  # fmt: skip
     args = p.parse_args(argv)
     args.modes = list(PIVOT_MODES) if args.mode == "both" else [args.mode]
     args.objects = [k.strip() for k in args.objects.split(",") if k.strip()]
@@ -230,6 +261,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     t_start = time.perf_counter()
     print(machine_report())
     print(f"modes {args.modes}; objects {args.objects}; seed {args.seed}")
+    report: dict[str, dict[str, float]] = {}
     if "steps" in args.sections:
         print("\n== 1. Raw MuJoCo step rate at rest (scene 0: three objects; dt 2 ms) ==")
         placed = sample_scene(args.objects, scene_rng(args.seed, 0))
@@ -243,15 +275,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("\n".join(span_table(runs)))
         print("\n== 3. Wall time over physics time ==")
         print("\n".join(ratio_lines(runs)))
+        report["wall_over_mj_step"] = {m: wall_over_mj_step(runs[m]) for m in args.modes}
+        report["cycle_s_median"] = {m: cycle_median(runs[m]) for m in args.modes}
     if "eval" in args.sections:
         print(f"\n== 4. Evaluation throughput ({args.eval_scenes} scene(s) per mode, "
               f"{len(args.objects)} trials per scene) ==")  # fmt: skip
+        report["trials_per_min"] = {}
         lines = throughput_lines(
-            args.modes, args.objects, args.eval_scenes, args.seed, args.workers
-        )
+            args.modes, args.objects, args.eval_scenes, args.seed, args.workers,
+            report["trials_per_min"],
+        )  # fmt: skip
         print("\n".join(lines))
         print("(wall includes worker start-up: imports and the IK model compile per process)")
     print(f"\nbenchmark wall time {time.perf_counter() - t_start:.0f} s")
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(report, indent=2) + "\n")
+        print(f"wrote {args.json}")
     return 0
 
 

@@ -155,3 +155,12 @@ def test_hold_with_watch_traces_the_object(scene, data):
     np.testing.assert_allclose(t - t0, dt * np.array([1, 6, 11, 16, 21]))
     assert data.time == pytest.approx(t0 + 25 * dt)
     np.testing.assert_allclose(X_WO[-1], scene.object_pose(data, 0), atol=1e-4)  # at rest
+
+
+def test_gripper_settles_after_a_close_only(scene, data):
+    ctrl = Controller(scene, data)
+    ramp, settle_steps = round(GRIPPER_RAMP / ctrl.dt), round(GRIPPER_SETTLE / ctrl.dt)
+    ctrl.gripper(close=True)
+    assert ctrl.steps == ramp + settle_steps
+    ctrl.gripper(close=False)  # the retreat follows at once
+    assert ctrl.steps == 2 * ramp + settle_steps

@@ -222,3 +222,14 @@ def test_batched_poses_refuse_a_non_unit_dual_quaternion() -> None:
         dual_quaternions_to_poses(np.array([good, bad]))
     with pytest.raises(ValueError, match=r"shape \(n, 8\)"):
         dual_quaternions_to_poses(good)
+
+
+def test_batch_conversion_rejects_the_first_non_unit_row():
+    dq = np.tile(pose_to_dual_quaternion(np.eye(4)), (5, 1))
+    assert dual_quaternions_to_poses(dq).shape == (5, 4, 4)
+    dq[3, 4] = 1e-3  # p . q != 0
+    with pytest.raises(ValueError, match="Expected unit dual quaternion"):
+        dual_quaternions_to_poses(dq)
+    dq[3, 4], dq[2, :4] = 0.0, 1.01 * dq[2, :4]  # |p| != 1
+    with pytest.raises(ValueError, match=r"got \[1\.01"):
+        dual_quaternions_to_poses(dq)

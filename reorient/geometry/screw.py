@@ -276,8 +276,15 @@ def dual_quaternions_to_poses(dqs: npt.ArrayLike) -> np.ndarray:
     dq = np.asarray(dqs, dtype=float)
     if dq.ndim != 2 or dq.shape[1] != 8:
         raise ValueError(f"Expected dual quaternions of shape (n, 8), got {dq.shape}")
-    for row in dq:
-        _check_unit_dual_quaternion(row)
+    # pytransform3d's per-row test (dual_quaternion_requires_renormalization) in one pass: the
+    # squared norm D D* = (|p|^2, 2 p.q) must be (1, 0); calling it per row cost 0.4 ms a row,
+    # a fifth of a rigid scene's wall time (see docs/history.md, Batch unit check).
+    p, q = dq[:, :4], dq[:, 4:]
+    bad = (np.abs(np.einsum("ij,ij->i", p, p) - 1.0) > _UNIT_TOL) | (
+        np.abs(2.0 * np.einsum("ij,ij->i", p, q)) > _UNIT_TOL
+    )
+    if bad.any():
+        _check_unit_dual_quaternion(dq[np.flatnonzero(bad)[0]])  # raises, naming the row's value
     return ptr.transforms_from_dual_quaternions(dq)
 
 

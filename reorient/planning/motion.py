@@ -32,6 +32,11 @@ PANDA_VELOCITY_LIMITS = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
 PANDA_ACCELERATION_LIMITS = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
 #: Franka Panda joint jerk limits [rad/s^3] (datasheet).
 PANDA_JERK_LIMITS = np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0])
+#: Fraction of the datasheet limits every joint trajectory is timed at: the safety factor
+#: between the planned motion and the limits at which the real robot's controller stops with a
+#: limit violation (tracking errors and the gripper's load push the executed motion past the
+#: planned one).
+SPEED_SCALE = 0.8
 Ignore = Collection[int] | None
 
 
@@ -366,7 +371,7 @@ def _segment(q0: np.ndarray, q1: np.ndarray, dt: float, scale: float) -> JointTr
 
 
 def time_parameterize(
-    waypoints: npt.ArrayLike, dt: float = 0.002, speed_scale: float = 0.5
+    waypoints: npt.ArrayLike, dt: float = 0.002, speed_scale: float = SPEED_SCALE
 ) -> JointTrajectory:
     """Time a waypoint path with ruckig, stopping at each waypoint.
 

@@ -39,21 +39,32 @@ from reorient.geometry.screw import (
 )
 from reorient.planning.grasp import Grasp, GraspError, grasp_candidates
 from reorient.planning.ik import PandaIK, PathIKResult, seeds_toward
-from reorient.planning.motion import CollisionChecker, JointTrajectory
+from reorient.planning.motion import (
+    PANDA_ACCELERATION_LIMITS,
+    PANDA_VELOCITY_LIMITS,
+    SPEED_SCALE,
+    CollisionChecker,
+    JointTrajectory,
+)
 from reorient.sim import clearance
 from reorient.sim.panda import FINGER_OPEN
 
 PIVOT_MODES = ("rigid", "slip")
 #: Waypoints of the pivot path solved by IK.
 PIVOT_WAYPOINTS = 60
-#: Mean angular speed of the pivot [rad/s] (a 90 degree pivot takes 2.6 s), at least 1.5 s.
-PIVOT_SPEED = 0.6
-MIN_PIVOT_DURATION = 1.5
-#: Straight-line descent from the pregrasp and retreat after release.
-DESCENT_DURATION = 1.2
+#: Mean angular speed of the pivot per grasp model [rad/s] (a 90 degree pivot in 2.0 s). Every
+#: object kind pivots without a failure up to 2.0 rad/s, but the final position error grows with
+#: the speed; 0.8 keeps the slip median within the 2 mm target (measured by
+#: scripts/pivot_speed_limit.py; see docs/history.md, Pivot speed and cycle time).
+PIVOT_SPEEDS = {"rigid": 0.8, "slip": 0.8}
+#: Shortest pivot [s] (small angles).
+MIN_PIVOT_DURATION = 0.6
+#: Straight-line descent from the pregrasp and retreat after release: shortest durations [s]
+#: (longer where the arm's joint limits ask for it, see :func:`joint_limited_duration`).
+DESCENT_DURATION = 0.4
 RETREAT_DISTANCE = 0.08  # [m] back along -z_G
 RETREAT_LIFT = 0.06  # [m] up along world +z
-RETREAT_DURATION = 1.2
+RETREAT_DURATION = 0.4
 LINE_WAYPOINTS = 20
 #: How far below the object's arc a slip grasp's tcp is commanded at upright [m] (0 at the start,
 #: ``sin^2`` of the angle turned in between), so the hand presses the object onto its edge.
@@ -94,6 +105,8 @@ class PivotPlan:
         descent: Configurations from pregrasp to grasp, shape (k, 7) [rad].
         retreat: Configurations of the retreat after release, shape (k, 7) [rad].
         duration: Pivot duration [s].
+        descent_duration: Duration of the descent [s].
+        retreat_duration: Duration of the retreat [s].
         timing: Time scaling of the pivot.
         tried_edges: Edges tried before this one succeeded (empty when the default worked).
     """
@@ -111,6 +124,8 @@ class PivotPlan:
     descent: np.ndarray
     retreat: np.ndarray
     duration: float
+    descent_duration: float
+    retreat_duration: float
     timing: str
     tried_edges: tuple[int, ...] = ()
 
@@ -191,9 +206,31 @@ def max_grasp_raise(obj: ObjectSpec, box: OrientedBox) -> float:
     return max(0.0, 0.5 * thickness - GRASP_PAD_DEPTH)
 
 
-def pivot_duration(theta: float) -> float:
-    """Duration of a pivot by ``theta`` [rad]: ``max(MIN_PIVOT_DURATION, theta / PIVOT_SPEED)``."""
-    return max(MIN_PIVOT_DURATION, abs(theta) / PIVOT_SPEED)
+def pivot_duration(theta: float, mode: str, q: npt.ArrayLike | None = None) -> float:
+    """Duration of a pivot by ``theta`` [rad] in grasp model ``mode``: ``theta /
+    PIVOT_SPEEDS[mode]``, at least ``MIN_PIVOT_DURATION`` and, given the pivot's configurations
+    ``q`` (n, 7), at least what the joint limits allow (:func:`joint_limited_duration`)."""
+    if mode not in PIVOT_SPEEDS:
+        raise ValueError(f"Unknown mode {mode!r}; valid modes: {PIVOT_MODES}")
+    duration = max(MIN_PIVOT_DURATION, abs(theta) / PIVOT_SPEEDS[mode])
+    return duration if q is None else max(duration, joint_limited_duration(q))
+
+
+def joint_limited_duration(q: npt.ArrayLike, speed_scale: float = SPEED_SCALE) -> float:
+    """The shortest duration [s] of :func:`dense_trajectory` through the waypoints ``q`` (n, 7)
+    whose joint velocities and accelerations stay within ``speed_scale`` times the Panda's
+    datasheet limits.
+
+    The spline is the same for every duration ``T`` up to time scaling: on ``tau = t / T`` its
+    derivatives are fixed, so velocity scales as ``1 / T`` and acceleration as ``1 / T^2``, and
+    the bound is exact (sampled finely), not an estimate from the waypoint spacing.
+    """
+    q = np.asarray(q, dtype=float)
+    spline = CubicSpline(np.linspace(0.0, 1.0, len(q)), q, axis=0, bc_type="clamped")
+    tau = np.linspace(0.0, 1.0, 20 * len(q))
+    vel = np.abs(spline(tau, 1)).max(axis=0) / (speed_scale * PANDA_VELOCITY_LIMITS)
+    acc = np.abs(spline(tau, 2)).max(axis=0) / (speed_scale * PANDA_ACCELERATION_LIMITS)
+    return float(max(vel.max(), np.sqrt(acc.max())))
 
 
 def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> np.ndarray:
@@ -477,7 +514,9 @@ def plan_pivot(
                 q_pregrasp=q_pre,
                 descent=descent,
                 retreat=retreat,
-                duration=pivot_duration(screw.theta),
+                duration=pivot_duration(screw.theta, mode, pivot.q),
+                descent_duration=max(DESCENT_DURATION, joint_limited_duration(descent)),
+                retreat_duration=max(RETREAT_DURATION, joint_limited_duration(retreat)),
                 timing=timing,
                 tried_edges=tuple(sorted({f.screw.edge_index for f in failures if f.screw})),
             )

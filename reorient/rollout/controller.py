@@ -21,7 +21,9 @@ from reorient.rollout.judge import PLAN_REST_ANG_SPEED, PLAN_REST_SPEED
 from reorient.sim.panda import GRIPPER_CLOSED, GRIPPER_OPEN, finger_qpos_adr
 from reorient.sim.scene import Scene
 
-#: Gripper ramp duration [s] and the settle time after it.
+#: Gripper ramp duration [s] (closing or opening the fingers over their full stroke, 0.1 m/s per
+#: finger) and the settle time after a close, for the grip to build up (an open needs none: the
+#: retreat backs the fingers away from the object).
 GRIPPER_RAMP = 0.4
 GRIPPER_SETTLE = 0.2
 
@@ -193,7 +195,7 @@ class Controller:
         return trace
 
     def gripper(self, close: bool, watch: int | None = None) -> Trace:
-        """Ramp the gripper closed (or open) over ``GRIPPER_RAMP``, then let it settle."""
+        """Ramp the gripper closed (or open) over ``GRIPPER_RAMP``; after a close, let it settle."""
         start = self.gripper_ctrl
         end = GRIPPER_CLOSED if close else GRIPPER_OPEN
         n = round(GRIPPER_RAMP / self.dt)
@@ -201,7 +203,8 @@ class Controller:
         ramp = [start + (end - start) * (k + 1) / n for k in range(n)]
         self._run(self.q_hold[None], np.arange(n) % 10 == 0, trace, watch, gripper=ramp)
         self.gripper_ctrl = end
-        self.hold(GRIPPER_SETTLE)
+        if close:
+            self.hold(GRIPPER_SETTLE)
         return trace
 
     def finger_opening(self) -> float:

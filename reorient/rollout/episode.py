@@ -28,9 +28,7 @@ from reorient.planning.grasp import grasp_candidates
 from reorient.planning.ik import PandaIK
 from reorient.planning.motion import CollisionChecker, plan_rrtconnect, time_parameterize
 from reorient.planning.pivot import (
-    DESCENT_DURATION,
     PIVOT_MODES,
-    RETREAT_DURATION,
     PivotPlan,
     PlanningFailure,
     dense_trajectory,
@@ -58,8 +56,9 @@ from reorient.sim.scene import Scene, build_scene
 
 #: Simulated time after the whole scene before judging [s] (at least 1 s, as the metric requires).
 FINAL_HOLD = 1.0
-#: Hold after each retreat before the interim check [s].
-OBJECT_HOLD = 1.0
+#: Hold after each retreat before the interim check [s] (the object has come to rest by then in
+#: the slip and rigid rollouts alike; the next object's plan waits for rest anyway).
+OBJECT_HOLD = 0.5
 RRT_TIMEOUT = 2.0
 #: Rounds of planning again, after every object has been tried, for objects whose planning
 #: failed with one of ``RETRY_FAILURES`` when another object has moved since (a neighbour stood
@@ -296,7 +295,7 @@ def _reorient_one(
     except PlanningFailure:
         res.plan_s += time.perf_counter() - t1  # planning alone: nothing was executed
         raise
-    ctrl.follow(dense_trajectory(plan.descent, DESCENT_DURATION, ctrl.dt))
+    ctrl.follow(dense_trajectory(plan.descent, plan.descent_duration, ctrl.dt))
     ctrl.gripper(close=True)
     X_OG_closed = np.linalg.inv(scene.object_pose(data, i)) @ scene.tcp_pose(data)
     res.pivot_trace = ctrl.follow(plan.pivot_trajectory(ctrl.dt), watch=i)
@@ -306,7 +305,7 @@ def _reorient_one(
         res.extras.update(stats)
         res.extras.update(_hand_clearance(plan, scene.table_z))
     ctrl.gripper(close=False)
-    ctrl.follow(dense_trajectory(plan.retreat, RETREAT_DURATION, ctrl.dt))
+    ctrl.follow(dense_trajectory(plan.retreat, plan.retreat_duration, ctrl.dt))
     res.cycle_s = float(data.time - t_cycle)
     if failure:
         res.failure, res.detail = failure, detail
