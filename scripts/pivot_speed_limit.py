@@ -93,9 +93,8 @@ def main() -> None:
                 cycle = f"{np.median(cycles):.2f}" if cycles else "-"
                 why = ", ".join(f"{n} {k}" for k, n in sorted(fails.items()))
                 pos = 1e3 * float(np.median([r[3] for r in rows]))
-                print(
-                    f"{mode:5} {speed:5.2f} {kind:8} {ok:4}/{len(rows):<4} {cycle:>7} {pos:6.1f}  {why}"
-                )
+                n = f"{ok:4}/{len(rows):<4}"
+                print(f"{mode:5} {speed:5.2f} {kind:8} {n} {cycle:>7} {pos:6.1f}  {why}")
 
 
 if __name__ == "__main__":
