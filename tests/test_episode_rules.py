@@ -8,12 +8,12 @@ from scipy.spatial.transform import Rotation
 
 from reorient.evaluation.stats import summarize
 from reorient.geometry.edges import choose_pivot_edge
-from reorient.geometry.objects import ObjectSpec, object_box, resting_pose_on_table
+from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, object_box, resting_pose_on_table
 from reorient.planning.ik import PandaIK
 from reorient.rollout.episode import handling_order, run_scene
 from reorient.rollout.judge import GOAL_DISTANCE, disturbed, goal_distance_m
 from reorient.rollout.rows import trial_row
-from reorient.sim.sampling import PlacedObject, lying_pose
+from reorient.sim.sampling import PlacedObject, lying_pose, sample_scene, scene_rng
 from reorient.sim.scene import TABLE_Z, build_scene
 
 
@@ -123,3 +123,17 @@ def test_handling_order_puts_a_blocked_grasp_first():
     assert handling_order(scene, data) == [1, 0]
     alone = build_scene([a], [X_a])
     assert handling_order(alone, alone.make_data()) == [0]
+
+
+def test_rows_count_the_grasps_tried(ik):
+    """A plan that works at once has tried one grasp; a rigid object that fails in planning has
+    tried every grasp of every admissible edge, one failure per grasp in its detail."""
+    placed = sample_scene(list(OBJECT_KINDS), scene_rng(0, 0))  # the demo's scene
+    slip, rigid = (_rows(run_scene(placed, mode=m, ik=ik)) for m in ("slip", "rigid"))
+    assert all(r["success"] and r["grasps_tried"] >= 1 for r in slip)
+    failed = [r for r in rigid if r["failure"] == "ik"]
+    assert failed
+    for r in failed:
+        per_grasp = [d for d in r["detail"].split("; ") if d.startswith("edge ")]
+        assert r["attempts"] == 1  # no neighbour moved: no retry, the detail is the only attempt's
+        assert r["grasps_tried"] == len(per_grasp) > 1

@@ -80,11 +80,15 @@ class PlanningFailure(Exception):
     """A labelled planning failure; ``reason`` is one of
     :data:`reorient.rollout.judge.FAILURE_REASONS`."""
 
-    def __init__(self, reason: str, detail: str, screw: PivotScrew | None = None) -> None:
+    def __init__(
+        self, reason: str, detail: str, screw: PivotScrew | None = None, grasps_tried: int = 0
+    ) -> None:
         super().__init__(f"{reason}: {detail}")
         self.reason = reason
         self.detail = detail
         self.screw = screw
+        #: Grasps of the family planned (IK, collision checks) before giving up.
+        self.grasps_tried = grasps_tried
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,6 +113,7 @@ class PivotPlan:
         retreat_duration: Duration of the retreat [s].
         timing: Time scaling of the pivot.
         tried_edges: Edges tried before this one succeeded (empty when the default worked).
+        grasps_tried: Grasps planned, this one included, over every edge tried.
     """
 
     object_index: int
@@ -128,6 +133,7 @@ class PivotPlan:
     retreat_duration: float
     timing: str
     tried_edges: tuple[int, ...] = ()
+    grasps_tried: int = 1
 
     def pivot_trajectory(self, dt: float) -> JointTrajectory:
         """The pivot's joint trajectory sampled at ``dt`` [s]."""
@@ -478,6 +484,7 @@ def plan_pivot(
 
         screws = fallbacks()
     failures: list[PlanningFailure] = []
+    tried = 0
     for screw in screws:
         try:
             grasps = grasp_candidates(
@@ -492,6 +499,7 @@ def plan_pivot(
             failures.append(PlanningFailure("grasp", str(err), screw))
             continue
         for grasp in grasps:
+            tried += 1
             try:
                 pivot, descent, q_pre, retreat, X_WG_path, X_WO_path = _plan_with_grasp(
                     mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index
@@ -519,7 +527,8 @@ def plan_pivot(
                 retreat_duration=max(RETREAT_DURATION, joint_limited_duration(retreat)),
                 timing=timing,
                 tried_edges=tuple(sorted({f.screw.edge_index for f in failures if f.screw})),
+                grasps_tried=tried,
             )
     last = failures[-1]
     detail = "; ".join(f.detail for f in failures)
-    raise PlanningFailure(last.reason, detail, first)
+    raise PlanningFailure(last.reason, detail, first, grasps_tried=tried)

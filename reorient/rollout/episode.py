@@ -97,6 +97,8 @@ class ObjectResult:
         X_WO_goal: The pose it is judged against: the plan's goal, or where it stood when its
             turn came if another object's pivot had stood it up; None if never planned.
         attempts: How many times it was planned (1 + retries; 0: not tried).
+        grasps_tried: Grasps planned over all its attempts (IK along the path and collision
+            checks, each edge's family of closing directions and pitches, until one works).
         cycle_s: The robot's simulated time for it, from the start of its approach to the end
             of its retreat [s] (planning excluded); None if nothing was executed.
         disturbed_by: Index of the object being handled when this one was moved (or knocked off
@@ -123,6 +125,7 @@ class ObjectResult:
     interim_success: bool = False
     X_WO_goal: np.ndarray | None = None
     attempts: int = 0
+    grasps_tried: int = 0
     cycle_s: float | None = None
     disturbed_by: int | None = None
 
@@ -288,6 +291,7 @@ def _reorient_one(
     finally:
         res.plan_s = time.perf_counter() - t0
     res.plan, res.edge, res.theta_deg = plan, plan.screw.edge_index, np.degrees(plan.screw.theta)
+    res.grasps_tried += plan.grasps_tried
     t1 = time.perf_counter()
     t_cycle = data.time  # planning takes no simulated time: the cycle starts with the approach
     try:
@@ -475,6 +479,7 @@ def _attempt(
             res.interim_success = interim.success
     except PlanningFailure as err:
         res.failure, res.detail = err.reason, err.detail
+        res.grasps_tried += err.grasps_tried
         if err.screw is not None:
             res.edge, res.theta_deg = err.screw.edge_index, np.degrees(err.screw.theta)
     except ValueError:

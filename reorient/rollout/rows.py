@@ -34,6 +34,7 @@ class _RequiredRow(TypedDict):
     sim_s: float  # simulated time spent on this object [s]
     wall_s: float  # wall time spent on this object [s]
     attempts: int  # times it was planned: 1 + retries after the other objects (0: not tried)
+    grasps_tried: int  # grasps planned over all attempts (closing direction x pitch x edge)
     cycle_s: float | None  # the robot's simulated time, approach to retreat [s]; null if none
     disturbed_by: int | None  # object being handled when it was moved (-1: the way home), or null
     initial_x_m: float  # object origin before anything moved, world x [m]
@@ -107,6 +108,7 @@ def trial_row(res: ObjectResult, scene: int, seed: int, scene_wall_s: float) -> 
         "sim_s": round(res.sim_s, 4),
         "wall_s": round(res.wall_s, 4),
         "attempts": res.attempts,
+        "grasps_tried": res.grasps_tried,
         "cycle_s": None if res.cycle_s is None else round(res.cycle_s, 4),
         "disturbed_by": res.disturbed_by,
         **{k: _num(v) for k, v in res.extras.items()},
