@@ -18,7 +18,7 @@ from reorient.rollout.controller import (
     _index,
     settle,
 )
-from reorient.sim.panda import GRIPPER_CLOSED
+from reorient.sim.panda import FINGER_OPEN, GRIPPER_CLOSED, GRIPPER_OPEN, finger_qpos_adr
 from reorient.sim.sampling import lying_pose
 from reorient.sim.scene import build_scene
 
@@ -160,7 +160,20 @@ def test_hold_with_watch_traces_the_object(scene, data):
 def test_gripper_settles_after_a_close_only(scene, data):
     ctrl = Controller(scene, data)
     ramp, settle_steps = round(GRIPPER_RAMP / ctrl.dt), round(GRIPPER_SETTLE / ctrl.dt)
-    ctrl.gripper(close=True)
+    ctrl.gripper(close=True)  # from open: the whole stroke
     assert ctrl.steps == ramp + settle_steps
-    ctrl.gripper(close=False)  # the retreat follows at once
-    assert ctrl.steps == 2 * ramp + settle_steps
+    opening = ctrl.finger_opening() / (2 * FINGER_OPEN)  # nothing between the fingers: ~0
+    ctrl.gripper(close=False)  # from where the fingers are, at the same rate; no settle
+    assert ctrl.steps == ramp + settle_steps + round((1 - opening) * ramp)
+    assert ctrl.gripper_ctrl == GRIPPER_OPEN
+
+
+def test_gripper_opens_from_the_fingers_position_not_the_closed_command(scene, data):
+    """Holding an object, the fingers stop at its width: opening spends no time ramping the
+    command through the part of the stroke the object fills."""
+    ctrl = Controller(scene, data)
+    ctrl.gripper(close=True)
+    ctrl.data.qpos[finger_qpos_adr(scene.model)] = 0.5 * FINGER_OPEN  # as if holding 40 mm
+    steps = ctrl.steps
+    ctrl.gripper(close=False)
+    assert ctrl.steps - steps == round(0.5 * GRIPPER_RAMP / ctrl.dt)

@@ -18,7 +18,7 @@ import numpy as np
 
 from reorient.planning.motion import JointTrajectory
 from reorient.rollout.judge import PLAN_REST_ANG_SPEED, PLAN_REST_SPEED
-from reorient.sim.panda import GRIPPER_CLOSED, GRIPPER_OPEN, finger_qpos_adr
+from reorient.sim.panda import FINGER_OPEN, GRIPPER_CLOSED, GRIPPER_OPEN, finger_qpos_adr
 from reorient.sim.scene import Scene
 
 #: Gripper ramp duration [s] (closing or opening the fingers over their full stroke, 0.1 m/s per
@@ -195,10 +195,21 @@ class Controller:
         return trace
 
     def gripper(self, close: bool, watch: int | None = None) -> Trace:
-        """Ramp the gripper closed (or open) over ``GRIPPER_RAMP``; after a close, let it settle."""
-        start = self.gripper_ctrl
+        """Ramp the gripper command closed (or open) at the rate of a full stroke in
+        ``GRIPPER_RAMP``; after a close, let it settle.
+
+        A close ramps from the current command (open) over the whole stroke, so the fingers
+        meet the object at that rate and the grip builds up gradually. An open starts from where
+        the fingers are, not from the closed command: the squeeze is released at once and no
+        time is spent ramping the command through the part of the stroke the object fills.
+        """
         end = GRIPPER_CLOSED if close else GRIPPER_OPEN
-        n = round(GRIPPER_RAMP / self.dt)
+        start = self.gripper_ctrl
+        if not close:
+            stroke = self.finger_opening() / (2 * FINGER_OPEN)  # 0 closed .. 1 open
+            start = max(start, GRIPPER_CLOSED + stroke * (GRIPPER_OPEN - GRIPPER_CLOSED))
+        fraction = abs(end - start) / abs(GRIPPER_OPEN - GRIPPER_CLOSED)
+        n = max(1, round(fraction * GRIPPER_RAMP / self.dt))
         trace = Trace()
         ramp = [start + (end - start) * (k + 1) / n for k in range(n)]
         self._run(self.q_hold[None], np.arange(n) % 10 == 0, trace, watch, gripper=ramp)
