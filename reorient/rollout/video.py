@@ -147,24 +147,25 @@ class VideoRecorder:
             return
         ready.set()
         model = self._scene.model
-        data = mujoco.MjData(model)
-        writer = imageio_ffmpeg.write_frames(
-            str(self.path), self._size, fps=self._fps, macro_block_size=1, quality=7
-        )
-        writer.send(None)
+        writer = None
         try:
+            data = mujoco.MjData(model)
+            writer = imageio_ffmpeg.write_frames(
+                str(self.path), self._size, fps=self._fps, macro_block_size=1, quality=7
+            )
+            writer.send(None)
             while (qpos := self._queue.get()) is not None:
-                if self._error is None:
-                    data.qpos[:] = qpos
-                    mujoco.mj_kinematics(model, data)  # all that drawing the bodies needs
-                    mujoco.mj_camlight(model, data)
-                    writer.send(render(data))
-        except BaseException as err:
+                data.qpos[:] = qpos
+                mujoco.mj_kinematics(model, data)  # all that drawing the bodies needs
+                mujoco.mj_camlight(model, data)
+                writer.send(render(data))
+        except BaseException as err:  # the encoder's too: the physics thread must never block
             self._error = err
             while self._queue.get() is not None:  # let the physics thread go on to close()
                 pass
         finally:
-            writer.close()
+            if writer is not None:
+                writer.close()
             render.close()
 
     def close(self) -> None:
