@@ -14,10 +14,10 @@ CHECK_VENV ?= $(or $(TMPDIR),/tmp)/reorient-install-check
 setup: $(VENV)/.installed
 
 $(VENV)/.installed: pyproject.toml constraints.txt
-	@echo "setup: creating $(VENV) and installing reorient[dev] from pyproject.toml (1-4 minutes)"
+	@echo "setup: creating $(VENV) and installing reorient[dev,ray] from pyproject.toml (1-4 minutes)"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[dev]"
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e ".[dev,ray]"
 	@echo "setup: done"
 	touch $@
 
@@ -54,7 +54,7 @@ lock:
 	rm -rf $(CHECK_VENV)
 	$(PYTHON) -m venv $(CHECK_VENV)
 	$(CHECK_VENV)/bin/python -m pip install --quiet --upgrade pip
-	$(CHECK_VENV)/bin/python -m pip install --quiet ".[dev]"
+	$(CHECK_VENV)/bin/python -m pip install --quiet ".[dev,ray]"
 	head -2 constraints.txt > constraints.new
 	$(CHECK_VENV)/bin/python -m pip freeze --exclude-editable | grep -v '^reorient' >> constraints.new
 	mv constraints.new constraints.txt

@@ -1,4 +1,4 @@
-"""Command line: ``python -m reorient demo``, ``evaluate`` and ``report``.
+"""Command line: ``python -m reorient demo``, ``evaluate``, ``sweep`` and ``report``.
 
 Bad input gets one line on stderr naming the flag, what was wrong and what is valid, and exit
 status 2; Ctrl-C stops cleanly (status 130), saying what was kept.
@@ -12,21 +12,26 @@ import os
 import sys
 import textwrap
 from collections.abc import Sequence
+from importlib.util import find_spec
 from pathlib import Path
 
 from reorient.evaluation.compare import compare_modes
 from reorient.evaluation.report import format_comparison, format_summary
-from reorient.evaluation.runner import evaluate, read_rows, select_rows
+from reorient.evaluation.runner import BACKENDS, evaluate, read_rows, select_rows
 from reorient.evaluation.stats import summarize
+from reorient.evaluation.sweep import format_sweep, sweep
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
 from reorient.rollout.progress import ProgressBar
 from reorient.rollout.recording import rerun_executable, verify_recording
 from reorient.rollout.video import VIDEO_FPS, VIDEO_SIZE
+from reorient.sim.physics import FACTORS
+from reorient.sim.randomize import Randomization, load_randomization
 from reorient.sim.sampling import sample_scene, scene_rng
 from reorient.sim.scene_file import load_scene_file
 from reorient.viz.evaluation import write_plots
+from reorient.viz.sweep import write_sweep_plot
 
 MODE_CHOICES = (*PIVOT_MODES, "both")  # "both": the two grasp models on the same scenes
 #: Width of the demo's table and wrapped details [characters].
@@ -170,25 +175,47 @@ def _per_mode(path: str | None, mode: str, modes: list[str]) -> str | None:
     return f"{root}_{mode}.{ext}" if dot else f"{path}_{mode}"
 
 
+def _randomization(args: argparse.Namespace, parser: argparse.ArgumentParser) -> Randomization:
+    """The ``--randomize`` spec (nominal without one), and the backend's flags checked."""
+    if args.address is not None and args.backend != "ray":
+        parser.error("--address joins a Ray cluster: it needs --backend ray")
+    if args.backend == "ray" and find_spec("ray") is None:
+        parser.error("--backend ray: Ray is not installed; pip install -e '.[ray]' (or "
+                     "--backend local)")  # fmt: skip
+    if args.randomize is None:
+        return Randomization()
+    try:
+        return load_randomization(args.randomize)
+    except ValueError as err:
+        parser.error(f"--randomize {err}")
+    raise AssertionError  # parser.error exits
+
+
+def _interrupted(folder: Path, seed: int) -> int:
+    rows = read_rows(folder / "trials.jsonl")
+    done = len({(r["mode"], r["scene"]) for r in rows if r.get("seed") == seed})
+    print(f"\ninterrupted: {done} scene rollouts are saved in {folder}; run the same "
+          "command to resume", file=sys.stderr)  # fmt: skip
+    return 130
+
+
 def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     if args.scene is not None and args.objects is not None:
         parser.error("--objects and --scene exclude each other: a scene file names its objects")
     objects = None if args.scene is not None else (args.objects or list(OBJECT_KINDS))
     trials = args.trials if args.trials is not None or args.scene is not None else 50
     _check_writable(parser, "--out", args.out, folder=True)
+    randomization = _randomization(args, parser)
     try:
         summary = evaluate(
             _modes(args.mode), objects, trials, args.seed, args.out, workers=args.workers,
-            progress=not args.no_progress, scene_file=args.scene,
+            progress=not args.no_progress, scene_file=args.scene, randomization=randomization,
+            backend=args.backend, address=args.address,
         )  # fmt: skip
     except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
         parser.error(str(err))
     except KeyboardInterrupt:
-        rows = read_rows(Path(args.out) / "trials.jsonl")
-        done = len({(r["mode"], r["scene"]) for r in rows if r.get("seed") == args.seed})
-        print(f"\ninterrupted: {done} scene rollouts are saved in {args.out}; run the same "
-              "command to resume", file=sys.stderr)  # fmt: skip
-        return 130
+        return _interrupted(Path(args.out), args.seed)
     if not args.no_plots:
         out = Path(args.out)
         n = trials if trials is not None else len(load_scene_file(args.scene))
@@ -198,6 +225,40 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     print(f"scenes {summary['scenes']}, wall {summary['wall_s']} s, simulated {summary['sim_s']} s")
     plots = "" if args.no_plots else f", {args.out}/plots/*.png"
     print(f"wrote {args.out}/trials.jsonl, {args.out}/summary.json{plots}")
+    return 0
+
+
+def _values(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected comma-separated numbers, e.g. 0.2,0.5,1.0; got {text!r}"
+        ) from None
+    if not values:
+        raise argparse.ArgumentTypeError("give at least one value")
+    return values
+
+
+def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    _check_writable(parser, "--out", args.out, folder=True)
+    randomization = _randomization(args, parser)
+    try:
+        result = sweep(
+            args.factor, args.values, _modes(args.mode), args.objects or list(OBJECT_KINDS),
+            args.trials, args.seed, args.out, workers=args.workers,
+            progress=not args.no_progress, randomization=randomization, backend=args.backend,
+            address=args.address,
+        )  # fmt: skip
+    except ValueError as err:  # a value out of range, a folder of another run or sweep
+        parser.error(str(err))
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: the finished values and scenes are saved in {args.out}; run the "
+              "same command to resume", file=sys.stderr)  # fmt: skip
+        return 130
+    plot = write_sweep_plot(result, Path(args.out) / "sweep.png")
+    print(format_sweep(result))
+    print(f"wall {result['wall_s']} s; wrote {args.out}/sweep.json, {plot}")
     return 0
 
 
@@ -225,7 +286,7 @@ def _report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser (subcommands ``demo`` and ``evaluate``)."""
+    """The argument parser (subcommands ``demo``, ``evaluate``, ``sweep`` and ``report``)."""
     parser = _Parser(
         prog="python -m reorient",
         description="Reorient fallen objects upright with a simulated Franka Panda by pivoting.",
@@ -257,7 +318,25 @@ def build_parser() -> argparse.ArgumentParser:
         f"{VIDEO_SIZE[0]} x {VIDEO_SIZE[1]} px (with --mode both: NAME_slip.mp4 and "
         "NAME_rigid.mp4)",
     )  # fmt: skip
-    ev = sub.add_parser("evaluate", parents=[common], help="success rate over random scenes")
+    run_opts = _Parser(add_help=False)
+    run_opts.add_argument(
+        "--randomize", default=None, metavar="FILE",
+        help="draw each scene's physics factors from this TOML or JSON spec (format: "
+        "reorient/sim/randomize.py; factors: " + ", ".join(FACTORS) + ")",
+    )  # fmt: skip
+    run_opts.add_argument(
+        "--backend", choices=BACKENDS, default="local",
+        help="where scenes run: local (a process pool of --workers) or ray (Ray tasks; "
+        "pip install -e '.[ray]')",
+    )  # fmt: skip
+    run_opts.add_argument(
+        "--address", default=None,
+        help="with --backend ray: the Ray cluster to join (auto, or HEAD_IP:6379 from "
+        "'ray start --head'); default: a local Ray instance with --workers CPUs",
+    )  # fmt: skip
+    ev = sub.add_parser(
+        "evaluate", parents=[common, run_opts], help="success rate over random scenes"
+    )
     ev.add_argument(
         "--trials", type=_positive, default=None,
         help="number of scenes (default 50; with --scene, all scenes of the file)",
@@ -271,6 +350,18 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.add_argument("--no-plots", action="store_true", help="do not write DIR/plots/*.png")
     ev.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    sw = sub.add_parser(
+        "sweep", parents=[common, run_opts],
+        help="one physics factor over its values: an evaluation per value, success curves",
+    )  # fmt: skip
+    sw.add_argument("--factor", required=True, choices=FACTORS, metavar="NAME",
+                    help="the factor: " + ", ".join(FACTORS))  # fmt: skip
+    sw.add_argument("--values", required=True, type=_values, metavar="V1,V2,...",
+                    help="its values, comma-separated")  # fmt: skip
+    sw.add_argument("--trials", type=_positive, default=100, help="scenes per value (default 100)")
+    sw.add_argument("--out", default="runs/sweep", help="output folder (one folder per value)")
+    sw.add_argument("--workers", type=_positive, default=1, help="parallel processes")
+    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep = sub.add_parser(
         "report", help="print the results table of an evaluation folder (and redraw its plots)"
     )
@@ -288,7 +379,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m reorient`` and the ``reorient`` script."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    commands = {"demo": _demo, "evaluate": _evaluate, "report": _report}
+    commands = {"demo": _demo, "evaluate": _evaluate, "sweep": _sweep, "report": _report}
     try:
         return commands[args.command](args, parser)
     except KeyboardInterrupt:

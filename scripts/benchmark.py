@@ -11,12 +11,13 @@ Prints, in one run:
 3. the ratio of a scene's wall time to its physics time (the wall time inside ``mj_step``) and to
    its simulated time;
 4. evaluation throughput (trials per minute, a trial being one object) for 1 and 2 workers, from
-   :func:`reorient.evaluation.runner.evaluate` into a temporary folder.
+   :func:`reorient.evaluation.runner.evaluate` into a temporary folder, and the same with the Ray
+   backend (``--ray-workers``, a local Ray instance; skipped when Ray is not installed).
 
 With ``--json FILE`` the headline numbers of the same run are also written as JSON:
 ``{"wall_over_mj_step": {"rigid": x, "slip": y}, "trials_per_min": {"1": a, "2": b},
 "cycle_s_median": {"rigid": c, "slip": d}}`` (parts 3, 4 and 2: the median robot time per
-object over the part-2 scenes).
+object over the part-2 scenes), and ``"trials_per_min_ray": {"2": e}`` with the Ray backend.
 
 Nothing is patched: the package measures its own spans. For a finer split of one span, profile
 it, e.g. ``python -m cProfile -s cumtime -m reorient demo --rrd runs/p.rrd | head -40``.
@@ -39,6 +40,7 @@ import tempfile
 import time
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
+from importlib.util import find_spec
 from pathlib import Path
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -199,26 +201,29 @@ def throughput_lines(
     seed: int,
     workers: Sequence[int],
     rates: dict[str, float] | None = None,
+    backend: str = "local",
 ) -> list[str]:
     """Part 4: trials per minute of :func:`reorient.evaluation.runner.evaluate` per worker count.
 
     Each run starts from an empty temporary folder, so it includes process start-up (imports and
-    the IK model compile in each worker) and the pool's tail, as a real evaluation does once.
-    The trials per minute are also stored in ``rates`` (by worker count) when given.
+    the IK model compile in each worker; with Ray, starting the local Ray instance) and the
+    pool's tail, as a real evaluation does once. The trials per minute are also stored in
+    ``rates`` (by worker count) when given.
     """
-    lines = [f"{'workers':>7} {'scenes':>6} {'trials':>6} {'wall s':>8} {'trials/min':>11} "
-             f"{'900 trials in':>14}"]  # fmt: skip
+    lines = [f"{'backend':7} {'workers':>7} {'scenes':>6} {'trials':>6} {'wall s':>8} "
+             f"{'trials/min':>11} {'900 trials in':>14}"]  # fmt: skip
     for k in workers:
         with tempfile.TemporaryDirectory(prefix="reorient_bench_") as tmp:
             t0 = time.perf_counter()
-            summary = evaluate(modes, objects, scenes, seed, tmp, workers=k, progress=False)
+            summary = evaluate(modes, objects, scenes, seed, tmp, workers=k, progress=False,
+                               backend=backend)  # fmt: skip
             wall = time.perf_counter() - t0
             trials = len(read_rows(Path(tmp) / "trials.jsonl"))
         rate = 60.0 * trials / wall
         if rates is not None:
             rates[str(k)] = rate
-        lines.append(f"{k:7d} {summary['scenes']:6d} {trials:6d} {wall:8.1f} {rate:11.1f} "
-                     f"{900 / rate:10.1f} min")  # fmt: skip
+        lines.append(f"{backend:7} {k:7d} {summary['scenes']:6d} {trials:6d} {wall:8.1f} "
+                     f"{rate:11.1f} {900 / rate:10.1f} min")  # fmt: skip
     return lines
 
 
@@ -235,6 +240,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--rest-steps", type=int, default=5000, help="steps per at-rest timing (part 1)")
     p.add_argument("--eval-scenes", type=int, default=12, help="scenes per mode per worker count")
     p.add_argument("--workers", default="1,2", help="comma-separated worker counts (part 4)")
+    p.add_argument(
+        "--ray-workers",
+        default="2",
+        help="CPUs of the local Ray instance, comma-separated (part 4; '' for none)",
+    )
     p.add_argument("--no-rrd", action="store_true", help="skip the scene with a Rerun recording")
     p.add_argument("--sections", default=",".join(SECTIONS), help=f"subset of {SECTIONS}")
     p.add_argument("--json", type=Path, default=None, metavar="FILE",
@@ -250,6 +260,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     if bad:
         p.error(f"unknown section(s) {bad}; valid: {SECTIONS}")
     args.workers = [int(w) for w in args.workers.split(",") if w.strip()]
+    args.ray_workers = [int(w) for w in args.ray_workers.split(",") if w.strip()]
     if args.scenes < 1 or args.eval_scenes < 1 or not args.workers or min(args.workers) < 1:
         p.error("--scenes, --eval-scenes and each worker count must be at least 1")
     return args
@@ -285,8 +296,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.modes, args.objects, args.eval_scenes, args.seed, args.workers,
             report["trials_per_min"],
         )  # fmt: skip
+        if args.ray_workers and find_spec("ray") is None:
+            lines.append("ray: not installed (pip install -e '.[ray]'); skipped")
+        elif args.ray_workers:
+            report["trials_per_min_ray"] = {}
+            lines += throughput_lines(
+                args.modes, args.objects, args.eval_scenes, args.seed, args.ray_workers,
+                report["trials_per_min_ray"], backend="ray",
+            )[1:]  # fmt: skip
         print("\n".join(lines))
-        print("(wall includes worker start-up: imports and the IK model compile per process)")
+        print("(wall includes worker start-up: imports and the IK model compile per process; "
+              "with ray also the Ray instance)")  # fmt: skip
     print(f"\nbenchmark wall time {time.perf_counter() - t_start:.0f} s")
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)

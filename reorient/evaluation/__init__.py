@@ -1,5 +1,6 @@
 """Evaluation over many scenes: statistics (Wilson intervals, summaries, targets), the resumable
-parallel runner, the rigid-vs-slip comparison and the report tables. No figures: see
+parallel runner (local processes or Ray), one-factor sweeps, the rigid-vs-slip comparison and the
+report tables. No figures: see
 :mod:`reorient.viz`.
 """
 
@@ -18,6 +19,7 @@ from reorient.evaluation.report import (
     format_targets,
 )
 from reorient.evaluation.runner import (
+    BACKENDS,
     TrialsFileWarning,
     evaluate,
     read_rows,
@@ -30,8 +32,16 @@ from reorient.evaluation.stats import (
     summarize,
     wilson_interval,
 )
+from reorient.evaluation.sweep import (
+    SWEEP_THRESHOLD,
+    format_sweep,
+    sweep,
+    value_folder,
+)
 
 __all__ = [
+    "BACKENDS",
+    "SWEEP_THRESHOLD",
     "TARGETS",
     "Comparison",
     "ModeStats",
@@ -41,6 +51,7 @@ __all__ = [
     "evaluate",
     "format_comparison",
     "format_summary",
+    "format_sweep",
     "format_targets",
     "is_plannable",
     "paired_rows",
@@ -50,5 +61,7 @@ __all__ = [
     "scene_objects",
     "select_rows",
     "summarize",
+    "sweep",
+    "value_folder",
     "wilson_interval",
 ]

@@ -13,6 +13,8 @@ scene and at the end; its ``wall_s`` adds up the wall time of all the runs that 
 
 from __future__ import annotations
 
+import contextlib
+import importlib
 import json
 import multiprocessing as mp
 import os
@@ -34,6 +36,7 @@ from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
 from reorient.rollout.rows import TrialRow, trial_row
+from reorient.sim.randomize import Randomization
 from reorient.sim.sampling import PlacedObject, sample_scene, scene_rng
 from reorient.sim.scene_file import file_digest, load_scene_file
 
@@ -44,12 +47,18 @@ def _ik() -> PandaIK:
     return PandaIK()
 
 
+#: Where the scenes run: ``local`` (this machine's process pool) or ``ray`` (Ray tasks, on a
+#: local Ray instance or a cluster; the optional extra ``pip install -e ".[ray]"``).
+BACKENDS = ("local", "ray")
+
+
 def run_one_scene(
     mode: str,
     objects: Sequence[str],
     seed: int,
     index: int,
     placed: Sequence[PlacedObject] | None = None,
+    randomization: Randomization | None = None,
 ) -> list[TrialRow]:
     """Run scene ``index`` of a run with ``seed`` and return its rows (one per object).
 
@@ -59,13 +68,20 @@ def run_one_scene(
         seed: Run seed: draws the random scene with ``index`` and seeds the approach planner.
         index: Scene index.
         placed: An explicit scene (from a scene file) instead of the random one.
+        randomization: The distributions the scene's physics factors are drawn from, with
+            ``(seed, index)`` (:mod:`reorient.sim.randomize`); None: the nominal scene.
     """
     t0 = time.perf_counter()
+    spec = randomization or Randomization()
+    physics = spec.draw(seed, index)
     if placed is None:
-        placed = sample_scene(objects, scene_rng(seed, index))
-    result = run_scene(placed, mode=mode, ik=_ik(), seed=seed * 100_003 + index)
+        placed = sample_scene(objects, scene_rng(seed, index), size_scale=physics.size_scale)
+    result = run_scene(
+        placed, mode=mode, ik=_ik(), seed=seed * 100_003 + index, physics=physics,
+        pose_noise=spec.pose_noise(physics, seed, index),
+    )  # fmt: skip
     wall = time.perf_counter() - t0
-    return [trial_row(obj, index, seed, wall) for obj in result.objects]
+    return [trial_row(obj, index, seed, wall, physics) for obj in result.objects]
 
 
 def _star(args: tuple) -> list[TrialRow]:
@@ -165,6 +181,7 @@ def _check_run(folder: Path, run: dict[str, Any]) -> None:
     path = folder / "run.json"
     if path.exists():
         old = json.loads(path.read_text())
+        old.setdefault("randomize", Randomization().to_json())  # a run from before randomisation
         diff = sorted(k for k in run if old.get(k) != run[k])
         if diff:
             raise ValueError(
@@ -258,6 +275,9 @@ def evaluate(
     workers: int = 1,
     progress: bool = True,
     scene_file: str | Path | None = None,
+    randomization: Randomization | None = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
@@ -282,10 +302,18 @@ def evaluate(
         out: Output folder. It also gets ``run.json`` (the arguments that define the scenes, so
             that a resume cannot mix two runs). Figures are drawn separately
             (:func:`reorient.viz.evaluation.write_plots`; the CLI does it after a run).
-        workers: Parallel processes (1: in this process).
+        workers: Parallel processes (1: in this process); with ``backend="ray"`` and no
+            ``address``, the CPUs of the local Ray instance it starts.
         progress: Show a progress bar (rate and time left) on stderr.
         scene_file: Run the explicit scenes of this JSON file (:mod:`reorient.sim.scene_file`)
             instead of random ones.
+        randomization: Distributions of the physics factors, drawn per scene
+            (:mod:`reorient.sim.randomize`); None: the nominal scene. Stored in ``run.json``.
+        backend: ``"local"`` (a process pool of ``workers``) or ``"ray"`` (one Ray task per
+            scene; needs ``pip install -e ".[ray]"``). The rows are the same either way (timing
+            keys aside): this process alone writes them.
+        address: With ``backend="ray"``, the Ray cluster to join (e.g. ``"auto"`` or
+            ``"HEAD_IP:6379"``); None starts a local Ray instance with ``workers`` CPUs.
 
     Returns:
         The summary (also written to ``out/summary.json``): that of :func:`summarize` over this
@@ -324,6 +352,12 @@ def evaluate(
                "scene_file_sha256": None}  # fmt: skip
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
+    if backend not in BACKENDS:
+        raise ValueError(f"Unknown backend {backend!r}; valid backends: {BACKENDS}")
+    if address is not None and backend != "ray":
+        raise ValueError("an address is only for the ray backend (backend='ray')")
+    randomization = randomization or Randomization()
+    run["randomize"] = randomization.to_json()
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     _check_run(folder, run)
@@ -338,7 +372,7 @@ def evaluate(
     path = folder / "trials.jsonl"
     rows, done = _resume_rows(path, seed, modes, trials, size)
     jobs = [
-        (m, kinds, seed, i, None if explicit is None else explicit[i])
+        (m, kinds, seed, i, None if explicit is None else explicit[i], randomization)
         for m, i in _pending(done, modes, trials)
     ]
     wall_before, runs_before = _previous_wall(folder)
@@ -360,16 +394,7 @@ def evaluate(
             total=trials * len(modes), initial=trials * len(modes) - len(jobs), unit="scene",
             file=sys.stderr, desc="evaluate", smoothing=0.1,
         )  # fmt: skip
-    with path.open("a") as fh:
-        if workers == 1:
-            results: Iterator = map(_star, jobs)
-            pool = None
-        else:
-            # Workers ignore Ctrl-C: the parent stops them and says what was saved.
-            pool = mp.get_context("spawn").Pool(
-                workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN)
-            )
-            results = pool.imap_unordered(_star, jobs)
+    with path.open("a") as fh, _scene_results(jobs, workers, backend, address) as results:
         try:
             for scene_rows in results:
                 for row in scene_rows:
@@ -380,8 +405,47 @@ def evaluate(
                 if bar is not None:
                     bar.update(1)
         finally:
-            if pool is not None:
-                pool.terminate()
             if bar is not None:
                 bar.close()
     return write_summary()
+
+
+def load_ray_backend() -> Any:
+    """The module :mod:`reorient.evaluation.ray_backend`, loaded on first use: Ray is an optional
+    extra, and importing it takes about a second.
+
+    Raises:
+        RuntimeError: If Ray is not installed, saying how to install it.
+    """
+    try:
+        return importlib.import_module("reorient.evaluation.ray_backend")
+    except ModuleNotFoundError as err:
+        if err.name != "ray":
+            raise
+        raise RuntimeError(
+            "the ray backend needs Ray: pip install -e '.[ray]' (or use --backend local)"
+        ) from None
+
+
+@contextlib.contextmanager
+def _scene_results(
+    jobs: Sequence[tuple], workers: int, backend: str, address: str | None
+) -> Iterator[Iterator[list[TrialRow]]]:
+    """The rows of each job's scene, in the order they finish, from the chosen backend; the
+    workers are stopped on leaving (a Ctrl-C, an error, or the end)."""
+    if backend == "ray":
+        ray_backend = load_ray_backend()
+        with ray_backend.scene_results(_star, jobs, workers, address) as results:
+            yield results
+        return
+    if workers == 1 or not jobs:
+        yield map(_star, jobs)
+        return
+    # Workers ignore Ctrl-C: the parent stops them and says what was saved.
+    pool = mp.get_context("spawn").Pool(
+        workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN)
+    )
+    try:
+        yield pool.imap_unordered(_star, jobs)
+    finally:
+        pool.terminate()

@@ -51,6 +51,7 @@ from reorient.rollout.recording import RolloutRecorder
 from reorient.rollout.video import VideoRecorder
 from reorient.sim.clearance import CLEARANCE_EVERY
 from reorient.sim.panda import FINGER_JOINTS, HOME_Q
+from reorient.sim.physics import Physics, PoseNoise
 from reorient.sim.sampling import CLEARANCE, PlacedObject
 from reorient.sim.scene import Scene, build_scene
 
@@ -266,6 +267,7 @@ def _reorient_one(
     timing: str,
     seed: int,
     spans: Spans,
+    pose_noise: PoseNoise | None,
 ) -> None:
     i = res.index
     data = ctrl.data
@@ -274,6 +276,8 @@ def _reorient_one(
     _wait_for_rest(scene, ctrl, [i])
     t0 = time.perf_counter()
     X_WO = scene.object_pose(data, i)
+    if pose_noise is not None:  # the planner is given a noisy pose (a randomisation factor)
+        X_WO = pose_noise(X_WO)
     try:
         with spans("plan_pivot_s"):
             plan = plan_pivot(
@@ -326,6 +330,8 @@ def run_scene(
     video_path: str | Path | None = None,
     callbacks: list | None = None,
     progress: ProgressBar | None = None,
+    physics: Physics | None = None,
+    pose_noise: PoseNoise | None = None,
 ) -> SceneResult:
     """Build, settle and run one scene; every object gets a judged :class:`ObjectResult`.
 
@@ -340,6 +346,9 @@ def run_scene(
         video_path: Render an MP4 of the rollout there (offscreen), or None.
         callbacks: Extra per-step callbacks, called with the ``MjData`` after each step.
         progress: A progress bar to draw while the rollout runs, or None.
+        physics: The scene's physical parameters (:class:`reorient.sim.physics.Physics`; None:
+            nominal). Its ``size_scale`` has acted already, on ``placed``.
+        pose_noise: Noise on each object pose the planner reads, or None (the true poses).
     """
     if mode not in PIVOT_MODES:
         raise ValueError(f"Unknown mode {mode!r}; valid modes: {PIVOT_MODES}")
@@ -347,7 +356,10 @@ def run_scene(
     spans = Spans()
     with spans("build_s"):
         ik = ik or PandaIK()
-        scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed], slip=mode == "slip")
+        scene = build_scene(
+            [p.spec for p in placed], [p.X_WO for p in placed], slip=mode == "slip",
+            physics=physics,
+        )  # fmt: skip
         data = scene.make_data()
     with spans("settle_s"):
         settle(scene, data)
@@ -398,7 +410,10 @@ def run_scene(
             res = results[i]
             before = [scene.object_pose(data, k) for k in range(len(results))]
             seen[i] = before
-            _attempt(scene, ctrl, ik, res, mode, edges[i], timing, seed, attempt, spans, recorder)
+            _attempt(
+                scene, ctrl, ik, res, mode, edges[i], timing, seed, attempt, spans, recorder,
+                pose_noise,
+            )  # fmt: skip
             if progress is not None:
                 progress.object_done()
             for k, X in enumerate(before):
@@ -454,6 +469,7 @@ def _attempt(
     attempt: int,
     spans: Spans,
     recorder: RolloutRecorder | None,
+    pose_noise: PoseNoise | None = None,
 ) -> None:
     """One attempt at object ``res.index``: plan, execute and check it; a failure is labelled in
     ``res``, never raised (except the caller's own bad ``edge``)."""
@@ -470,7 +486,7 @@ def _attempt(
             res.X_WO_goal = X_now
         else:
             rrt_seed = seed * 100 + i + 30 * attempt
-            _reorient_one(scene, ctrl, ik, res, mode, edge, timing, rrt_seed, spans)
+            _reorient_one(scene, ctrl, ik, res, mode, edge, timing, rrt_seed, spans, pose_noise)
             ctrl.hold(OBJECT_HOLD)
             assert res.plan is not None  # _reorient_one returns only with a plan
             res.X_WO_goal = res.plan.X_WO_goal

@@ -14,6 +14,7 @@ from typing import Any, TypedDict
 import numpy as np
 
 from reorient.rollout.episode import ObjectResult
+from reorient.sim.physics import Physics
 
 
 class _RequiredRow(TypedDict):
@@ -45,6 +46,19 @@ class _RequiredRow(TypedDict):
     scene: int  # scene index in the run
     seed: int  # run seed
     scene_wall_s: float  # wall time of the whole scene [s]
+    # The scene's physics factors (reorient.sim.physics; nominal unless randomised or swept).
+    rand_table_friction: float  # sliding friction of the table top
+    rand_object_friction: float  # ... of the objects
+    rand_pad_friction: float  # ... of the fingertip pads
+    rand_mass_scale: float  # object masses x
+    rand_size_scale: float  # cuboid and cylinder dimensions x (the bottle keeps its size)
+    rand_hinge_damping: float  # slip joints' damping [N m s/rad]
+    rand_hinge_frictionloss: float  # slip joints' dry friction [N m]
+    rand_actuator_gain_scale: float  # arm servo stiffness x
+    rand_gripper_force_scale: float  # gripper servo gain and force limit x
+    rand_pose_noise_m: float  # std of the planner's position noise [m]
+    rand_yaw_noise_deg: float  # std of the planner's yaw noise [deg]
+    rand_timestep: float  # physics timestep [s]
 
 
 class TrialRow(_RequiredRow, total=False):
@@ -77,8 +91,11 @@ def _num(x: Any) -> Any:
     return x
 
 
-def trial_row(res: ObjectResult, scene: int, seed: int, scene_wall_s: float) -> TrialRow:
-    """The row of one judged object of scene ``scene`` of a run with ``seed``.
+def trial_row(
+    res: ObjectResult, scene: int, seed: int, scene_wall_s: float, physics: Physics | None = None
+) -> TrialRow:
+    """The row of one judged object of scene ``scene`` of a run with ``seed``, built with
+    ``physics`` (None: the nominal ``Physics()``).
 
     Raises:
         ValueError: If the object has not been judged yet, or its extras hold a key that
@@ -115,5 +132,6 @@ def trial_row(res: ObjectResult, scene: int, seed: int, scene_wall_s: float) -> 
         "scene": scene,
         "seed": seed,
         "scene_wall_s": round(scene_wall_s, 4),
+        **{k: _num(v) for k, v in (physics or Physics()).as_row().items()},
     }
     return row  # type: ignore[return-value]

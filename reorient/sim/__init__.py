@@ -1,5 +1,6 @@
 """The simulation: the Panda as an ``MjSpec`` and its slippage variant, scenes on the table,
-random fallen poses, scene files, and the robot's clearance above the table.
+random fallen poses, scene files, the robot's clearance above the table, and the physics
+factors a scene is built with (randomised per scene from a spec).
 """
 
 from reorient.sim.clearance import (
@@ -23,6 +24,20 @@ from reorient.sim.panda import (
     finger_qpos_adr,
     palm_extent,
     panda_spec,
+)
+from reorient.sim.physics import (
+    FACTOR_RANGES,
+    FACTOR_UNITS,
+    FACTORS,
+    Physics,
+    PoseNoise,
+)
+from reorient.sim.randomize import (
+    Distribution,
+    Randomization,
+    RandomizationError,
+    load_randomization,
+    parse_randomization,
 )
 from reorient.sim.sampling import (
     CLEARANCE,
@@ -61,6 +76,9 @@ __all__ = [
     "CLEARANCE",
     "CLEARANCE_EVERY",
     "DISTAL_BODIES",
+    "FACTORS",
+    "FACTOR_RANGES",
+    "FACTOR_UNITS",
     "FINGER_JOINTS",
     "FINGER_OPEN",
     "HAND_BODIES",
@@ -72,7 +90,12 @@ __all__ = [
     "TABLE_Y",
     "TABLE_Z",
     "TCP_OFFSET",
+    "Distribution",
+    "Physics",
     "PlacedObject",
+    "PoseNoise",
+    "Randomization",
+    "RandomizationError",
     "Scene",
     "SceneFileError",
     "add_slippage_joints",
@@ -83,11 +106,13 @@ __all__ = [
     "finger_qpos_adr",
     "geom_lowest_z",
     "hand_lowest_z",
+    "load_randomization",
     "load_scene_file",
     "lying_pose",
     "lying_rotation",
     "palm_extent",
     "panda_spec",
+    "parse_randomization",
     "parse_scenes",
     "robot_lowest_points",
     "sample_object",

@@ -123,10 +123,8 @@ def panda_spec(slip: bool = False) -> mujoco.MjSpec:
     grip.gainprm[0] = grip.gainprm[0] * scale
     grip.biasprm[1] = grip.biasprm[1] * scale
     grip.biasprm[2] = grip.biasprm[2] * scale
-    for finger in ("left_finger", "right_finger"):
-        for geom in spec.body(finger).geoms:
-            if geom.type == mujoco.mjtGeom.mjGEOM_BOX:  # the five fingertip pads
-                geom.friction = PAD_FRICTION
+    for geom in pad_geoms(spec):
+        geom.friction = PAD_FRICTION
     # Gravity compensation, as the real Panda's controller does: without it the position servos
     # sag under the arm's weight (see docs/history.md, Gravity compensation).
     for name in (
@@ -147,6 +145,17 @@ def panda_spec(slip: bool = False) -> mujoco.MjSpec:
     for key in list(spec.keys):
         spec.delete(key)
     return add_slippage_joints(spec) if slip else spec
+
+
+def pad_geoms(spec: mujoco.MjSpec) -> list[mujoco.MjsGeom]:
+    """The ten fingertip pad boxes of a Panda spec, five per finger: on the finger bodies, or on
+    their ``*_pad`` child bodies in the slip variant (:func:`add_slippage_joints`)."""
+    out = []
+    for finger in ("left_finger", "right_finger"):
+        pad = spec.body(f"{finger}_pad")
+        body = pad if pad is not None else spec.body(finger)
+        out += [g for g in body.geoms if g.type == mujoco.mjtGeom.mjGEOM_BOX]
+    return out
 
 
 def arm_joint_limits(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:

@@ -59,17 +59,21 @@ def scene_rng(seed: int, index: int) -> np.random.Generator:
     return np.random.default_rng([int(seed), int(index)])
 
 
-def sample_object(kind: str, rng: np.random.Generator) -> ObjectSpec:
+def sample_object(kind: str, rng: np.random.Generator, size_scale: float = 1.0) -> ObjectSpec:
     """Draw an object of ``kind`` with dimensions from the documented ranges.
 
     A cuboid's body axes are (x, y, z) = (width along the pivot edge, lying height, length).
+    ``size_scale`` multiplies a cuboid's or cylinder's drawn dimensions (the randomisation factor
+    of :mod:`reorient.sim.physics`; the draws themselves are the same); the bottle keeps its size.
     """
+    s = float(size_scale)
     if kind == "cuboid":
         w, h = rng.uniform(*CUBOID_WIDTH), rng.uniform(*CUBOID_HEIGHT)
         lo = max(CUBOID_LENGTH[0], LONG_RATIO * max(w, h))
-        return ObjectSpec.cuboid(w, h, rng.uniform(lo, CUBOID_LENGTH[1]))
+        return ObjectSpec.cuboid(s * w, s * h, s * rng.uniform(lo, CUBOID_LENGTH[1]))
     if kind == "cylinder":
-        return ObjectSpec.cylinder(rng.uniform(*CYLINDER_RADIUS), rng.uniform(*CYLINDER_HEIGHT))
+        r, h = rng.uniform(*CYLINDER_RADIUS), rng.uniform(*CYLINDER_HEIGHT)
+        return ObjectSpec.cylinder(s * r, s * h)
     if kind == "bottle":
         return ObjectSpec.bottle()
     raise ValueError(f"Unknown object kind {kind!r}; valid kinds: {OBJECT_KINDS}")
@@ -113,15 +117,19 @@ BASE_FOOTPRINT = rectangle(BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y)
 
 
 def sample_scene(
-    kinds: Sequence[str], rng: np.random.Generator, max_tries: int = 1000
+    kinds: Sequence[str],
+    rng: np.random.Generator,
+    max_tries: int = 1000,
+    size_scale: float = 1.0,
 ) -> list[PlacedObject]:
     """Draw one fallen scene holding one object of each of ``kinds``, apart from each other and
-    from the robot base by ``CLEARANCE``.
+    from the robot base by ``CLEARANCE``; ``size_scale`` scales the primitives (see
+    :func:`sample_object`).
 
     Raises:
         ValueError: For an unknown kind, or if the objects cannot be placed apart.
     """
-    specs = [sample_object(k, rng) for k in kinds]
+    specs = [sample_object(k, rng, size_scale) for k in kinds]
     rotations = [lying_rotation(spec, rng) for spec in specs]
     for _ in range(max_tries):
         placed: list[PlacedObject] = []

@@ -52,6 +52,13 @@ from reorient.sim.panda import (
     HOME_Q,
     panda_spec,
 )
+from reorient.sim.physics import (
+    OBJECT_FRICTION,
+    OBJECT_SOLREF,
+    TABLE_FRICTION,
+    Physics,
+    apply_robot_physics,
+)
 
 #: Height of the table top in world [m]; the robot base stands on it at the world origin.
 TABLE_Z = 0.0
@@ -65,10 +72,6 @@ TABLE_THICKNESS = 0.05
 BASE_FOOTPRINT_X = (-0.16, 0.08)
 BASE_FOOTPRINT_Y = (-0.10, 0.10)
 FLOOR_Z = -0.75
-
-OBJECT_FRICTION = (1.0, 0.01, 0.0001)
-TABLE_FRICTION = (0.6, 0.005, 0.0001)
-OBJECT_SOLREF = (0.005, 1.0)
 
 OBJECT_RGBA = {
     "cuboid": (0.85, 0.35, 0.25, 1.0),
@@ -153,7 +156,7 @@ class Scene:
         return X
 
 
-def _add_table(spec: mujoco.MjSpec) -> None:
+def _add_table(spec: mujoco.MjSpec, physics: Physics) -> None:
     wb = spec.worldbody
     hx = 0.5 * (TABLE_X[1] - TABLE_X[0])
     hy = 0.5 * (TABLE_Y[1] - TABLE_Y[0])
@@ -163,7 +166,7 @@ def _add_table(spec: mujoco.MjSpec) -> None:
         size=[hx, hy, 0.5 * TABLE_THICKNESS],
         pos=[0.5 * (TABLE_X[0] + TABLE_X[1]), 0.0, TABLE_Z - 0.5 * TABLE_THICKNESS],
         rgba=[0.55, 0.45, 0.35, 1.0],
-        friction=TABLE_FRICTION,
+        friction=(physics.table_friction, *TABLE_FRICTION[1:]),
         # Its contact parameters win over the objects' (see the module docstring): its own
         # friction, with the objects' condim and stiff solref.
         priority=1,
@@ -185,23 +188,26 @@ def _add_table(spec: mujoco.MjSpec) -> None:
     )
 
 
-def _add_object(spec: mujoco.MjSpec, i: int, obj: ObjectSpec, X_WO: np.ndarray) -> None:
+def _add_object(
+    spec: mujoco.MjSpec, i: int, obj: ObjectSpec, X_WO: np.ndarray, physics: Physics
+) -> None:
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, np.ascontiguousarray(X_WO[:3, :3]).ravel())
     body = spec.worldbody.add_body(name=f"object_{i}", pos=X_WO[:3, 3].tolist(), quat=quat.tolist())
     body.add_freejoint(name=f"object_{i}_free")
     common = {
-        "friction": OBJECT_FRICTION,
+        "friction": (physics.object_friction, *OBJECT_FRICTION[1:]),
         "condim": 4,
         "solref": OBJECT_SOLREF,
         "rgba": OBJECT_RGBA[obj.kind],
     }
+    mass = obj.mass * physics.mass_scale
     if obj.kind == "cuboid":
         body.add_geom(
             name=f"object_{i}_geom",
             type=mujoco.mjtGeom.mjGEOM_BOX,
             size=(0.5 * obj.extents).tolist(),
-            mass=obj.mass,
+            mass=mass,
             **common,
         )
     elif obj.kind == "cylinder":
@@ -210,7 +216,7 @@ def _add_object(spec: mujoco.MjSpec, i: int, obj: ObjectSpec, X_WO: np.ndarray) 
             name=f"object_{i}_geom",
             type=mujoco.mjtGeom.mjGEOM_CYLINDER,
             size=[r, 0.5 * h, 0.0],
-            mass=obj.mass,
+            mass=mass,
             **common,
         )
     else:
@@ -225,7 +231,7 @@ def _add_object(spec: mujoco.MjSpec, i: int, obj: ObjectSpec, X_WO: np.ndarray) 
                 name=f"object_{i}_part_{k}",
                 type=mujoco.mjtGeom.mjGEOM_MESH,
                 meshname=f"bottle_part_{k}",
-                mass=obj.mass * vol / sum(volumes),
+                mass=mass * vol / sum(volumes),
                 group=3,
                 **{**common, "rgba": (0.9, 0.75, 0.1, 0.0)},
             )
@@ -253,6 +259,7 @@ def build_scene(
     poses: Sequence[npt.ArrayLike],
     arm_q: npt.ArrayLike = HOME_Q,
     slip: bool = False,
+    physics: Physics | None = None,
 ) -> Scene:
     """Build and compile a scene: the Panda on the table and one free body per object.
 
@@ -262,23 +269,28 @@ def build_scene(
             them come to rest before planning.
         arm_q: Arm configuration stored in keyframe 0 (``initial``) [rad], shape (7,).
         slip: Use the rotational-slippage variant of the Panda (finger-pad hinges).
+        physics: Friction, masses, joint and servo parameters and the timestep
+            (:class:`reorient.sim.physics.Physics`; None: the nominal ``Physics()``). Its
+            ``size_scale`` and pose noise act elsewhere (sampling, the planner's input).
 
     Returns:
         The compiled scene; ``scene.make_data()`` gives an ``MjData`` at keyframe ``initial``.
     """
     if len(objects) != len(poses):
         raise ValueError(f"got {len(objects)} objects but {len(poses)} poses")
+    physics = physics or Physics()
     spec = panda_spec(slip=slip)
+    apply_robot_physics(spec, physics)
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
     spec.stat.center = [0.45, 0.0, 0.2]
     spec.stat.extent = 1.0
-    _add_table(spec)
+    _add_table(spec, physics)
     Xs = [np.asarray(X, dtype=float) for X in poses]
     for i, (obj, X) in enumerate(zip(objects, Xs, strict=True)):
         if X.shape != (4, 4):
             raise ValueError(f"pose {i} must have shape (4, 4), got {X.shape}")
-        _add_object(spec, i, obj, X)
+        _add_object(spec, i, obj, X, physics)
     model = spec.compile()
     qpos = model.qpos0.copy()
     ctrl = np.zeros(model.nu)

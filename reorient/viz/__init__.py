@@ -50,10 +50,12 @@ from reorient.viz.slip import (
     rotation_about_axis_deg,
     rotation_angle_deg,
 )
+from reorient.viz.sweep import MODE_LINES, plot_sweep, write_sweep_plot
 
 __all__ = [
     "COLORS",
     "MODE_COLORS",
+    "MODE_LINES",
     "candidate_table",
     "distance_m",
     "draw_box",
@@ -85,6 +87,7 @@ __all__ = [
     "plot_success_by_height",
     "plot_success_by_position",
     "plot_success_by_radial_angle",
+    "plot_sweep",
     "plot_xyz",
     "position_heading_deg",
     "radial_angle_deg",
@@ -94,4 +97,5 @@ __all__ = [
     "trials_only",
     "view_along_axis",
     "write_plots",
+    "write_sweep_plot",
 ]
