@@ -50,7 +50,7 @@ from reorient.viz.slip import (
     rotation_about_axis_deg,
     rotation_angle_deg,
 )
-from reorient.viz.sweep import MODE_LINES, plot_sweep, write_sweep_plot
+from reorient.viz.sweep import MODE_LINES, plot_success_by_factor, plot_sweep, write_sweep_plot
 
 __all__ = [
     "COLORS",
@@ -84,6 +84,7 @@ __all__ = [
     "plot_reach_map",
     "plot_rotations",
     "plot_success",
+    "plot_success_by_factor",
     "plot_success_by_height",
     "plot_success_by_position",
     "plot_success_by_radial_angle",

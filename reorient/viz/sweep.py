@@ -1,73 +1,79 @@
-"""The figure of a one-factor sweep (:mod:`reorient.evaluation.sweep`): success with its Wilson
-95% interval, and the median position error, against the factor, per grasp model and class."""
+"""Figures of robustness studies: a one-factor sweep (:mod:`reorient.evaluation.sweep`), success
+with its Wilson 95% interval and the median position error against the factor, per grasp model
+and class; and a randomised study's success against each drawn factor."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from reorient.evaluation.stats import TARGETS
+from reorient.evaluation.stats import TARGETS, wilson_interval
+from reorient.planning.pivot import PIVOT_MODES
+from reorient.rollout.judge import EXCLUDED_LABELS
+from reorient.sim.physics import FACTOR_UNITS
 from reorient.viz.evaluation import KIND_MARKERS, MODE_COLORS
 
-#: Line style per grasp model; the colour is the model's, the marker the class's.
+#: Line style per grasp model where both share a panel.
 MODE_LINES = {"rigid": "--", "slip": "-"}
+#: Colour per object class.
+KIND_COLORS = {"cuboid": "tab:red", "cylinder": "tab:blue", "bottle": "goldenrod"}
 
 
 def plot_sweep(result: dict[str, Any], fig: Figure | None = None) -> Figure:
-    """Two panels against the swept factor: success rate (Wilson 95% interval as error bars,
-    the 90% line) and median position error [mm] (the study's 2 mm target). A factor whose
-    values span a ratio of 5 or more is drawn on a log axis."""
-    fig = fig or Figure(figsize=(11, 4.2), layout="constrained")
-    ax_s, ax_p = fig.subplots(1, 2)
+    """Success rate against the swept factor, one panel per grasp model (Wilson 95% intervals as
+    error bars, the 90% line), and the median position error [mm] of both (the study's 2 mm
+    target dotted). A factor whose values span a ratio of 5 or more is drawn on a log axis."""
+    modes = [m for m in PIVOT_MODES if m in result["modes"]]
+    fig = fig or Figure(figsize=(4.0 * (len(modes) + 1), 3.8), layout="constrained")
+    axes = fig.subplots(1, len(modes) + 1, squeeze=False)[0]
+    ax_p = axes[-1]
     values = np.array([p["value"] for p in result["points"]], dtype=float)
     order = np.argsort(values)
-    log = values.min() > 0 and values.max() / values.min() >= 5
-    n_kinds = max(len(result["objects"]), 1)
-    for mode in result["modes"]:
-        for k, kind in enumerate(result["objects"]):
+    x = values[order]
+    log = bool(x.min() > 0 and x.max() / x.min() >= 5)
+    kinds = list(result["objects"])
+    for col, mode in enumerate(modes):
+        ax = axes[col]
+        for k, kind in enumerate(kinds):
             pts = [result["points"][i]["results"].get(mode, {}).get(kind) for i in order]
             if not any(pts):
                 continue
-            x = values[order]
-            # Spread the classes a little so their intervals do not hide each other.
-            shift = (k - (n_kinds - 1) / 2) * 0.012
-            xs = x * (1 + shift) if log else x + shift * (x.max() - x.min() or 1.0)
+            # Spread the classes a little so that their intervals do not hide each other.
+            shift = (k - (len(kinds) - 1) / 2) * 0.015
+            xs = x * (1 + 2 * shift) if log else x + shift * (np.ptp(x) or 1.0)
             rate = np.array([np.nan if s is None or s["success_rate"] is None
                              else 100 * s["success_rate"] for s in pts])  # fmt: skip
             lo = np.array([np.nan if s is None else 100 * s["ci95"][0] for s in pts])
             hi = np.array([np.nan if s is None else 100 * s["ci95"][1] for s in pts])
-            style = {"color": MODE_COLORS.get(mode), "ls": MODE_LINES.get(mode, "-"),
-                     "marker": KIND_MARKERS.get(kind, "o"), "ms": 5}  # fmt: skip
-            ax_s.errorbar(xs, rate, yerr=[rate - lo, hi - rate], capsize=2, lw=1.2,
-                          label=f"{mode} {kind}", **style)  # fmt: skip
+            style = {"color": KIND_COLORS.get(kind), "marker": KIND_MARKERS.get(kind, "o"),
+                     "ms": 5, "lw": 1.3}  # fmt: skip
+            ax.errorbar(xs, rate, yerr=[rate - lo, hi - rate], capsize=2, label=kind, **style)
             pos = np.array([np.nan if s is None or s["position_error_m_median"] is None
                             else 1e3 * s["position_error_m_median"] for s in pts])  # fmt: skip
-            ax_p.plot(xs, pos, lw=1.2, **style)
+            ax_p.plot(x, pos, ls=MODE_LINES.get(mode, "-"), label=f"{mode} {kind}", **style)
+        ax.axhline(100 * result.get("threshold", 0.9), color="0.5", lw=0.8, ls=":")
+        ax.set(ylim=(-3, 103), ylabel="success [%] (95% CI)" if col == 0 else None,
+               title=f"{mode}: success")  # fmt: skip
+        ax.legend(fontsize=7, loc="lower left")
+    ax_p.axhline(1e3 * TARGETS["position_error_m_median"], color="0.5", lw=0.8, ls=":")
+    ax_p.set(ylabel="median position error [mm]", yscale="log", title="position error")
+    ax_p.legend(fontsize=6, ncol=2)
     factor, unit = result["factor"], result["unit"]
     label = factor + (f" [{unit}]" if unit and unit != "x" else "")
-    ax_s.axhline(100 * result.get("threshold", 0.9), color="0.5", lw=0.8, ls=":")
-    ax_s.set(xlabel=label, ylabel="success [%] (95% CI)", ylim=(-3, 103),
-             title=f"success against {factor}")  # fmt: skip
-    ax_p.axhline(1e3 * TARGETS["position_error_m_median"], color="0.5", lw=0.8, ls=":")
-    ax_p.set(xlabel=label, ylabel="median position error [mm]", yscale="log",
-             title="median position error (all trials)")  # fmt: skip
-    for ax in (ax_s, ax_p):
+    for ax in axes:
         if log:
             ax.set_xscale("log")
-        ax.set_xticks(values, [f"{v:g}" for v in values])
-        ax.minorticks_off() if log else None
+            ax.minorticks_off()
+        ax.set_xticks(x, [f"{v:g}" for v in x])
+        ax.set_xlabel(label)
         ax.grid(alpha=0.3)
-    ax_s.legend(fontsize=7, ncol=2, loc="lower left")
-    fig.suptitle(
-        f"{result['trials']} scenes per value, seed {result['seed']} "
-        "(the bottle is a fixed scan: size_scale leaves it unchanged)"
-        if factor == "size_scale"
-        else f"{result['trials']} scenes per value, seed {result['seed']}",
-        fontsize=9,
-    )
+    note = " (the bottle is a fixed scan: size_scale leaves it unchanged)"
+    fig.suptitle(f"{result['trials']} scenes per value, seed {result['seed']}"
+                 + (note if factor == "size_scale" else ""), fontsize=9)  # fmt: skip
     return fig
 
 
@@ -77,3 +83,54 @@ def write_sweep_plot(result: dict[str, Any], path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     plot_sweep(result).savefig(path, dpi=110)
     return path
+
+
+def plot_success_by_factor(
+    rows: Sequence[Mapping[str, Any]],
+    factors: Sequence[str],
+    bins: int = 4,
+    fig: Figure | None = None,
+) -> Figure:
+    """Success against each randomised factor's drawn value in a randomised study: the trials of
+    each grasp model split into ``bins`` equal-count bins of ``rand_<factor>``, all classes
+    pooled, with Wilson 95% intervals at each bin's median value. A flat curve means the factor
+    does not decide success over its drawn range."""
+    trials = [r for r in rows if r.get("failure") not in EXCLUDED_LABELS]
+    n = len(factors)
+    cols = min(n, 4)
+    fig = fig or Figure(figsize=(3.2 * cols, 2.7 * ((n + cols - 1) // cols)), layout="constrained")
+    axes = np.atleast_1d(fig.subplots((n + cols - 1) // cols, cols, squeeze=False)).ravel()
+    for ax, factor in zip(axes, factors, strict=False):
+        for mode in PIVOT_MODES:
+            mine = [r for r in trials if r["mode"] == mode and r.get(f"rand_{factor}") is not None]
+            if not mine:
+                continue
+            x = np.array([r[f"rand_{factor}"] for r in mine], dtype=float)
+            ok = np.array([bool(r["success"]) for r in mine])
+            edges = np.quantile(x, np.linspace(0.0, 1.0, bins + 1))
+            which = np.clip(np.searchsorted(edges, x, side="right") - 1, 0, bins - 1)
+            xs, rate, lo, hi = [], [], [], []
+            for b in range(bins):
+                sel = which == b
+                if not sel.any():
+                    continue
+                k, m = int(ok[sel].sum()), int(sel.sum())
+                w = wilson_interval(k, m)
+                xs.append(float(np.median(x[sel])))
+                rate.append(100 * k / m)
+                lo.append(100 * w[0])
+                hi.append(100 * w[1])
+            r_ = np.array(rate)
+            ax.errorbar(xs, r_, yerr=[r_ - np.array(lo), np.array(hi) - r_], capsize=2,
+                        color=MODE_COLORS.get(mode), ls=MODE_LINES.get(mode, "-"), marker="o",
+                        ms=4, lw=1.2, label=mode)  # fmt: skip
+        unit = FACTOR_UNITS.get(factor, "")
+        ax.set(xlabel=factor + (f" [{unit}]" if unit and unit != "x" else ""),
+               ylim=(-3, 103))  # fmt: skip
+        ax.axhline(90, color="0.5", lw=0.8, ls=":")
+        ax.grid(alpha=0.3)
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    axes[0].set_ylabel("success [%] (95% CI)")
+    axes[0].legend(fontsize=7)
+    return fig
