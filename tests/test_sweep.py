@@ -1,11 +1,12 @@
 """Randomised evaluations, one-factor sweeps, and the Ray backend against the local one."""
 
+import gzip
 import json
 
 import pytest
 
 from reorient.cli import main
-from reorient.evaluation.runner import evaluate, read_rows
+from reorient.evaluation.runner import TrialsFileWarning, evaluate, read_rows
 from reorient.evaluation.sweep import format_sweep, sweep
 from reorient.sim.physics import FACTORS
 from reorient.sim.randomize import parse_randomization
@@ -114,3 +115,14 @@ def test_ray_backend_rows_equal_the_local_rows(tmp_path):
     assert len(local) == 4 and _without_timing(ray_rows) == _without_timing(local)
     run = json.loads((tmp_path / "ray" / "run.json").read_text())
     assert run == json.loads((tmp_path / "local" / "run.json").read_text())
+
+
+def test_gzipped_trials_are_read_when_the_plain_file_is_absent(tmp_path):
+    rows = [{"mode": "slip", "scene": i, "seed": 0, "object_index": 0} for i in range(3)]
+    text = "".join(json.dumps(r) + "\n" for r in rows)
+    with gzip.open(tmp_path / "trials.jsonl.gz", "wt") as fh:
+        fh.write(text + '{"cut')
+    with pytest.warns(TrialsFileWarning, match="line 4"):
+        assert read_rows(tmp_path / "trials.jsonl") == rows
+    (tmp_path / "trials.jsonl").write_text(text[: text.index("\n") + 1])
+    assert read_rows(tmp_path / "trials.jsonl") == rows[:1]  # the plain file wins

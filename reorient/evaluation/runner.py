@@ -14,6 +14,7 @@ scene and at the end; its ``wall_s`` adds up the wall time of all the runs that 
 from __future__ import annotations
 
 import contextlib
+import gzip
 import importlib
 import json
 import multiprocessing as mp
@@ -125,10 +126,14 @@ def _scan(path: Path) -> tuple[list[tuple[bytes, TrialRow]], list[tuple[int, byt
 
     Blank lines are neither.
     """
+    return _scan_lines(path.read_bytes() if path.exists() else b"")
+
+
+def _scan_lines(data: bytes) -> tuple[list[tuple[bytes, TrialRow]], list[tuple[int, bytes]]]:
     good: list[tuple[bytes, TrialRow]] = []
     bad: list[tuple[int, bytes]] = []
-    if path.exists():
-        for number, line in enumerate(path.read_bytes().splitlines(), start=1):
+    if data:
+        for number, line in enumerate(data.splitlines(), start=1):
             if not line.strip():
                 continue
             row = _parse_row(line)
@@ -153,10 +158,16 @@ def read_rows(path: Path, *, warn: bool = True) -> list[TrialRow]:
 
     A line that is not a JSON object (a line that a killed run cut short) is skipped with an
     :class:`TrialsFileWarning` naming the file and the line number (``warn=False``: silently).
-    A missing file has no rows.
+    A missing file has no rows, unless a gzipped copy sits beside it (``trials.jsonl.gz``, as
+    committed for the sweeps), which is read instead.
     """
     path = Path(path)
-    good, bad = _scan(path)
+    packed = path.with_name(path.name + ".gz")
+    if not path.exists() and packed.exists():
+        with gzip.open(packed, "rb") as fh:
+            good, bad = _scan_lines(fh.read())
+    else:
+        good, bad = _scan(path)
     if warn:
         _warn_unreadable(path, bad, stacklevel=3)
     return [row for _, row in good]
