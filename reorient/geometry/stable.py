@@ -1,0 +1,323 @@
+"""Stable resting poses of a rigid object and the graph of pivots between them.
+
+A scanned mesh's convex hull has hundreds to thousands of small facets (rounded edges, scan noise),
+so the resting poses of ``trimesh.poses.compute_stable_poses`` come in bunches of nearly equal
+normals, and two faces that a pivot joins are separated by a strip of facets along the rounded
+edge rather than meeting at one hull edge. Planning needs the few real faces:
+
+1. **Facet merging** (:func:`merge_facets`): hull faces are grown into regions from the largest
+   face outwards, a face joining a region when its normal is within ``merge_deg`` of the
+   region's seed and it shares an edge with it. Each region is a candidate face: its plane is the
+   hull's support plane along the region's area-weighted normal.
+2. **Stability** (:func:`stable_poses`): a face is a resting pose when the centre of mass projects
+   into its contact polygon (the hull points within ``CONTACT_TOL`` of the plane) at least
+   ``STABLE_MARGIN`` inside its border, which rejects the balanced-on-an-edge equilibria of a
+   rounded strip. Each pose gets the probability mass of the trimesh poses whose normals fall in
+   its region (trimesh estimates them from the quasi-static topple graph of the hull and the
+   centre of mass), renormalised over the poses kept.
+3. **Pivots** (:func:`pivot_graph`): the faces of the polytope cut out by all merged face planes
+   are the simplified hull. Two resting faces A and B are joined by a pivot when they meet in an
+   edge of that polytope, or when a strip of non-resting faces joins them whose normals are all
+   perpendicular to the line where the planes of A and B meet (a rounded or bevelled edge). The
+   pivot axis is that line (for a rounded edge it lies just outside the object, as the bottle's
+   box edge does: :mod:`reorient.geometry.rolling` rolls the real object over its rim), its angle
+   the angle between the two normals; its grasp closes along the axis, so it is *graspable*
+   when the object's width along the axis fits the gripper with ``GRASP_MARGIN`` to spare.
+4. **Plans** (:meth:`PivotGraph.plan`): the fewest graspable pivots from a pose to an upright one,
+   then the smallest total angle (Dijkstra, ``scipy.sparse.csgraph``); a pose with no such plan is
+   *unreachable*: the gripper's limit, reported before anything moves.
+
+All of it is in the object's body frame O; a pose's ``R_WO`` puts the object on the table
+(``z = 0``) with that face down.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+import trimesh
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import ConvexHull
+
+from reorient.geometry.edges import GRASP_MARGIN, GRASP_SLAB_DEPTH, GRIPPER_MAX_OPENING
+
+#: trimesh's resting poses whose normals are within this angle of a more probable one's merge
+#: into it [deg].
+MERGE_DEG = 12.0
+#: Hull points within this distance of a support plane touch the table there [m].
+CONTACT_TOL = 0.001
+#: The centre of mass must project at least this far inside the contact polygon [m].
+STABLE_MARGIN = 0.002
+#: The most a pivot's edge line may lift the object off the table while it turns [m]: it lies
+#: outside a rounded edge by a fraction of the edge's radius (see :func:`_lift`).
+LIFT_TOL = 0.010
+#: Normals within this angle count as parallel / perpendicular [deg].
+ANGLE_TOL_DEG = 5.0
+#: Dijkstra weight of one pivot; angles (at most pi each) only break ties between equal counts.
+PIVOT_WEIGHT = 100.0
+
+
+@dataclass(frozen=True)
+class StablePose:
+    """A face the object rests on.
+
+    Attributes:
+        index: Its index in the list of poses.
+        normal_O: Outward unit normal of the face in O; it points straight down when resting.
+        offset: Distance of the support plane from the origin of O along ``normal_O`` [m].
+        polygon_O: The contact polygon's corners in O, shape (k, 3).
+        probability: Its share of the resting probability (the poses' shares add up to 1).
+        margin: How far inside the contact polygon the centre of mass projects [m].
+    """
+
+    index: int
+    normal_O: np.ndarray
+    offset: float
+    polygon_O: np.ndarray
+    probability: float
+    margin: float
+
+    @property
+    def R_WO(self) -> np.ndarray:
+        """An orientation that rests the object on this face (``normal_O`` to world -z), (3, 3);
+        any turn about world z rests it too."""
+        return _rotation_taking(self.normal_O, np.array([0.0, 0.0, -1.0]))
+
+    def X_WO(self, xy: npt.ArrayLike = (0.0, 0.0), table_z: float = 0.0) -> np.ndarray:
+        """The pose resting on this face on a table at ``table_z``, origin above ``xy``, (4, 4)."""
+        X = np.eye(4)
+        X[:3, :3] = self.R_WO
+        X[:2, 3] = np.asarray(xy, dtype=float)[:2]
+        X[2, 3] = table_z + self.offset
+        return X
+
+
+@dataclass(frozen=True)
+class Pivot:
+    """A pivot from one resting face to another about the line where their planes meet.
+
+    Attributes:
+        source, target: Indices of the poses before and after.
+        axis_O: Unit direction of the pivot edge in O.
+        point_O: The point of the edge line nearest the centre of mass, in O [m].
+        angle: The turn about the edge [rad] (the angle between the two normals).
+        width: The object's width along the axis at its far end, what the fingers close
+            across [m].
+        graspable: Whether that width fits the gripper with ``GRASP_MARGIN`` to spare.
+    """
+
+    source: int
+    target: int
+    axis_O: np.ndarray
+    point_O: np.ndarray
+    angle: float
+    width: float
+    graspable: bool
+
+
+@dataclass
+class PivotGraph:
+    """Resting poses (nodes), pivots between them (directed edges) and the upright poses."""
+
+    poses: list[StablePose]
+    pivots: list[Pivot]
+    upright: frozenset[int]
+    _dist: np.ndarray = field(init=False, repr=False)
+    _pred: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        n = len(self.poses)
+        w = np.zeros((n, n))
+        for p in self.pivots:
+            if p.graspable:
+                w[p.source, p.target] = PIVOT_WEIGHT + p.angle
+        self._dist, self._pred = dijkstra(csr_matrix(w), return_predecessors=True)
+
+    @property
+    def undirected(self) -> set[frozenset[int]]:
+        """The pairs of poses joined by a pivot (graspable or not)."""
+        return {frozenset((p.source, p.target)) for p in self.pivots}
+
+    def pivot(self, source: int, target: int) -> Pivot:
+        """The pivot from ``source`` to ``target``."""
+        for p in self.pivots:
+            if (p.source, p.target) == (source, target):
+                return p
+        raise ValueError(f"no pivot from pose {source} to pose {target}")
+
+    def plan(self, start: int, goals: Sequence[int] | None = None) -> list[Pivot] | None:
+        """The fewest graspable pivots from pose ``start`` to one of ``goals`` (default: the
+        upright poses), then the smallest total angle; ``[]`` if ``start`` is a goal, None if no
+        goal can be reached (``unreachable``)."""
+        goals = sorted(self.upright if goals is None else goals)
+        if start in goals:
+            return []
+        if not goals:
+            return None
+        best = min(goals, key=lambda g: self._dist[start, g])
+        if not np.isfinite(self._dist[start, best]):
+            return None
+        path = [best]
+        while path[-1] != start:
+            path.append(int(self._pred[start, path[-1]]))
+        path.reverse()
+        return [self.pivot(a, b) for a, b in itertools.pairwise(path)]
+
+    def unreachable(self) -> list[int]:
+        """The poses from which no upright pose can be reached by graspable pivots."""
+        return [p.index for p in self.poses if self.plan(p.index) is None]
+
+    def unreachable_mass(self) -> float:
+        """The resting probability of the unreachable poses."""
+        return float(sum(self.poses[i].probability for i in self.unreachable()))
+
+
+def _rotation_taking(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The smallest rotation taking unit vector ``a`` to unit vector ``b``, (3, 3)."""
+    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+    v, c = np.cross(a, b), float(a @ b)
+    if c < -1.0 + 1e-12:  # opposite: half a turn about any axis perpendicular to a
+        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+        axis /= np.linalg.norm(axis)
+        return 2.0 * np.outer(axis, axis) - np.eye(3)
+    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + vx + vx @ vx / (1.0 + c)
+
+
+def _plane_frame(n: np.ndarray) -> np.ndarray:
+    """Two unit vectors spanning the plane normal to ``n``, shape (2, 3)."""
+    u = np.cross(n, [1.0, 0.0, 0.0] if abs(n[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    return np.stack([u, np.cross(n, u)])
+
+
+def _inside_margin(points_2d: np.ndarray, q: np.ndarray) -> tuple[float, np.ndarray | None]:
+    """Signed distance of ``q`` inside the convex hull of ``points_2d`` (negative: outside), and
+    the hull's corner indices (None if the points are degenerate: a line or a point)."""
+    try:
+        ch = ConvexHull(points_2d)
+    except Exception:  # collinear contact points: an edge, no area to rest on
+        return -np.inf, None
+    # ConvexHull's equations: outward unit normals a, offsets b with a.x + b <= 0 inside.
+    return float(-(ch.equations[:, :2] @ q + ch.equations[:, 2]).max()), ch.vertices
+
+
+def stable_poses(
+    mesh: trimesh.Trimesh,
+    center_mass: npt.ArrayLike | None = None,
+    merge_deg: float = MERGE_DEG,
+) -> list[StablePose]:
+    """The object's resting poses after facet merging, most probable first.
+
+    Args:
+        mesh: The object in its body frame O (watertight, or its hull is used all the same).
+        center_mass: Its centre of mass in O [m] (default: the mesh's, uniform density).
+        merge_deg: The facet-merging angle [deg].
+    """
+    com = np.asarray(mesh.center_mass if center_mass is None else center_mass, dtype=float)
+    return _stable(mesh, com, merge_deg)
+
+
+def _stable(mesh: trimesh.Trimesh, com: np.ndarray, merge_deg: float) -> list[StablePose]:
+    verts = np.asarray(mesh.convex_hull.vertices)
+    transforms, probs = trimesh.poses.compute_stable_poses(mesh, center_mass=com, n_samples=1)
+    downs = np.array([np.asarray(T)[:3, :3].T @ [0.0, 0.0, -1.0] for T in transforms])  # in O
+    cos_merge = np.cos(np.radians(merge_deg))
+    left = list(np.argsort(-np.asarray(probs), kind="stable"))
+    kept = []
+    while left:  # the most probable pose left seeds a group of the poses near its normal
+        seed = left[0]
+        group = [k for k in left if downs[k] @ downs[seed] >= cos_merge]
+        left = [k for k in left if k not in group]
+        n = downs[seed] / np.linalg.norm(downs[seed])
+        offset = float((verts @ n).max())
+        touching = verts[verts @ n >= offset - CONTACT_TOL]
+        frame = _plane_frame(n)
+        margin, corners = _inside_margin(touching @ frame.T, frame @ com)
+        if margin >= STABLE_MARGIN:  # not balanced on the edge of a rounded strip
+            polygon = touching[corners] if corners is not None else touching
+            kept.append((float(np.sum(np.asarray(probs)[group])), n, offset, polygon, margin))
+    kept.sort(key=lambda t: -t[0])
+    total = sum(t[0] for t in kept)
+    return [
+        StablePose(rank, n, offset, polygon, p / total if total else 0.0, margin)
+        for rank, (p, n, offset, polygon, margin) in enumerate(kept)
+    ]
+
+
+def pivot_graph(
+    mesh: trimesh.Trimesh,
+    up_axes_O: npt.ArrayLike,
+    center_mass: npt.ArrayLike | None = None,
+    merge_deg: float = MERGE_DEG,
+    opening: float = GRIPPER_MAX_OPENING,
+    upright_tol_deg: float = ANGLE_TOL_DEG,
+) -> PivotGraph:
+    """The resting poses and the pivots between them (see the module docstring).
+
+    Args:
+        mesh: The object in its body frame O.
+        up_axes_O: Unit axes in O any of which pointing up counts as upright, shape (k, 3)
+            (:func:`reorient.geometry.objects.upright_axes`).
+        center_mass: Centre of mass in O [m] (default: the mesh's).
+        merge_deg: The facet-merging angle [deg].
+        opening: The gripper's largest opening [m].
+        upright_tol_deg: A pose is upright when an up axis is within this angle of world +z.
+    """
+    com = np.asarray(mesh.center_mass if center_mass is None else center_mass, dtype=float)
+    poses = _stable(mesh, com, merge_deg)
+    verts = np.asarray(mesh.convex_hull.vertices)
+    pivots: list[Pivot] = []
+    for a, b in itertools.permutations(range(len(poses)), 2):
+        pa, pb = poses[a], poses[b]
+        axis = np.cross(pa.normal_O, pb.normal_O)
+        if np.linalg.norm(axis) < np.sin(np.radians(ANGLE_TOL_DEG)):  # parallel: no common edge
+            continue
+        axis /= np.linalg.norm(axis)
+        # The edge line: n_a.x = d_a, n_b.x = d_b, at the point nearest the centre of mass.
+        A = np.stack([pa.normal_O, pb.normal_O, axis])
+        point = np.linalg.solve(A, [pa.offset, pb.offset, axis @ com])
+        if _lift(verts, pa.normal_O, pb.normal_O, point) > LIFT_TOL:
+            continue
+        width = _grasp_width(verts, axis, pa.normal_O, point, com)
+        angle = float(np.arccos(np.clip(pa.normal_O @ pb.normal_O, -1.0, 1.0)))
+        pivots.append(Pivot(a, b, axis, point, angle, width, width <= opening - GRASP_MARGIN))
+    up = np.asarray(up_axes_O, dtype=float).reshape(-1, 3)
+    cos_up = np.cos(np.radians(upright_tol_deg))
+    upright = frozenset(p.index for p in poses if np.any(-up @ p.normal_O >= cos_up))
+    return PivotGraph(poses, pivots, upright)
+
+
+def _grasp_width(
+    verts: np.ndarray, axis: np.ndarray, n_rest: np.ndarray, point: np.ndarray, com: np.ndarray
+) -> float:
+    """The object's width along the pivot axis where it is grasped: at its far end from the
+    edge, over the last ``GRASP_SLAB_DEPTH`` (the rule of
+    :func:`reorient.geometry.edges.grasp_width`, so a bottle grasped by its cap is narrower than
+    its base)."""
+    away = np.cross(n_rest, axis)  # in the resting face, across the edge
+    if away @ (com - point) < 0.0:
+        away = -away
+    depth = (verts - point) @ away
+    far = depth >= depth.max() - GRASP_SLAB_DEPTH
+    return float(np.ptp(verts[far] @ axis))
+
+
+def _lift(verts: np.ndarray, na: np.ndarray, nb: np.ndarray, point: np.ndarray) -> float:
+    """How far the object rises off the table at worst while it turns about the line through
+    ``point`` where the planes of two faces meet, from resting on the one (normal ``na``) to the
+    other (``nb``) [m]: the largest gap between the table, turning about the line, and the
+    object's lowest point. A line just outside a rounded or bevelled edge lifts it by a fraction
+    of the edge's radius; a line across a face in between (two faces that do not meet) lifts it
+    by much more."""
+    angle = np.arccos(np.clip(na @ nb, -1.0, 1.0))
+    lift = 0.0
+    for t in np.linspace(0.0, 1.0, 19)[1:-1]:  # slerp between the normals
+        n = (np.sin((1 - t) * angle) * na + np.sin(t * angle) * nb) / np.sin(angle)
+        lift = max(lift, float(n @ point - (verts @ n).max()))
+    return lift

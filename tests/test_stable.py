@@ -1,0 +1,97 @@
+"""Resting poses with facet merging, and the pivot graph between them."""
+
+import itertools
+
+import numpy as np
+import pytest
+import trimesh
+
+from reorient.geometry.objects import bottle_mesh, upright_axes
+from reorient.geometry.stable import pivot_graph, stable_poses
+
+
+def _corners(half):
+    return np.array(list(itertools.product(*[(-h, h) for h in half])))
+
+
+def chamfered_box(extents, r):
+    """A box with every edge bevelled at 45 deg by ``r``: the hull of three shrunk boxes."""
+    half = 0.5 * np.asarray(extents)
+    pts = np.vstack([_corners(half - r * np.eye(3)[k]) for k in range(3)])
+    return trimesh.convex.convex_hull(pts)
+
+
+def rounded_box(extents, r):
+    """A box with edges and corners rounded by ``r``, as a scan's hull: hundreds of facets."""
+    dirs = trimesh.creation.icosphere(subdivisions=2).vertices
+    pts = (_corners(0.5 * np.asarray(extents) - r)[:, None, :] + r * dirs[None]).reshape(-1, 3)
+    return trimesh.convex.convex_hull(pts)
+
+
+EXTENTS = (0.05, 0.07, 0.15)
+
+
+@pytest.mark.parametrize("make", [chamfered_box, rounded_box])
+def test_facet_merging_on_a_bevelled_box_gives_six_poses_and_twelve_pivots(make):
+    mesh = make(EXTENTS, 0.006)
+    assert len(mesh.faces) > 12
+    graph = pivot_graph(mesh, upright_axes("cuboid", EXTENTS))
+    normals = np.array([p.normal_O for p in graph.poses])
+    assert len(graph.poses) == 6
+    np.testing.assert_allclose(np.abs(normals).max(axis=1), 1.0, atol=1e-6)  # the six faces
+    assert sum(p.probability for p in graph.poses) == pytest.approx(1.0)
+    assert len(graph.undirected) == 12
+    assert all(p.angle == pytest.approx(np.pi / 2) for p in graph.pivots)
+    # The pivot edge is the line where the two face planes meet, just outside the bevel.
+    for p in graph.pivots:
+        a, b = graph.poses[p.source], graph.poses[p.target]
+        assert a.normal_O @ p.point_O == pytest.approx(a.offset)
+        assert b.normal_O @ p.point_O == pytest.approx(b.offset)
+    # Upright: the long axis (body z) vertical, either way up.
+    assert {tuple(np.round(graph.poses[i].normal_O)) for i in graph.upright} == {
+        (0.0, 0.0, 1.0), (0.0, 0.0, -1.0)}  # fmt: skip
+    assert graph.unreachable() == []
+
+
+def test_on_a_cube_any_face_reaches_any_face_in_at_most_two_pivots():
+    graph = pivot_graph(trimesh.creation.box([0.05] * 3), upright_axes("cuboid", [0.05] * 3))
+    assert len(graph.poses) == 6
+    for a, b in itertools.product(range(6), repeat=2):
+        plan = graph.plan(a, [b])
+        opposite = graph.poses[a].normal_O @ graph.poses[b].normal_O < -0.99
+        assert plan is not None and len(plan) == (0 if a == b else 2 if opposite else 1)
+        if plan:
+            assert plan[0].source == a and plan[-1].target == b
+            assert all(q.graspable for q in plan)
+
+
+def test_a_flat_box_too_wide_to_grasp_is_unreachable():
+    extents = (0.20, 0.15, 0.02)
+    graph = pivot_graph(trimesh.creation.box(extents), upright_axes("cuboid", extents))
+    flat = [p.index for p in graph.poses if abs(p.normal_O[2]) > 0.99]
+    assert len(flat) == 2 and sorted(graph.unreachable()) == sorted(flat)
+    assert all(graph.plan(i) is None for i in flat)
+    assert graph.unreachable_mass() == pytest.approx(sum(graph.poses[i].probability for i in flat))
+    assert graph.unreachable_mass() > 0.8  # it mostly lies flat
+    # Its pivots from lying flat exist, but every grasp is wider than the gripper.
+    assert all(not p.graspable and p.width > 0.07 for p in graph.pivots if p.source in flat)
+
+
+def test_the_bottle_stands_up_from_every_side_in_one_pivot():
+    mesh = bottle_mesh()
+    poses = stable_poses(mesh)
+    assert sum(p.probability for p in poses) == pytest.approx(1.0)
+    graph = pivot_graph(mesh, upright_axes("bottle", mesh.extents))
+    (base,) = graph.upright
+    assert graph.poses[base].normal_O @ [0.0, 0.0, -1.0] > 0.99  # resting on its base
+    sides = [p.index for p in graph.poses if abs(p.normal_O[2]) < 0.2]
+    assert len(sides) >= 4 and sum(graph.poses[i].probability for i in sides) > 0.9
+    for i in sides:
+        plan = graph.plan(i)
+        assert plan is not None and len(plan) == 1
+        # Grasped at the cap, so the fingers close across its narrow end.
+        assert plan[0].angle == pytest.approx(np.pi / 2, abs=0.05) and plan[0].width < 0.05
+    # Standing on its cap, it would have to roll over its shoulder: no pivot edge lies near
+    # enough to the object (lift above LIFT_TOL), so that pose is reported unreachable.
+    cap = [p.index for p in graph.poses if p.normal_O[2] > 0.99]
+    assert graph.unreachable() == cap
