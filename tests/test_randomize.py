@@ -9,7 +9,7 @@ import pytest
 
 from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
 from reorient.rollout import episode
-from reorient.sim.panda import ARM_ACTUATORS, GRIPPER_ACTUATOR, SLIP_JOINTS
+from reorient.sim.panda import ARM_ACTUATORS, FINGER_JOINTS, GRIPPER_ACTUATOR, SLIP_JOINTS
 from reorient.sim.physics import FACTORS, Physics, PoseNoise
 from reorient.sim.randomize import (
     Distribution,
@@ -169,17 +169,47 @@ def test_servo_and_gripper_forces_scale():
     assert grip0 != 0.0 and grip1 == pytest.approx(1.5 * grip0, rel=1e-6)
 
 
-def test_real_contacts_have_the_drawn_friction():
-    """An object resting on the table touches it at the drawn table friction."""
-    obj = ObjectSpec.cuboid(0.08, 0.08, 0.04)
-    X = resting_pose_on_table(obj, np.eye(3), [0.5, 0.0], TABLE_Z)
-    X[2, 3] -= 0.001
-    scene = build_scene([obj], [X], physics=OFF_NOMINAL)
-    d = scene.make_data()
-    mujoco.mj_forward(scene.model, d)
-    table = scene.model.geom("table").id
-    frictions = [c.friction[0] for c in d.contact[: d.ncon] if table in (c.geom1, c.geom2)]
-    assert frictions and all(f == pytest.approx(0.3) for f in frictions)
+@pytest.mark.parametrize("slip", [False, True])
+def test_real_contacts_have_the_drawn_friction(slip):
+    """Friction of real contacts, from ``MjData.contact``: the table's under an object, the pads'
+    on a held object even below the objects' friction (the pads' priority), the objects' between
+    two objects; every other contact parameter as in the nominal scene."""
+    physics = Physics(table_friction=0.3, object_friction=1.2, pad_friction=0.4)
+    bottom, top = ObjectSpec.cuboid(0.10, 0.10, 0.04), ObjectSpec.cuboid(0.05, 0.05, 0.04)
+    held = ObjectSpec.cuboid(0.04, 0.03, 0.03)
+    on_table = resting_pose_on_table(bottom, np.eye(3), [0.5, -0.3], TABLE_Z)
+    on_table[2, 3] -= 0.001
+    stacked = resting_pose_on_table(top, np.eye(3), [0.5, -0.3], TABLE_Z + 0.04 - 0.001)
+    seen = {}
+    for p in (Physics(), physics):
+        scene = build_scene([bottom, top, held], [on_table, stacked, np.eye(4)], slip=slip,
+                            physics=p)  # fmt: skip
+        m, d = scene.model, scene.make_data()
+        for name in FINGER_JOINTS:
+            d.qpos[m.joint(name).qposadr[0]] = 0.018  # the 40 mm box squeezed 2 mm a side
+        mujoco.mj_kinematics(m, d)
+        pads = {g for g in range(m.ngeom) if "finger" in m.body(m.geom_bodyid[g]).name
+                and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX}  # fmt: skip
+        X = np.eye(4)
+        X[:3, 3] = np.mean(d.geom_xpos[sorted(pads)], axis=0)
+        scene.set_object_pose(d, 2, X)
+        mujoco.mj_forward(m, d)
+        table, objs = m.geom("table").id, {m.geom(f"object_{i}_geom").id for i in range(3)}
+        by_kind: dict[str, list] = {"table": [], "pad": [], "object": []}
+        for c in d.contact[: d.ncon]:
+            g = {int(c.geom1), int(c.geom2)}
+            kind = "table" if table in g else "pad" if g & pads else "object" if g <= objs else ""
+            if kind:
+                by_kind[kind].append((c.friction.copy(), c.solref.copy(), c.solimp.copy(), c.dim))
+        seen[p] = by_kind
+    expected = {"table": 0.3, "pad": 0.4, "object": 1.2}
+    for kind, contacts in seen[physics].items():
+        assert contacts, f"no {kind} contact"
+        assert all(f[0] == f[1] == pytest.approx(expected[kind]) for f, *_ in contacts), kind
+        for (f, *rest), (f0, *rest0) in zip(contacts, seen[Physics()][kind], strict=True):
+            np.testing.assert_array_equal(f[2:], f0[2:])  # torsional and rolling kept
+            for a, b in zip(rest, rest0, strict=True):
+                np.testing.assert_array_equal(a, b)  # solref, solimp, condim kept
 
 
 def test_size_scale_scales_the_primitives_and_not_the_bottle():

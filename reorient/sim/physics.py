@@ -6,9 +6,10 @@ defaults are the nominal scene of :mod:`reorient.sim.scene` and :mod:`reorient.s
 scene built with ``Physics()`` is the scene built without one. What each factor changes:
 
 - ``table_friction``, ``object_friction``, ``pad_friction``: the sliding friction coefficient of
-  the table top, of the objects and of the fingertip pads (torsional and rolling unchanged). The
-  table's friction is the one under every object (its geom has the higher priority); pads and
-  objects meet at the larger of theirs (see :mod:`reorient.sim.scene`);
+  the table top, of the objects and of the fingertip pads (torsional and rolling unchanged).
+  Contact priorities decide which one a contact has: the table's under every object (priority
+  ``TABLE_PRIORITY``), the pads' between pads and an object (``PAD_PRIORITY``), so
+  ``object_friction`` acts between two objects only;
 - ``mass_scale``: every object's mass (inertia follows, the shape is kept);
 - ``size_scale``: the dimensions of random cuboids and cylinders, drawn from the sampler's ranges
   and then scaled (:func:`reorient.sim.sampling.sample_scene`). The bottle is a fixed YCB scan
@@ -49,6 +50,15 @@ TABLE_FRICTION = (0.6, 0.005, 0.0001)
 OBJECT_SOLREF = (0.005, 1.0)
 #: The physics timestep of the nominal scene [s] (MuJoCo's default, kept by the Menagerie model).
 TIMESTEP = 0.002
+#: Contact priorities: the table's parameters win under everything, the pads' over the objects'.
+TABLE_PRIORITY, PAD_PRIORITY = 2, 1
+#: The pads' contact settings. With a higher priority than the objects, a pad-object contact takes
+#: the pad's friction (``pad_friction`` acts also below the objects' friction, which the
+#: element-wise maximum of equal priorities would hide), condim and solref; these are the values
+#: such a contact had when pads and objects shared a priority: the objects' condim 4, and the
+#: average of MuJoCo's default solref (0.02 s) and the objects' (0.005 s).
+PAD_CONDIM = 4
+PAD_SOLREF = (0.5 * (0.02 + OBJECT_SOLREF[0]), 1.0)
 
 
 @dataclass(frozen=True)
@@ -128,6 +138,9 @@ def apply_robot_physics(spec: mujoco.MjSpec, physics: Physics) -> None:
     """Set the robot's factors and the timestep on a Panda spec (either variant), in place."""
     for geom in pad_geoms(spec):
         geom.friction = (physics.pad_friction, *PAD_FRICTION[1:])
+        geom.priority = PAD_PRIORITY
+        geom.condim = PAD_CONDIM
+        geom.solref = PAD_SOLREF
     for name in SLIP_JOINTS:
         joint = spec.joint(name)
         if joint is not None:  # the slip variant's passive joints

@@ -21,8 +21,9 @@ Contact settings and why:
 - friction in effect: object-table 0.6 (``TABLE_FRICTION``), object-pad 1.5 (``PAD_FRICTION``),
   object-object 1.0 (``OBJECT_FRICTION``). MuJoCo takes the element-wise larger friction of two
   geoms of equal ``priority``, and all contact parameters of the geom with the higher priority;
-  the table has priority 1 (with the objects' condim and solref), so its own friction is the
-  friction under every object, while pads (1.5) and objects (1.0) meet at the larger, the pads'.
+  the table has priority 2 (with the objects' condim and solref), so its own friction is the
+  friction under every object, and the pads priority 1 (:mod:`reorient.sim.physics`), so theirs
+  is the friction between pads and objects, also when randomised below the objects'.
   ``tests/test_scene.py`` reads the friction of real contacts back from ``MjData.contact``.
 
 What was seen with the defaults: docs/history.md, Contact settings.
@@ -56,6 +57,7 @@ from reorient.sim.physics import (
     OBJECT_FRICTION,
     OBJECT_SOLREF,
     TABLE_FRICTION,
+    TABLE_PRIORITY,
     Physics,
     apply_robot_physics,
 )
@@ -169,7 +171,7 @@ def _add_table(spec: mujoco.MjSpec, physics: Physics) -> None:
         friction=(physics.table_friction, *TABLE_FRICTION[1:]),
         # Its contact parameters win over the objects' (see the module docstring): its own
         # friction, with the objects' condim and stiff solref.
-        priority=1,
+        priority=TABLE_PRIORITY,
         condim=4,
         solref=OBJECT_SOLREF,
     )
