@@ -50,7 +50,13 @@ from reorient.viz.slip import (
     rotation_about_axis_deg,
     rotation_angle_deg,
 )
-from reorient.viz.sweep import MODE_LINES, plot_success_by_factor, plot_sweep, write_sweep_plot
+from reorient.viz.sweep import (
+    MODE_LINES,
+    plot_success_by_factor,
+    plot_sweep,
+    plot_sweep_overview,
+    write_sweep_plot,
+)
 
 __all__ = [
     "COLORS",
@@ -89,6 +95,7 @@ __all__ = [
     "plot_success_by_position",
     "plot_success_by_radial_angle",
     "plot_sweep",
+    "plot_sweep_overview",
     "plot_xyz",
     "position_heading_deg",
     "radial_angle_deg",

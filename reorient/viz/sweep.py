@@ -134,3 +134,43 @@ def plot_success_by_factor(
     axes[0].set_ylabel("success [%] (95% CI)")
     axes[0].legend(fontsize=7)
     return fig
+
+
+def plot_sweep_overview(results: Sequence[dict[str, Any]], fig: Figure | None = None) -> Figure:
+    """Several sweeps side by side: one column per factor, one row per grasp model, success
+    against the factor per class with Wilson 95% intervals (the README's figure)."""
+    modes = [m for m in PIVOT_MODES if any(m in r["modes"] for r in results)]
+    fig = fig or Figure(figsize=(3.1 * len(results), 2.5 * len(modes)), layout="constrained")
+    axes = fig.subplots(len(modes), len(results), squeeze=False, sharey=True)
+    for col, result in enumerate(results):
+        values = np.array([p["value"] for p in result["points"]], dtype=float)
+        order = np.argsort(values)
+        x = values[order]
+        log = bool(x.min() > 0 and x.max() / x.min() >= 5)
+        for row, mode in enumerate(modes):
+            ax = axes[row, col]
+            for kind in result["objects"]:
+                pts = [result["points"][i]["results"].get(mode, {}).get(kind) for i in order]
+                if not any(pts):
+                    continue
+                rate = np.array([np.nan if s is None or s["success_rate"] is None
+                                 else 100 * s["success_rate"] for s in pts])  # fmt: skip
+                lo = np.array([np.nan if s is None else 100 * s["ci95"][0] for s in pts])
+                hi = np.array([np.nan if s is None else 100 * s["ci95"][1] for s in pts])
+                ax.errorbar(x, rate, yerr=[rate - lo, hi - rate], capsize=2, lw=1.2, ms=4,
+                            color=KIND_COLORS.get(kind), marker=KIND_MARKERS.get(kind, "o"),
+                            label=kind)  # fmt: skip
+            ax.axhline(100 * result.get("threshold", 0.9), color="0.5", lw=0.8, ls=":")
+            if log:
+                ax.set_xscale("log")
+                ax.minorticks_off()
+            ax.set_xticks(x, [f"{v:g}" for v in x], fontsize=7)
+            ax.set_ylim(-3, 103)
+            ax.grid(alpha=0.3)
+            if col == 0:
+                ax.set_ylabel(f"{mode}: success [%]")
+            if row == len(modes) - 1:
+                unit = result["unit"]
+                ax.set_xlabel(result["factor"] + (f" [{unit}]" if unit and unit != "x" else ""))
+    axes[0, 0].legend(fontsize=7, loc="lower left")
+    return fig
