@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate the committed robustness results (about 90 minutes on 2 cores):
+# Regenerate the committed robustness results (about 100 minutes on 2 cores):
 #   data/results/sweeps/<factor>/  one-factor sweeps, 100 scenes per value, both grasp models
 #   data/results/randomized/       300 scenes, both models, every factor drawn per scene from
 #                                  data/randomize/isaaclab_like.toml
@@ -30,9 +30,9 @@ sweep pad_friction 1.5 0.2,0.3,0.5,0.8,1.5
 "$PY" -m reorient evaluate --mode both --objects cuboid,cylinder,bottle --trials 300 --seed 2 \
   --workers "$WORKERS" --no-progress --no-plots --randomize data/randomize/isaaclab_like.toml \
   --out "$OUT/randomized"
-sweep table_friction 0.6 0.1,0.2,0.4,0.6,1.2
-sweep mass_scale 1 0.3,0.6,1,2,3
+sweep table_friction 0.6 0.1,0.3,0.6,1.2
+sweep mass_scale 1 0.3,1,3
 sweep size_scale 1 0.8,0.9,1,1.1,1.2
-sweep actuator_gain_scale 1 0.3,0.6,1,2,3
+sweep actuator_gain_scale 1 0.3,1,3
 rm -rf "$OUT/sweeps/nominal"
 find "$OUT/sweeps" -name trials.jsonl -exec gzip -f {} \;
