@@ -264,6 +264,9 @@ def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 def _report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     folder = Path(args.dir)
+    if (folder / "sweep.json").exists():  # a sweep: its table, from sweep.json
+        print(format_sweep(json.loads((folder / "sweep.json").read_text()), args.markdown))
+        return 0
     rows = read_rows(folder / "trials.jsonl")
     if not rows:
         parser.error(f"{folder / 'trials.jsonl'} holds no trials (run evaluate first)")
@@ -365,7 +368,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep = sub.add_parser(
         "report", help="print the results table of an evaluation folder (and redraw its plots)"
     )
-    rep.add_argument("dir", help="folder holding trials.jsonl, e.g. data/results/study")
+    rep.add_argument(
+        "dir", help="folder holding trials.jsonl (e.g. data/results/study) or a sweep's sweep.json"
+    )
     rep.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     rep.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
     rep.add_argument(

@@ -43,7 +43,7 @@ def test_rows_record_the_drawn_factors_and_run_json_the_spec(tmp_path):
         evaluate(["slip"], ["cuboid"], 2, seed=5, out=tmp_path, progress=False)
 
 
-def test_sweep_runs_one_evaluation_per_value_and_resumes(tmp_path):
+def test_sweep_runs_one_evaluation_per_value_and_resumes(tmp_path, capsys):
     out = tmp_path / "sweep"
     result = sweep("pad_friction", [0.3, 1.5], ["slip"], ["cuboid"], 1, seed=2, out=out,
                    progress=False)  # fmt: skip
@@ -60,6 +60,10 @@ def test_sweep_runs_one_evaluation_per_value_and_resumes(tmp_path):
     assert lines[0].startswith("pad_friction: success") and len(lines) == 1 + 2 + 1
     assert lines[-1].startswith("slip below 90%: cuboid")
     assert write_sweep_plot(result, out / "sweep.png").stat().st_size > 10_000
+    capsys.readouterr()
+    assert main(["report", str(out), "--markdown"]) == 0  # the README's table of a sweep
+    table = capsys.readouterr().out.splitlines()
+    assert table[0] == "| pad_friction | slip cuboid |" and table[2].startswith("| 0.3 | ")
     # A rerun finds every scene done and runs nothing.
     again = sweep("pad_friction", [0.3, 1.5], ["slip"], ["cuboid"], 1, seed=2, out=out,
                   progress=False)  # fmt: skip

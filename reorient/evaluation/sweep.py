@@ -140,29 +140,50 @@ def sweep(
     return out_json
 
 
-def format_sweep(result: dict[str, Any]) -> str:
-    """A plain-text table of a sweep: one row per value, success per mode and class (with the
-    Wilson interval) and the median position error [mm]."""
+def format_sweep(result: dict[str, Any], markdown: bool = False) -> str:
+    """A table of a sweep: one row per value, per grasp model and class the success rate with its
+    Wilson 95% interval and the median position error [mm]; then, per model, the values where
+    a class falls below the threshold. ``markdown``: the same as a Markdown table (for the
+    README)."""
     factor, unit = result["factor"], result["unit"]
-    lines = [f"{factor}{f' [{unit}]' if unit and unit != 'x' else ''}: success (95% CI), "
-             "median position error"]  # fmt: skip
+    cols = [
+        (mode, kind) for mode, kinds in result["points"][0]["results"].items() for kind in kinds
+    ]
+    cell = {}
     for p in result["points"]:
-        cells = []
-        for mode, kinds in p["results"].items():
-            for kind, s in kinds.items():
-                rate = s["success_rate"]
-                lo, hi = s["ci95"]
-                pos = s["position_error_m_median"]
-                cells.append(
-                    f"{mode} {kind} {'-' if rate is None else f'{100 * rate:.0f}%'} "
-                    f"[{100 * lo:.0f}, {100 * hi:.0f}] "
-                    f"{'-' if pos is None else f'{1e3 * pos:.1f} mm'}"
-                )
-        lines.append(f"{p['value']:>8g}  " + "; ".join(cells))
+        for mode, kind in cols:
+            s = p["results"].get(mode, {}).get(kind)
+            cell[p["value"], mode, kind] = s
+    name = f"{factor}{f' [{unit}]' if unit and unit != 'x' else ''}"
+
+    def rate(s: dict | None, interval: bool) -> str:
+        if s is None or s["success_rate"] is None:
+            return "-"
+        lo, hi = s["ci95"]
+        ci = f" [{100 * lo:.0f}, {100 * hi:.0f}]" if interval else ""
+        return f"{100 * s['success_rate']:.0f}%{ci}"
+
+    def pos(s: dict | None) -> str:
+        v = None if s is None else s["position_error_m_median"]
+        return "-" if v is None else f"{1e3 * v:.1f}"
+
+    values = [p["value"] for p in result["points"]]
+    falls = []
     for mode, kinds in result["below_90"].items():
-        falls = "; ".join(
+        text = "; ".join(
             f"{kind} at {', '.join(f'{v:g}' for v in vals)}" if vals else f"{kind} never"
             for kind, vals in kinds.items()
         )
-        lines.append(f"{mode} below {100 * result['threshold']:.0f}%: {falls}")
-    return "\n".join(lines)
+        falls.append(f"{mode} below {100 * result['threshold']:.0f}%: {text}")
+    if markdown:
+        head = [name, *(f"{m} {k}" for m, k in cols)]
+        lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for v in values:
+            cells = [f"{rate(cell[v, m, k], True)}, {pos(cell[v, m, k])} mm" for m, k in cols]
+            lines.append(f"| {v:g} | " + " | ".join(cells) + " |")
+        return "\n".join([*lines, "", *(f"- {f}" for f in falls)])
+    lines = [f"{name}: success (95% CI), median position error"]
+    for v in values:
+        cells = [f"{m} {k} {rate(cell[v, m, k], True)} {pos(cell[v, m, k])} mm" for m, k in cols]
+        lines.append(f"{v:>8g}  " + "; ".join(cells))
+    return "\n".join(lines + falls)
