@@ -9,6 +9,12 @@ without repeating or losing a scene. ``DIR/summary.json`` is rewritten from the 
 scene and at the end; its ``wall_s`` adds up the wall time of all the runs that built the folder
 (``runs`` of them). Unreadable lines of ``trials.jsonl`` are warned about
 (:class:`TrialsFileWarning`), never skipped silently.
+
+Each scene's physics factors are drawn from ``(S, i)`` too, from the run's randomisation spec
+(:mod:`reorient.sim.randomize`; nominal without one), recorded in ``run.json`` and, as drawn, in
+every row (``rand_<factor>``). Scenes run in this process, in a local process pool, or as Ray tasks
+(``backend="ray"``, :mod:`reorient.evaluation.ray_backend`); this process alone writes the files,
+so the rows do not depend on where a scene ran.
 """
 
 from __future__ import annotations
