@@ -37,6 +37,10 @@ BOTTLE_MESH = BOTTLE_DIR / "mustard_bottle.obj"
 BOTTLE_MASS = 0.435  # [kg], from the `manipulation` package's hydroelastic SDF of the bottle.
 
 
+#: More YCB objects (CC BY 4.0), one folder per YCB id (``scripts/prepare_ycb.py``).
+YCB_DIR = DATA_DIR / "ycb"
+
+
 def bottle_collision_parts() -> list[Path]:
     """Return the convex collision parts of the bottle, sorted by name."""
     parts = sorted(BOTTLE_DIR.glob("collision_*.obj"))

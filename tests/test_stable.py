@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from reorient.geometry.objects import bottle_mesh, upright_axes
+from reorient.geometry.mesh_object import primitive_object, ycb_object, ycb_objects
+from reorient.geometry.objects import ObjectSpec, bottle_mesh, upright_axes
 from reorient.geometry.stable import pivot_graph, stable_poses
 
 
@@ -95,3 +96,20 @@ def test_the_bottle_stands_up_from_every_side_in_one_pivot():
     # enough to the object (lift above LIFT_TOL), so that pose is reported unreachable.
     cap = [p.index for p in graph.poses if p.normal_O[2] > 0.99]
     assert graph.unreachable() == cap
+
+
+def test_every_object_kind_has_resting_poses_and_a_pivot_graph():
+    """One code path for all objects: primitives, the bottle and the vendored YCB scans."""
+    objs = [primitive_object(ObjectSpec.cuboid(0.05, 0.06, 0.16)),
+            primitive_object(ObjectSpec.cylinder(0.03, 0.15))]  # fmt: skip
+    objs += [ycb_object(kind) for kind in ycb_objects()]
+    assert len(objs) >= 3
+    for obj in objs:
+        assert obj.mesh.is_watertight and obj.mass > 0, obj.kind
+        poses = obj.stable_poses
+        assert poses and sum(p.probability for p in poses) == pytest.approx(1.0), obj.kind
+        graph = obj.graph
+        assert graph.upright, f"{obj.kind}: no upright resting pose"
+        assert 0.0 <= graph.unreachable_mass() < 1.0, obj.kind
+    with pytest.raises(ValueError, match="vendored"):
+        ycb_object("teapot")

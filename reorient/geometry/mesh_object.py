@@ -1,0 +1,96 @@
+"""Objects as meshes: the vendored YCB scans and the primitives, with their resting poses and
+pivot graphs (:mod:`reorient.geometry.stable`).
+
+Every object is described the same way: a watertight mesh in its body frame O (origin at the
+centre of its axis-aligned box, +z its canonical upright for the YCB objects: their YCB frame, cap
+or opening up), its mass, the body axes any of which pointing up counts as upright, and (for the
+scans) the convex collision parts made once by ``scripts/prepare_ycb.py``. The primitives and the
+bottle are built from :class:`~reorient.geometry.objects.ObjectSpec`, so the resting poses and the
+pivot graph of any object come from one code path.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from functools import cache, cached_property
+from pathlib import Path
+
+import numpy as np
+import trimesh
+
+from reorient import assets
+from reorient.geometry.objects import ObjectSpec, bottle_mesh, upright_axes
+from reorient.geometry.stable import PivotGraph, StablePose, pivot_graph, stable_poses
+
+#: Segments around a primitive cylinder's mesh (its hull then has that many side facets).
+CYLINDER_SECTIONS = 48
+
+
+@dataclass(frozen=True, eq=False)
+class MeshObject:
+    """An object to reorient, as a mesh.
+
+    Attributes:
+        kind: Its kind name (``sugar_box``, ``cuboid``, ...).
+        mesh: Watertight mesh in the body frame O [m].
+        mass: Mass [kg].
+        up_axes_O: Body axes any of which pointing up counts as upright, shape (k, 3).
+        collision_parts: Convex collision meshes (files), empty for the primitives.
+    """
+
+    kind: str
+    mesh: trimesh.Trimesh
+    mass: float
+    up_axes_O: np.ndarray
+    collision_parts: tuple[Path, ...] = field(default=())
+
+    @cached_property
+    def stable_poses(self) -> list[StablePose]:
+        """Its resting poses, most probable first (uniform density)."""
+        return stable_poses(self.mesh)
+
+    @cached_property
+    def graph(self) -> PivotGraph:
+        """Its pivot graph between resting poses."""
+        return pivot_graph(self.mesh, self.up_axes_O)
+
+
+def primitive_object(spec: ObjectSpec) -> MeshObject:
+    """A :class:`MeshObject` of a cuboid, cylinder or the bottle (its scan)."""
+    if spec.kind == "cuboid":
+        mesh = trimesh.creation.box(spec.extents)
+    elif spec.kind == "cylinder":
+        r, h = spec.size
+        mesh = trimesh.creation.cylinder(radius=r, height=h, sections=CYLINDER_SECTIONS)
+    else:
+        mesh = bottle_mesh()
+    parts = tuple(assets.bottle_collision_parts()) if spec.kind == "bottle" else ()
+    return MeshObject(spec.kind, mesh, spec.mass, upright_axes(spec.kind, spec.extents), parts)
+
+
+@cache
+def ycb_objects() -> dict[str, Path]:
+    """The vendored YCB objects beyond the bottle: kind -> folder (``data/ycb/<id>/``)."""
+    out = {}
+    for info in sorted(assets.YCB_DIR.glob("*/provenance.json")):
+        out[json.loads(info.read_text())["kind"]] = info.parent
+    return out
+
+
+@cache
+def ycb_object(kind: str) -> MeshObject:
+    """A vendored YCB object by kind, loaded once per process.
+
+    Raises:
+        ValueError: For a kind that is not vendored (the valid ones are listed).
+    """
+    folders = ycb_objects()
+    if kind not in folders:
+        raise ValueError(f"Unknown YCB object {kind!r}; vendored: {', '.join(folders)}")
+    folder = folders[kind]
+    info = json.loads((folder / "provenance.json").read_text())
+    mesh = trimesh.load_mesh(folder / f"{kind}.obj", process=False)
+    parts = tuple(sorted(folder.glob("collision_*.obj")))
+    up = np.asarray(info["upright_axis"], dtype=float).reshape(1, 3)
+    return MeshObject(kind, mesh, float(info["mass_kg"]), up, parts)
