@@ -5,10 +5,11 @@ Scene ``i`` of a run with seed ``S`` is drawn from ``(S, i)`` alone
 are. Each finished scene is appended to ``DIR/trials.jsonl`` at once (one JSON object per object per
 scene); a rerun with the same arguments skips the scenes whose rows are all there and runs the
 others again (first removing the rows of a scene that a kill cut short), so a killed run resumes
-without repeating or losing a scene. ``DIR/summary.json`` is rewritten from the rows after each
-scene and at the end; its ``wall_s`` adds up the wall time of all the runs that built the folder
-(``runs`` of them). Unreadable lines of ``trials.jsonl`` are warned about
-(:class:`TrialsFileWarning`), never skipped silently.
+without repeating or losing a scene. ``DIR/summary.json`` is rewritten from the rows as scenes
+finish (at most every ``SUMMARY_EVERY_S``), when a run is interrupted, and at the end; its
+``wall_s`` adds up the wall time of all the runs that built the folder (``runs`` of them).
+Unreadable lines of ``trials.jsonl`` are warned about (:class:`TrialsFileWarning`), never skipped
+silently.
 
 Each scene's physics factors are drawn from ``(S, i)`` too, from the run's randomisation spec
 (:mod:`reorient.sim.randomize`; nominal without one), recorded in ``run.json`` and, as drawn, in
@@ -35,6 +36,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from tqdm import tqdm
 
 from reorient.evaluation.stats import summarize
@@ -54,6 +56,9 @@ def _ik() -> PandaIK:
     return PandaIK()
 
 
+#: Least time between two rewrites of ``summary.json`` during a run [s]; a rewrite also waits ten
+#: times as long as the last one took, so that summarising grows no larger than a tenth of a run.
+SUMMARY_EVERY_S = 5.0
 #: Where the scenes run: ``local`` (this machine's process pool) or ``ray`` (Ray tasks, on a
 #: local Ray instance or a cluster; the optional extra ``pip install -e ".[ray]"``).
 BACKENDS = ("local", "ray")
@@ -304,11 +309,12 @@ def evaluate(
     removed from the file (with any unreadable line, each warned about) and the scene runs
     again, so that every ``(mode, scene, object_index)`` is there exactly once.
 
-    ``summary.json`` is rewritten after every finished scene and at the end. Its ``wall_s`` is
-    the total wall time of all the runs that built the folder: the previous ``summary.json``'s
-    ``wall_s`` (if the folder had one) plus this run's time; ``runs`` counts those runs (a rerun
-    that finds every scene finished adds neither). A killed run's time counts up to its last
-    finished scene.
+    ``summary.json`` is rewritten as scenes finish (at most every ``SUMMARY_EVERY_S``, and less
+    often when summarising takes long), when the run is interrupted (Ctrl-C, an error), and at
+    the end. Its ``wall_s`` is the total wall time of all the runs that built the folder: the
+    previous ``summary.json``'s ``wall_s`` (if the folder had one) plus this run's time; ``runs``
+    counts those runs (a rerun that finds every scene finished adds neither). A run killed
+    outright (SIGKILL) counts up to its last rewrite.
 
     Args:
         modes: Grasp models to run, each on the same scenes.
@@ -411,6 +417,7 @@ def evaluate(
             total=trials * len(modes), initial=trials * len(modes) - len(jobs), unit="scene",
             file=sys.stderr, desc="evaluate", smoothing=0.1,
         )  # fmt: skip
+    last_write, write_cost = -np.inf, 0.0
     with path.open("a") as fh, _scene_results(jobs, workers, backend, address) as results:
         try:
             for scene_rows in results:
@@ -418,9 +425,17 @@ def evaluate(
                     fh.write(json.dumps(row) + "\n")
                 fh.flush()
                 rows.extend(scene_rows)
-                write_summary()  # so that a killed run's time still counts
+                # So that a killed run's time still counts; not after every scene of a long run,
+                # where summarising all the rows would come to cost more than the scenes.
+                now = time.perf_counter()
+                if now - last_write >= max(SUMMARY_EVERY_S, 10.0 * write_cost):
+                    write_summary()
+                    last_write, write_cost = now, time.perf_counter() - now
                 if bar is not None:
                     bar.update(1)
+        except BaseException:  # Ctrl-C or an error: the summary of the scenes finished so far
+            write_summary()
+            raise
         finally:
             if bar is not None:
                 bar.close()
