@@ -43,6 +43,7 @@ import trimesh
 
 from reorient import assets
 from reorient.geometry.objects import ObjectSpec
+from reorient.sim.cameras import add_cameras
 from reorient.sim.panda import (
     ARM_ACTUATORS,
     ARM_JOINTS,
@@ -288,6 +289,7 @@ def build_scene(
     spec.stat.center = [0.45, 0.0, 0.2]
     spec.stat.extent = 1.0
     _add_table(spec, physics)
+    add_cameras(spec, TABLE_Z)
     Xs = [np.asarray(X, dtype=float) for X in poses]
     for i, (obj, X) in enumerate(zip(objects, Xs, strict=True)):
         if X.shape != (4, 4):

@@ -1,0 +1,22 @@
+"""Perception from simulated depth cameras: depth images to points with a documented noise model,
+table removal and segmentation, and object boxes estimated from the points."""
+
+from reorient.perception.depth import (
+    DepthNoise,
+    backproject,
+    intrinsics,
+    render_depth,
+)
+from reorient.perception.fit import EstimatedBox, gravity_aligned_box
+from reorient.perception.segment import cluster_points, remove_table
+
+__all__ = [
+    "DepthNoise",
+    "EstimatedBox",
+    "backproject",
+    "cluster_points",
+    "gravity_aligned_box",
+    "intrinsics",
+    "remove_table",
+    "render_depth",
+]

@@ -1,0 +1,107 @@
+"""Depth images: rendering, the noise model of a structured-light or stereo sensor, and
+back-projection to points in world.
+
+Noise model (:class:`DepthNoise`), applied to a rendered depth image in this order:
+
+1. **grazing dropout**: a pixel whose surface is seen at more than ``grazing_deg`` from its
+   normal returns no depth (real sensors lose the pattern there); the normal comes from the image's
+   own depth gradients;
+2. **Gaussian noise** with standard deviation ``sigma_1m * d^2`` at depth ``d`` [m]: the error of
+   a stereo or structured-light sensor grows with the square of the distance (``sigma_1m`` is the
+   standard deviation at 1 m, the ``--depth-noise MM`` of the command line, in metres here);
+3. **quantisation** to ``quantum`` [m] (1 mm: the z16 format of common sensors).
+
+Missing pixels are 0, as a sensor reports them; :func:`backproject` drops them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+
+def intrinsics(model: mujoco.MjModel, camera: str, width: int, height: int) -> np.ndarray:
+    """The pinhole matrix ``K`` of a MuJoCo camera rendered at ``width`` x ``height``, (3, 3):
+    square pixels, ``fy = (height / 2) / tan(fovy / 2)``, principal point at the centre."""
+    fovy = np.radians(model.cam_fovy[model.camera(camera).id])
+    f = 0.5 * height / np.tan(0.5 * fovy)
+    return np.array([[f, 0.0, 0.5 * width], [0.0, f, 0.5 * height], [0.0, 0.0, 1.0]])
+
+
+def render_depth(renderer: mujoco.Renderer, data: mujoco.MjData, camera: str) -> np.ndarray:
+    """The depth image of ``camera`` [m], (height, width): distance along the optical axis."""
+    renderer.enable_depth_rendering()
+    renderer.update_scene(data, camera=camera)
+    depth = np.array(renderer.render(), dtype=float)
+    renderer.disable_depth_rendering()
+    return depth
+
+
+def backproject(depth: np.ndarray, K: np.ndarray, X_WC: np.ndarray) -> np.ndarray:
+    """World points of the valid pixels (depth > 0) of a depth image, (n, 3) [m].
+
+    Pixel ``(u, v)`` (column, row from the top) at depth ``d`` is, in the camera frame (MuJoCo's:
+    looking along -z, +y up), ``((u + 0.5 - cx) d / fx, -(v + 0.5 - cy) d / fy, -d)``.
+    """
+    h, w = depth.shape
+    v, u = np.mgrid[0:h, 0:w]
+    ok = depth > 0.0
+    d = depth[ok]
+    p_C = np.stack(
+        [(u[ok] + 0.5 - K[0, 2]) * d / K[0, 0], -(v[ok] + 0.5 - K[1, 2]) * d / K[1, 1], -d], axis=1
+    )
+    return p_C @ X_WC[:3, :3].T + X_WC[:3, 3]
+
+
+@dataclass(frozen=True)
+class DepthNoise:
+    """The sensor's noise (see the module docstring).
+
+    Attributes:
+        sigma_1m: Standard deviation of the depth noise at 1 m [m]; it scales with depth squared.
+        quantum: Depth resolution [m] (0: none).
+        grazing_deg: Pixels seen more obliquely than this return no depth [deg] (90: none lost).
+    """
+
+    sigma_1m: float = 0.0
+    quantum: float = 0.001
+    grazing_deg: float = 80.0
+
+    def __post_init__(self) -> None:
+        if self.sigma_1m < 0 or self.quantum < 0 or not 0 < self.grazing_deg <= 90:
+            raise ValueError(
+                f"depth noise needs sigma_1m >= 0, quantum >= 0 and grazing_deg in (0, 90], got "
+                f"{self.sigma_1m}, {self.quantum}, {self.grazing_deg}"
+            )
+
+    def apply(self, depth: np.ndarray, K: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """A noisy copy of a depth image (0 where a pixel returns nothing)."""
+        out = np.array(depth, dtype=float)
+        if self.grazing_deg < 90.0:
+            out[_grazing(out, K) > np.radians(self.grazing_deg)] = 0.0
+        valid = out > 0.0
+        if self.sigma_1m > 0.0:
+            out[valid] += rng.normal(size=int(valid.sum())) * self.sigma_1m * out[valid] ** 2
+        if self.quantum > 0.0:
+            out[valid] = np.round(out[valid] / self.quantum) * self.quantum
+        return out
+
+
+def _grazing(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Angle between each pixel's viewing ray and its surface normal [rad], from the gradient of
+    the back-projected points (camera frame); pi/2 where the depth jumps (silhouettes)."""
+    h, w = depth.shape
+    v, u = np.mgrid[0:h, 0:w]
+    d = depth
+    P = np.stack([(u + 0.5 - K[0, 2]) * d / K[0, 0], -(v + 0.5 - K[1, 2]) * d / K[1, 1], -d], -1)
+    du = np.gradient(P, axis=1)
+    dv = np.gradient(P, axis=0)
+    n = np.cross(du, dv)
+    norm = np.linalg.norm(n, axis=-1)
+    ray = P / np.maximum(np.linalg.norm(P, axis=-1, keepdims=True), 1e-12)
+    cos = np.abs((n * ray).sum(-1)) / np.maximum(norm, 1e-12)
+    angle = np.arccos(np.clip(cos, 0.0, 1.0))
+    angle[(norm == 0.0) | (d <= 0.0)] = 0.5 * np.pi
+    return angle

@@ -1,0 +1,127 @@
+"""Depth cameras and perception: back-projection against known geometry, the noise model, the
+box fit, the geometric segmenter."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
+from reorient.perception import (
+    DepthNoise,
+    backproject,
+    cluster_points,
+    gravity_aligned_box,
+    intrinsics,
+    remove_table,
+    render_depth,
+)
+from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
+from reorient.sim.scene import TABLE_Z, build_scene
+
+
+def _box_cloud(extents, center, yaw, n=4000, rng=None):
+    """Points on the top face and the four sides of a box standing on the table."""
+    rng = rng or np.random.default_rng(0)
+    a, b, h = np.asarray(extents) / 2
+    faces = [(0, 2 * a, 2 * b)] + [(1, 2 * a, 2 * h)] * 2 + [(2, 2 * b, 2 * h)] * 2
+    pts = []
+    for k, (kind, s, t) in enumerate(faces):
+        u, v = rng.uniform(-0.5, 0.5, (2, n)) * [[s], [t]]
+        if kind == 0:
+            p = np.stack([u, v, np.full(n, h)], 1)
+        elif kind == 1:
+            p = np.stack([u, np.full(n, b if k == 1 else -b), v], 1)
+        else:
+            p = np.stack([np.full(n, a if k == 3 else -a), u, v], 1)
+        pts.append(p)
+    p = np.vstack(pts) + np.array([0.0, 0.0, h])
+    c, s_ = np.cos(yaw), np.sin(yaw)
+    R = np.array([[c, -s_, 0], [s_, c, 0], [0, 0, 1]])
+    return p @ R.T + [center[0], center[1], TABLE_Z]
+
+
+@pytest.mark.parametrize("yaw", [0.0, 0.4, 1.3])
+def test_box_fit_is_exact_without_noise(yaw):
+    box = gravity_aligned_box(_box_cloud([0.2, 0.05, 0.05], [0.5, 0.1], yaw), TABLE_Z, trim=0.0)
+    np.testing.assert_allclose(box.extents, [0.2, 0.05, 0.05], atol=2e-3)
+    np.testing.assert_allclose(box.center, [0.5, 0.1, 0.025], atol=1e-3)
+    assert abs(np.angle(np.exp(2j * (box.yaw - yaw)))) / 2 < np.radians(0.5)
+
+
+def test_box_fit_stays_within_millimetres_at_one_millimetre_noise():
+    rng = np.random.default_rng(3)
+    pts = _box_cloud([0.2, 0.05, 0.05], [0.45, -0.2], 0.7, rng=rng)
+    pts += rng.normal(scale=0.001, size=pts.shape)
+    box = gravity_aligned_box(pts, TABLE_Z)
+    assert np.abs(box.extents - [0.2, 0.05, 0.05]).max() < 0.005
+    assert np.linalg.norm(box.center[:2] - [0.45, -0.2]) < 0.002
+    assert abs(np.angle(np.exp(2j * (box.yaw - 0.7)))) / 2 < np.radians(1.0)
+    with pytest.raises(ValueError, match="at least 3"):
+        gravity_aligned_box(pts[:2], TABLE_Z)
+
+
+def test_noise_model_statistics():
+    K = np.array([[500.0, 0, 80], [0, 500.0, 60], [0, 0, 1]])
+    rng = np.random.default_rng(0)
+    noise = DepthNoise(sigma_1m=0.001, quantum=0.0, grazing_deg=90.0)
+    for d in (1.0, 2.0):
+        out = noise.apply(np.full((120, 160), d), K, rng)
+        assert np.std(out - d) == pytest.approx(0.001 * d**2, rel=0.05)  # grows with d^2
+        assert abs(np.mean(out - d)) < 1e-4
+    q = DepthNoise(sigma_1m=0.0, quantum=0.001, grazing_deg=90.0).apply(
+        np.full((4, 4), 0.70042), K, rng)  # fmt: skip
+    np.testing.assert_allclose(q, 0.700)
+    # A plane seen at 85 deg from its normal returns nothing; one seen head-on keeps every pixel.
+    alpha = np.radians(85.0)  # the plane n.P = n.(0, 0, -1), n = (0, sin a, cos a)
+    y = -(np.mgrid[0:120, 0:160][0] + 0.5 - 60) / 500.0
+    tilted = np.cos(alpha) / (np.cos(alpha) - y * np.sin(alpha))
+    tilted[tilted <= 0] = 0.0
+    dropped = DepthNoise(quantum=0.0).apply(tilted, K, rng)
+    x = (np.mgrid[0:120, 0:160][1] + 0.5 - 80) / 500.0
+    ray = np.stack([x, y, -np.ones_like(x)], -1)
+    n = np.array([0.0, np.sin(alpha), np.cos(alpha)])
+    angle = np.degrees(np.arccos(np.abs(ray @ n) / np.linalg.norm(ray, axis=-1)))
+    inner = (tilted > 0) & (np.pad(np.ones((110, 150)), 5) > 0)
+    assert (dropped[inner & (angle > 81)] == 0).all() and (dropped[inner & (angle < 79)] > 0).all()
+    assert (inner & (angle > 81)).sum() > 1000 and (inner & (angle < 79)).sum() > 100
+    flat = DepthNoise(quantum=0.0).apply(np.full((120, 160), 1.0), K, rng)
+    assert (flat > 0).all()
+    with pytest.raises(ValueError, match="sigma_1m"):
+        DepthNoise(sigma_1m=-1.0)
+
+
+def test_geometric_segmenter_splits_objects_20_mm_apart():
+    a = _box_cloud([0.10, 0.05, 0.05], [0.50, 0.0], 0.0)
+    b = _box_cloud([0.10, 0.05, 0.05], [0.50, 0.07], 0.0)  # 20 mm gap between their sides
+    clusters = cluster_points(np.vstack([a, b]))
+    assert len(clusters) == 2 and sorted(map(len, clusters)) == [len(a), len(b)]
+
+
+@pytest.fixture(scope="module")
+def rendered():
+    obj = ObjectSpec.cuboid(0.06, 0.05, 0.18)
+    X = resting_pose_on_table(obj, np.eye(3), [0.45, 0.25], TABLE_Z)
+    scene = build_scene([obj], [X])
+    data = scene.make_data()
+    w, h = CAMERA_RESOLUTION["overhead"]
+    with mujoco.Renderer(scene.model, height=h, width=w) as renderer:
+        depth = render_depth(renderer, data, "overhead")
+    K = intrinsics(scene.model, "overhead", w, h)
+    return scene, data, depth, K
+
+
+def test_backprojection_puts_the_table_on_its_plane_and_the_box_on_its_pose(rendered):
+    scene, data, depth, K = rendered
+    pts = backproject(depth, K, camera_pose(scene.model, data, "overhead"))
+    far = pts[(np.hypot(pts[:, 0], pts[:, 1]) > 0.45)
+              & (np.hypot(pts[:, 0] - 0.45, pts[:, 1] - 0.25) > 0.15)]  # fmt: skip
+    table = far[np.abs(far[:, 2] - TABLE_Z) < 0.01]
+    assert len(table) > 0.5 * len(far)
+    assert np.abs(table[:, 2] - TABLE_Z).max() < 1e-4  # exact up to the depth buffer
+    objs = remove_table(pts, TABLE_Z)
+    (cloud,) = cluster_points(objs)
+    box = gravity_aligned_box(cloud, TABLE_Z)
+    pixel = 2 * 1.40 * np.tan(np.radians(29.0)) / 480  # 3.3 mm at the table
+    np.testing.assert_allclose(box.center[:2], [0.45, 0.25], atol=pixel)
+    np.testing.assert_allclose(box.extents, [0.06, 0.05, 0.18], atol=2 * pixel)  # standing
+    assert abs(np.angle(np.exp(2j * box.yaw))) / 2 < np.radians(3.0)  # its 60 mm side along x
