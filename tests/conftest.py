@@ -1,4 +1,5 @@
-"""Shared fixtures. Headless plotting and single-threaded BLAS, set before anything imports them."""
+"""Shared fixtures. Headless plotting, offscreen rendering and single-threaded BLAS, set before
+anything imports them."""
 
 import os
 
@@ -8,6 +9,11 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
+
+from reorient.config import select_offscreen_gl  # noqa: E402  (standard library only)
+
+# Offscreen rendering (EGL) without a display: MuJoCo reads MUJOCO_GL once, when first imported.
+select_offscreen_gl()
 
 
 @pytest.fixture
