@@ -14,6 +14,7 @@ from reorient.perception import (
     intrinsics,
     remove_table,
     render_depth,
+    render_labels,
 )
 from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
 from reorient.sim.scene import TABLE_Z, build_scene
@@ -99,29 +100,56 @@ def test_geometric_segmenter_splits_objects_20_mm_apart():
 
 @pytest.fixture(scope="module")
 def rendered():
-    obj = ObjectSpec.cuboid(0.06, 0.05, 0.18)
-    X = resting_pose_on_table(obj, np.eye(3), [0.45, 0.25], TABLE_Z)
-    scene = build_scene([obj], [X])
+    objs = [ObjectSpec.cuboid(0.06, 0.05, 0.18), ObjectSpec.cylinder(0.03, 0.14)]
+    lying = np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]])  # body z along world y
+    X = [resting_pose_on_table(objs[0], np.eye(3), [0.45, 0.25], TABLE_Z),
+         resting_pose_on_table(objs[1], lying, [0.40, -0.30], TABLE_Z)]  # fmt: skip
+    scene = build_scene(objs, X)
     data = scene.make_data()
     w, h = CAMERA_RESOLUTION["overhead"]
     with mujoco.Renderer(scene.model, height=h, width=w) as renderer:
         depth = render_depth(renderer, data, "overhead")
+        labels = render_labels(renderer, data, "overhead", scene.body_ids)
     K = intrinsics(scene.model, "overhead", w, h)
-    return scene, data, depth, K
+    return scene, data, depth, K, labels
 
 
 def test_backprojection_puts_the_table_on_its_plane_and_the_box_on_its_pose(rendered):
-    scene, data, depth, K = rendered
+    scene, data, depth, K, _ = rendered
     pts = backproject(depth, K, camera_pose(scene.model, data, "overhead"))
     far = pts[(np.hypot(pts[:, 0], pts[:, 1]) > 0.45)
-              & (np.hypot(pts[:, 0] - 0.45, pts[:, 1] - 0.25) > 0.15)]  # fmt: skip
+              & (np.hypot(pts[:, 0] - 0.45, pts[:, 1] - 0.25) > 0.15)
+              & (np.hypot(pts[:, 0] - 0.40, pts[:, 1] + 0.30) > 0.15)]  # fmt: skip
     table = far[np.abs(far[:, 2] - TABLE_Z) < 0.01]
     assert len(table) > 0.5 * len(far)
     assert np.abs(table[:, 2] - TABLE_Z).max() < 1e-4  # exact up to the depth buffer
-    objs = remove_table(pts, TABLE_Z)
-    (cloud,) = cluster_points(objs)
+    clouds = cluster_points(remove_table(pts, TABLE_Z))
+    assert len(clouds) == 2
+    cloud = min(clouds, key=lambda c: np.linalg.norm(c[:, :2].mean(0) - [0.45, 0.25]))
     box = gravity_aligned_box(cloud, TABLE_Z)
     pixel = 2 * 1.40 * np.tan(np.radians(29.0)) / 480  # 3.3 mm at the table
     np.testing.assert_allclose(box.center[:2], [0.45, 0.25], atol=pixel)
     np.testing.assert_allclose(box.extents, [0.06, 0.05, 0.18], atol=2 * pixel)  # standing
     assert abs(np.angle(np.exp(2j * box.yaw))) / 2 < np.radians(3.0)  # its 60 mm side along x
+
+
+def test_both_segmenters_find_the_same_objects(rendered):
+    """The geometric segmenter (no labels) and the renderer's labels give the same clouds."""
+    scene, data, depth, K, labels = rendered
+    X_WC = camera_pose(scene.model, data, "overhead")
+    assert set(np.unique(labels)) == {-1, 0, 1}
+    geometric = cluster_points(remove_table(backproject(depth, K, X_WC), TABLE_Z))
+    for i in range(2):
+        mine = np.where(labels == i, depth, 0.0)
+        truth = remove_table(backproject(mine, K, X_WC), TABLE_Z)
+        match = min(geometric, key=lambda c: np.linalg.norm(c.mean(0) - truth.mean(0)))
+        assert abs(len(match) - len(truth)) <= 0.02 * len(truth)
+        a = gravity_aligned_box(match, TABLE_Z)
+        b = gravity_aligned_box(truth, TABLE_Z)
+        np.testing.assert_allclose(a.center, b.center, atol=1e-3)
+    # The cylinder lies along world y: its box is 140 mm long, 60 mm wide and high. Seen 20 deg
+    # off vertical, the visible surface spans only 2 r cos(20 deg) across: 56 mm, then pixels.
+    cyl = gravity_aligned_box(remove_table(backproject(np.where(labels == 1, depth, 0.0), K,
+                                                       X_WC), TABLE_Z), TABLE_Z)  # fmt: skip
+    np.testing.assert_allclose(cyl.extents, [0.14, 0.056, 0.06], atol=0.005)
+    assert abs(np.cos(cyl.yaw)) < 0.05  # the long side along y

@@ -8,7 +8,7 @@ from reorient.perception.depth import (
     render_depth,
 )
 from reorient.perception.fit import EstimatedBox, gravity_aligned_box
-from reorient.perception.segment import cluster_points, remove_table
+from reorient.perception.segment import cluster_points, remove_table, render_labels
 
 __all__ = [
     "DepthNoise",
@@ -19,4 +19,5 @@ __all__ = [
     "intrinsics",
     "remove_table",
     "render_depth",
+    "render_labels",
 ]

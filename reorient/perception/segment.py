@@ -1,4 +1,5 @@
-"""Points above the table, and their split into objects without simulator labels.
+"""Points above the table, and their split into objects: without simulator labels, or from the
+renderer's segmentation image (privileged, for ablations).
 
 :func:`remove_table` keeps the points above the table top within a height band (the band's top
 drops the arm above the workspace); :func:`cluster_points` splits them into objects by the
@@ -8,6 +9,9 @@ chain joins them (the sampler keeps footprints 20 mm apart: two voxels of 10 mm)
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
+import mujoco
 import numpy as np
 from scipy import ndimage
 
@@ -53,3 +57,24 @@ def cluster_points(
     clusters = [points[point_label == k] for k in range(1, n + 1)]
     clusters = [c for c in clusters if len(c) >= min_points]
     return sorted(clusters, key=len, reverse=True)
+
+
+def render_labels(
+    renderer: mujoco.Renderer, data: mujoco.MjData, camera: str, body_ids: Sequence[int]
+) -> np.ndarray:
+    """The privileged segmenter: the renderer's segmentation image, per pixel the index into
+    ``body_ids`` of the body its geom belongs to, -1 for anything else (for ablations: a real
+    robot has no such image), (height, width)."""
+    renderer.enable_segmentation_rendering()
+    renderer.update_scene(data, camera=camera)
+    seg = np.array(renderer.render())
+    renderer.disable_segmentation_rendering()
+    geom, kind = seg[..., 0], seg[..., 1]
+    model = renderer.model
+    out = np.full(geom.shape, -1, dtype=int)
+    is_geom = (kind == mujoco.mjtObj.mjOBJ_GEOM) & (geom >= 0)
+    body = np.full(geom.shape, -1, dtype=int)
+    body[is_geom] = model.geom_bodyid[geom[is_geom]]
+    for k, b in enumerate(body_ids):
+        out[body == b] = k
+    return out
