@@ -1,6 +1,7 @@
 """Geometry of the task, with numpy, scipy, pytransform3d and trimesh only (never MuJoCo):
 screw motions and ScLERP on unit dual quaternions, oriented boxes, pivot edges and their screw,
-the roll of a rounded base over the table, and the objects (kinds, upright axes, lowest point).
+the roll of a rounded base over the table, the objects (kinds, upright axes, lowest point), and
+objects as meshes with their resting poses and the pivot graph between them.
 """
 
 from reorient.geometry.edges import (
@@ -21,6 +22,12 @@ from reorient.geometry.footprint import (
     inside,
     polygon_gap,
     rectangle,
+)
+from reorient.geometry.mesh_object import (
+    MeshObject,
+    primitive_object,
+    ycb_object,
+    ycb_objects,
 )
 from reorient.geometry.obb import (
     OrientedBox,
@@ -59,6 +66,13 @@ from reorient.geometry.screw import (
     time_scaling_derivative,
     transform_points,
 )
+from reorient.geometry.stable import (
+    Pivot,
+    PivotGraph,
+    StablePose,
+    pivot_graph,
+    stable_poses,
+)
 
 __all__ = [
     "GRASP_MARGIN",
@@ -66,11 +80,15 @@ __all__ = [
     "OBJECT_KINDS",
     "TIME_SCALINGS",
     "UPRIGHT_TOL_DEG",
+    "MeshObject",
     "ObjectSpec",
     "OrientedBox",
+    "Pivot",
+    "PivotGraph",
     "PivotScrew",
     "RollingContact",
     "ScrewParameters",
+    "StablePose",
     "bottle_mesh",
     "candidate_edges",
     "check_tilted",
@@ -88,9 +106,11 @@ __all__ = [
     "lowest_point_offset",
     "match_axes",
     "object_box",
+    "pivot_graph",
     "pivot_screw",
     "polygon_gap",
     "pose_to_dual_quaternion",
+    "primitive_object",
     "rectangle",
     "resting_pose_on_table",
     "rolling_contact",
@@ -99,10 +119,13 @@ __all__ = [
     "sclerp_path",
     "screw_from_dual_quaternion",
     "screw_path",
+    "stable_poses",
     "time_scaling",
     "time_scaling_derivative",
     "transform_points",
     "turn_about",
     "upright_axes",
     "validate_transform",
+    "ycb_object",
+    "ycb_objects",
 ]
