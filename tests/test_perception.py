@@ -5,7 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
+from reorient.geometry.objects import ObjectSpec, bottle_mesh, resting_pose_on_table
 from reorient.perception import (
     DepthNoise,
     backproject,
@@ -16,7 +16,10 @@ from reorient.perception import (
     render_depth,
     render_labels,
 )
+from reorient.perception.register import register_mesh
+from reorient.rollout.controller import settle
 from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
+from reorient.sim.sampling import lying_pose
 from reorient.sim.scene import TABLE_Z, build_scene
 
 
@@ -153,3 +156,27 @@ def test_both_segmenters_find_the_same_objects(rendered):
                                                        X_WC), TABLE_Z), TABLE_Z)  # fmt: skip
     np.testing.assert_allclose(cyl.extents, [0.14, 0.056, 0.06], atol=0.005)
     assert abs(np.cos(cyl.yaw)) < 0.05  # the long side along y
+
+
+@pytest.mark.parametrize("yaw_deg", [30.0, 200.0])
+def test_the_bottle_cap_direction_is_found_by_registration(yaw_deg):
+    bottle = ObjectSpec.bottle()
+    X = lying_pose(bottle, yaw_deg, [0.5, -0.15])
+    scene = build_scene([bottle], [X])
+    data = scene.make_data()
+    settle(scene, data)
+    X_true = scene.object_pose(data, 0)
+    w, h = CAMERA_RESOLUTION["overhead"]
+    with mujoco.Renderer(scene.model, height=h, width=w) as renderer:
+        depth = render_depth(renderer, data, "overhead")
+    K = intrinsics(scene.model, "overhead", w, h)
+    noisy = DepthNoise(sigma_1m=0.001).apply(depth, K, np.random.default_rng(1))
+    pts = backproject(noisy, K, camera_pose(scene.model, data, "overhead"))
+    (cloud,) = cluster_points(remove_table(pts, TABLE_Z))
+    box = gravity_aligned_box(cloud, TABLE_Z)
+    reg = register_mesh(cloud, bottle_mesh(), bottle, box, TABLE_Z)
+    cap_true, cap_est = X_true[:3, 2], reg.X_WO[:3, 2]
+    assert np.degrees(np.arccos(np.clip(cap_true @ cap_est, -1, 1))) < 10.0
+    # Its position is still 1-2 cm off on this one-sided view (11 and 22 mm here): what the
+    # registration gives today is the cap's direction, not the pose (see register.py).
+    assert np.linalg.norm(reg.X_WO[:2, 3] - X_true[:2, 3]) < 0.03

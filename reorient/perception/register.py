@@ -1,0 +1,96 @@
+"""A known object's pose from its points: the vendored mesh registered to the cloud with
+trimesh's ICP, started from the gravity-aligned box, which gives the lying object's long axis but
+not which end is which nor which side is down.
+
+The bottle lies with its cap axis (body +z) horizontal along the box's longer side: the start
+poses are the two directions of that axis times ``ROLLS`` turns about it (the side it lies on),
+each set on the table (lowest point on it) at the box's centre; the registration with the least
+mean distance wins.
+
+Measured (``tests/test_perception.py``, the bottle lying at two headings, 1 mm depth noise, the
+overhead camera): the cap's direction within 10 deg, the position 11 and 22 mm off. The
+one-sided view leaves the registration free to slide; the cap's direction is what it is good
+for so far.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+from scipy.spatial.transform import Rotation
+
+from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
+from reorient.perception.fit import EstimatedBox
+
+#: Turns about the lying axis tried as start poses.
+ROLLS = 8
+#: Points used for the registration (a random subset of the cloud).
+ICP_POINTS = 600
+#: ICP iterations per start pose.
+ICP_ITERATIONS = 50
+#: Points on the model's surface registered to.
+MODEL_POINTS = 20_000
+
+
+@dataclass(frozen=True)
+class Registration:
+    """The estimated pose ``X_WO`` of a known object, (4, 4), and its mean point distance [m]."""
+
+    X_WO: np.ndarray
+    cost: float
+
+
+def register_mesh(
+    points: np.ndarray,
+    mesh: trimesh.Trimesh,
+    spec: ObjectSpec,
+    box: EstimatedBox,
+    table_z: float,
+    rng: np.random.Generator | None = None,
+) -> Registration:
+    """The pose of ``mesh`` (in its body frame) that best explains ``points`` (n, 3) [m], started
+    from ``box`` (see the module docstring)."""
+    rng = rng or np.random.default_rng(0)
+    pts = (
+        points if len(points) <= ICP_POINTS else points[rng.choice(len(points), ICP_POINTS, False)]
+    )
+    # Registered to points on the mesh's surface (a KD-tree: trimesh's point-to-surface query
+    # needs rtree), evenly spread, so that the scan's dense and sparse regions weigh alike.
+    model_points = _surface_points(mesh)
+    along = np.array([np.cos(box.yaw), np.sin(box.yaw), 0.0])
+    best: Registration | None = None
+    for sign in (1.0, -1.0):
+        # Body +z along the box's longer side (this way or the other), then turned about it.
+        tip = _rotation_taking(np.array([0.0, 0.0, 1.0]), sign * along)
+        for k in range(ROLLS):
+            R = Rotation.from_rotvec(sign * along * 2 * np.pi * k / ROLLS).as_matrix() @ tip
+            X0 = resting_pose_on_table(spec, R, box.center[:2], table_z)
+            # trimesh registers points to the mesh: X moves the points into the mesh frame.
+            X, _, cost = trimesh.registration.icp(
+                pts,
+                model_points,
+                initial=np.linalg.inv(X0),
+                max_iterations=ICP_ITERATIONS,
+                reflection=False,
+                scale=False,
+            )
+            if best is None or cost < best.cost:
+                best = Registration(np.linalg.inv(X), float(cost))
+    assert best is not None
+    return best
+
+
+def _surface_points(mesh: trimesh.Trimesh, n: int = MODEL_POINTS) -> np.ndarray:
+    """``n`` points spread evenly over the mesh's surface, the same every call."""
+    points, _ = trimesh.sample.sample_surface_even(mesh, n, seed=0)
+    return np.asarray(points)
+
+
+def _rotation_taking(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    v, c = np.cross(a, b), float(a @ b)
+    if c < -1.0 + 1e-12:
+        return Rotation.from_rotvec(np.pi * np.array([1.0, 0.0, 0.0])).as_matrix()
+    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + vx + vx @ vx / (1.0 + c)
