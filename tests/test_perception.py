@@ -16,10 +16,16 @@ from reorient.perception import (
     render_depth,
     render_labels,
 )
+from reorient.perception.estimate import (
+    SEGMENTERS,
+    estimate_errors,
+    estimate_objects,
+    match_estimates,
+)
 from reorient.perception.register import register_mesh
 from reorient.rollout.controller import settle
 from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
-from reorient.sim.sampling import lying_pose
+from reorient.sim.sampling import lying_pose, sample_scene, scene_rng
 from reorient.sim.scene import TABLE_Z, build_scene
 
 
@@ -180,3 +186,23 @@ def test_the_bottle_cap_direction_is_found_by_registration(yaw_deg):
     # Its position is still 1-2 cm off on this one-sided view (11 and 22 mm here): what the
     # registration gives today is the cap's direction, not the pose (see register.py).
     assert np.linalg.norm(reg.X_WO[:2, 3] - X_true[:2, 3]) < 0.03
+
+
+def test_estimates_of_a_random_scene_match_its_objects():
+    """Every object of a drawn scene is found by both segmenters, within a few millimetres."""
+    placed = sample_scene(["cuboid", "cylinder", "bottle"], scene_rng(4, 2))
+    scene = build_scene([q.spec for q in placed], [q.X_WO for q in placed])
+    data = scene.make_data()
+    settle(scene, data)
+    w, h = CAMERA_RESOLUTION["overhead"]
+    with mujoco.Renderer(scene.model, height=h, width=w) as renderer:
+        for segmenter in SEGMENTERS:
+            rng = np.random.default_rng(0)
+            est = estimate_objects(scene, data, renderer, DepthNoise(0.001), rng,
+                                   segmenter=segmenter)  # fmt: skip
+            matched = match_estimates(scene, data, est)
+            assert all(m is not None for m in matched), segmenter
+            for k, m in enumerate(matched):
+                err = estimate_errors(scene.objects[k], scene.object_pose(data, k), m, TABLE_Z)
+                assert err["est_center_error_m"] < 0.01, (segmenter, k, err)
+                assert err["est_up_error_deg"] < 10.0, (segmenter, k, err)
