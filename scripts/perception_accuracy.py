@@ -18,12 +18,12 @@ from __future__ import annotations
 import argparse
 import time
 
-import mujoco
-import numpy as np
-
 from reorient.config import select_offscreen_gl
 
-select_offscreen_gl()
+select_offscreen_gl()  # before MuJoCo is imported: offscreen rendering without a display
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
 
 from reorient.geometry.objects import OBJECT_KINDS  # noqa: E402
 from reorient.perception.depth import DepthNoise  # noqa: E402
