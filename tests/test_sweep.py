@@ -10,7 +10,7 @@ from reorient.evaluation.runner import TrialsFileWarning, evaluate, read_rows
 from reorient.evaluation.sweep import format_sweep, sweep
 from reorient.sim.physics import FACTORS
 from reorient.sim.randomize import parse_randomization
-from reorient.viz.sweep import write_sweep_plot
+from reorient.viz.sweep import plot_success_by_factor, plot_sweep_overview, write_sweep_plot
 
 #: Row keys that measure wall time: they differ between any two runs.
 TIMING_KEYS = {"plan_s", "wall_s", "scene_wall_s"}
@@ -60,6 +60,11 @@ def test_sweep_runs_one_evaluation_per_value_and_resumes(tmp_path, capsys):
     assert lines[0].startswith("pad_friction: success") and len(lines) == 1 + 2 + 1
     assert lines[-1].startswith("slip below 90%: cuboid")
     assert write_sweep_plot(result, out / "sweep.png").stat().st_size > 10_000
+    overview = plot_sweep_overview([result, result])  # the README's figure, two columns
+    assert len(overview.axes) == 2 and overview.axes[0].get_ylabel() == "slip: success [%]"
+    rows = [r for p in result["points"] for r in read_rows(out / p["dir"] / "trials.jsonl")]
+    by_factor = plot_success_by_factor(rows, ["pad_friction", "mass_scale"], bins=2)
+    assert sum(ax.get_visible() for ax in by_factor.axes) == 2
     capsys.readouterr()
     assert main(["report", str(out), "--markdown"]) == 0  # the README's table of a sweep
     table = capsys.readouterr().out.splitlines()
