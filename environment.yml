@@ -1,4 +1,4 @@
-# Conda equivalent of `pip install -e ".[dev]"`:  conda env create -f environment.yml
+# Conda equivalent of `pip install -e ".[dev,ray]"`:  conda env create -f environment.yml
 name: reorient
 channels:
   - conda-forge
@@ -10,6 +10,7 @@ dependencies:
   - mujoco>=3.3
   - pytransform3d>=3.6
   - trimesh>=4.0
+  - networkx>=3.0  # trimesh's resting poses (reorient.geometry.stable)
   - rerun-sdk>=0.41
   - matplotlib>=3.8
   - tqdm>=4.66
@@ -29,4 +30,5 @@ dependencies:
       - daqp>=0.6
       - ompl>=2.0
       - import-linter>=2.1
+      - ray>=2.50  # the Ray backend of evaluate and sweep (--backend ray)
       - -e .
