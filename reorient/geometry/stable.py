@@ -43,6 +43,7 @@ import trimesh
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import ConvexHull
+from scipy.spatial.transform import Rotation
 
 from reorient.geometry.edges import GRASP_MARGIN, GRASP_SLAB_DEPTH, GRIPPER_MAX_OPENING
 
@@ -86,7 +87,8 @@ class StablePose:
     def R_WO(self) -> np.ndarray:
         """An orientation that rests the object on this face (``normal_O`` to world -z), (3, 3);
         any turn about world z rests it too."""
-        return _rotation_taking(self.normal_O, np.array([0.0, 0.0, -1.0]))
+        down = np.array([[0.0, 0.0, -1.0]])
+        return Rotation.align_vectors(down, self.normal_O[None])[0].as_matrix()
 
     def X_WO(self, xy: npt.ArrayLike = (0.0, 0.0), table_z: float = 0.0) -> np.ndarray:
         """The pose resting on this face on a table at ``table_z``, origin above ``xy``, (4, 4)."""
@@ -175,18 +177,6 @@ class PivotGraph:
     def unreachable_mass(self) -> float:
         """The resting probability of the unreachable poses."""
         return float(sum(self.poses[i].probability for i in self.unreachable()))
-
-
-def _rotation_taking(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotation taking unit vector ``a`` to unit vector ``b``, (3, 3)."""
-    a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
-    v, c = np.cross(a, b), float(a @ b)
-    if c < -1.0 + 1e-12:  # opposite: half a turn about any axis perpendicular to a
-        axis = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
-        axis /= np.linalg.norm(axis)
-        return 2.0 * np.outer(axis, axis) - np.eye(3)
-    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + vx + vx @ vx / (1.0 + c)
 
 
 def _plane_frame(n: np.ndarray) -> np.ndarray:

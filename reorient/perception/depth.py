@@ -45,14 +45,17 @@ def backproject(depth: np.ndarray, K: np.ndarray, X_WC: np.ndarray) -> np.ndarra
     Pixel ``(u, v)`` (column, row from the top) at depth ``d`` is, in the camera frame (MuJoCo's:
     looking along -z, +y up), ``((u + 0.5 - cx) d / fx, -(v + 0.5 - cy) d / fy, -d)``.
     """
+    p_C = camera_points(depth, K)[depth > 0.0]
+    return p_C @ X_WC[:3, :3].T + X_WC[:3, 3]
+
+
+def camera_points(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Every pixel's point in the camera frame (see :func:`backproject`), (height, width, 3)."""
     h, w = depth.shape
     v, u = np.mgrid[0:h, 0:w]
-    ok = depth > 0.0
-    d = depth[ok]
-    p_C = np.stack(
-        [(u[ok] + 0.5 - K[0, 2]) * d / K[0, 0], -(v[ok] + 0.5 - K[1, 2]) * d / K[1, 1], -d], axis=1
+    return np.stack(
+        [(u + 0.5 - K[0, 2]) * depth / K[0, 0], -(v + 0.5 - K[1, 2]) * depth / K[1, 1], -depth], -1
     )
-    return p_C @ X_WC[:3, :3].T + X_WC[:3, 3]
 
 
 @dataclass(frozen=True)
@@ -92,10 +95,7 @@ class DepthNoise:
 def _grazing(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
     """Angle between each pixel's viewing ray and its surface normal [rad], from the gradient of
     the back-projected points (camera frame); pi/2 where the depth jumps (silhouettes)."""
-    h, w = depth.shape
-    v, u = np.mgrid[0:h, 0:w]
-    d = depth
-    P = np.stack([(u + 0.5 - K[0, 2]) * d / K[0, 0], -(v + 0.5 - K[1, 2]) * d / K[1, 1], -d], -1)
+    P = camera_points(depth, K)
     du = np.gradient(P, axis=1)
     dv = np.gradient(P, axis=0)
     n = np.cross(du, dv)
@@ -103,5 +103,5 @@ def _grazing(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
     ray = P / np.maximum(np.linalg.norm(P, axis=-1, keepdims=True), 1e-12)
     cos = np.abs((n * ray).sum(-1)) / np.maximum(norm, 1e-12)
     angle = np.arccos(np.clip(cos, 0.0, 1.0))
-    angle[(norm == 0.0) | (d <= 0.0)] = 0.5 * np.pi
+    angle[(norm == 0.0) | (depth <= 0.0)] = 0.5 * np.pi
     return angle

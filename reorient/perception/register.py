@@ -16,6 +16,7 @@ for so far.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 import trimesh
@@ -63,7 +64,7 @@ def register_mesh(
     best: Registration | None = None
     for sign in (1.0, -1.0):
         # Body +z along the box's longer side (this way or the other), then turned about it.
-        tip = _rotation_taking(np.array([0.0, 0.0, 1.0]), sign * along)
+        tip = Rotation.align_vectors(sign * along[None], [[0.0, 0.0, 1.0]])[0].as_matrix()
         for k in range(ROLLS):
             R = Rotation.from_rotvec(sign * along * 2 * np.pi * k / ROLLS).as_matrix() @ tip
             X0 = resting_pose_on_table(spec, R, box.center[:2], table_z)
@@ -82,15 +83,9 @@ def register_mesh(
     return best
 
 
+@cache
 def _surface_points(mesh: trimesh.Trimesh, n: int = MODEL_POINTS) -> np.ndarray:
-    """``n`` points spread evenly over the mesh's surface, the same every call."""
+    """``n`` points spread evenly over the mesh's surface, the same every call (sampled once per
+    mesh and process: about 0.1 s for the bottle)."""
     points, _ = trimesh.sample.sample_surface_even(mesh, n, seed=0)
     return np.asarray(points)
-
-
-def _rotation_taking(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    v, c = np.cross(a, b), float(a @ b)
-    if c < -1.0 + 1e-12:
-        return Rotation.from_rotvec(np.pi * np.array([1.0, 0.0, 0.0])).as_matrix()
-    vx = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-    return np.eye(3) + vx + vx @ vx / (1.0 + c)

@@ -29,6 +29,7 @@ scene built with ``Physics()`` is the scene built without one. What each factor 
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 
 import mujoco
@@ -80,8 +81,7 @@ class Physics:
 
     def __post_init__(self) -> None:
         for name, value in asdict(self).items():
-            lo, hi, closed = FACTOR_RANGES[name]
-            if not (lo <= value if closed else lo < value) or value > hi:
+            if not in_range(name, value):
                 raise ValueError(f"{name} = {value} is out of its range {range_text(name)}")
 
     def as_row(self) -> dict[str, float]:
@@ -126,6 +126,12 @@ FACTOR_RANGES: dict[str, tuple[float, float, bool]] = {
     "yaw_noise_deg": (0.0, 45.0, True),
     "timestep": (0.0, 0.5 * OBJECT_SOLREF[0], False),
 }
+
+
+def in_range(name: str, value: float) -> bool:
+    """Whether ``value`` is a valid (finite) value of factor ``name``."""
+    lo, hi, closed = FACTOR_RANGES[name]
+    return math.isfinite(value) and (lo <= value if closed else lo < value) and value <= hi
 
 
 def range_text(name: str) -> str:

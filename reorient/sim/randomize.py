@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from reorient.sim.physics import FACTOR_RANGES, FACTORS, Physics, PoseNoise, range_text
+from reorient.sim.physics import FACTORS, Physics, PoseNoise, in_range, range_text
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -143,8 +143,7 @@ def _check_name(name: str, what: str, where: str = "") -> None:
 
 
 def _check_value(name: str, value: float, place: str) -> None:
-    lo, hi, closed = FACTOR_RANGES[name]
-    if not (lo <= value if closed else lo < value) or value > hi or not math.isfinite(value):
+    if not in_range(name, value):
         raise RandomizationError(f"{place} = {value:g} is outside the range {range_text(name)}")
 
 
