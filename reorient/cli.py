@@ -321,7 +321,9 @@ def build_parser() -> argparse.ArgumentParser:
         f"{VIDEO_SIZE[0]} x {VIDEO_SIZE[1]} px (with --mode both: NAME_slip.mp4 and "
         "NAME_rigid.mp4)",
     )  # fmt: skip
-    run_opts = _Parser(add_help=False)
+    run_opts = _Parser(add_help=False)  # the options of a run of many scenes
+    run_opts.add_argument("--workers", type=_positive, default=1, help="parallel processes")
+    run_opts.add_argument("--no-progress", action="store_true", help="no progress bar")
     run_opts.add_argument(
         "--randomize", default=None, metavar="FILE",
         help="draw each scene's physics factors from this TOML or JSON spec (format: "
@@ -349,8 +351,6 @@ def build_parser() -> argparse.ArgumentParser:
         help="run the explicit scenes of this JSON file (format: reorient/sim/scene_file.py)",
     )  # fmt: skip
     ev.add_argument("--out", default="runs/evaluate", help="output folder")
-    ev.add_argument("--workers", type=_positive, default=1, help="parallel processes")
-    ev.add_argument("--no-progress", action="store_true", help="no progress bar")
     ev.add_argument("--no-plots", action="store_true", help="do not write DIR/plots/*.png")
     ev.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     sw = sub.add_parser(
@@ -363,8 +363,6 @@ def build_parser() -> argparse.ArgumentParser:
                     help="its values, comma-separated")  # fmt: skip
     sw.add_argument("--trials", type=_positive, default=100, help="scenes per value (default 100)")
     sw.add_argument("--out", default="runs/sweep", help="output folder (one folder per value)")
-    sw.add_argument("--workers", type=_positive, default=1, help="parallel processes")
-    sw.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep = sub.add_parser(
         "report", help="print the results table of an evaluation folder (and redraw its plots)"
     )

@@ -23,6 +23,28 @@ MODE_LINES = {"rigid": "--", "slip": "-"}
 KIND_COLORS = {"cuboid": "tab:red", "cylinder": "tab:blue", "bottle": "goldenrod"}
 
 
+def _curves(result: dict[str, Any], mode: str, kind: str) -> dict[str, np.ndarray] | None:
+    """One class's curve of a sweep, values sorted: ``x``, success ``rate``, its interval ``lo``
+    and ``hi`` [%], median position error ``pos`` [mm] (nan where missing); None if the sweep
+    holds no result for that mode and class."""
+    values = np.array([p["value"] for p in result["points"]], dtype=float)
+    order = np.argsort(values)
+    pts = [result["points"][i]["results"].get(mode, {}).get(kind) for i in order]
+    if not any(pts):
+        return None
+
+    def col(get: Any) -> np.ndarray:
+        return np.array([np.nan if s is None or get(s) is None else get(s) for s in pts], float)
+
+    return {
+        "x": values[order],
+        "rate": 100 * col(lambda s: s["success_rate"]),
+        "lo": 100 * col(lambda s: s["ci95"][0]),
+        "hi": 100 * col(lambda s: s["ci95"][1]),
+        "pos": 1e3 * col(lambda s: s["position_error_m_median"]),
+    }
+
+
 def plot_sweep(result: dict[str, Any], fig: Figure | None = None) -> Figure:
     """Success rate against the swept factor, one panel per grasp model (Wilson 95% intervals as
     error bars, the 90% line), and the median position error [mm] of both (the study's 2 mm
@@ -31,30 +53,23 @@ def plot_sweep(result: dict[str, Any], fig: Figure | None = None) -> Figure:
     fig = fig or Figure(figsize=(4.0 * (len(modes) + 1), 3.8), layout="constrained")
     axes = fig.subplots(1, len(modes) + 1, squeeze=False)[0]
     ax_p = axes[-1]
-    values = np.array([p["value"] for p in result["points"]], dtype=float)
-    order = np.argsort(values)
-    x = values[order]
+    x = np.sort(np.array([p["value"] for p in result["points"]], dtype=float))
     log = bool(x.min() > 0 and x.max() / x.min() >= 5)
     kinds = list(result["objects"])
     for col, mode in enumerate(modes):
         ax = axes[col]
         for k, kind in enumerate(kinds):
-            pts = [result["points"][i]["results"].get(mode, {}).get(kind) for i in order]
-            if not any(pts):
+            c = _curves(result, mode, kind)
+            if c is None:
                 continue
             # Spread the classes a little so that their intervals do not hide each other.
             shift = (k - (len(kinds) - 1) / 2) * 0.015
             xs = x * (1 + 2 * shift) if log else x + shift * (np.ptp(x) or 1.0)
-            rate = np.array([np.nan if s is None or s["success_rate"] is None
-                             else 100 * s["success_rate"] for s in pts])  # fmt: skip
-            lo = np.array([np.nan if s is None else 100 * s["ci95"][0] for s in pts])
-            hi = np.array([np.nan if s is None else 100 * s["ci95"][1] for s in pts])
             style = {"color": KIND_COLORS.get(kind), "marker": KIND_MARKERS.get(kind, "o"),
                      "ms": 5, "lw": 1.3}  # fmt: skip
-            ax.errorbar(xs, rate, yerr=[rate - lo, hi - rate], capsize=2, label=kind, **style)
-            pos = np.array([np.nan if s is None or s["position_error_m_median"] is None
-                            else 1e3 * s["position_error_m_median"] for s in pts])  # fmt: skip
-            ax_p.plot(x, pos, ls=MODE_LINES.get(mode, "-"), label=f"{mode} {kind}", **style)
+            ax.errorbar(xs, c["rate"], yerr=[c["rate"] - c["lo"], c["hi"] - c["rate"]], capsize=2,
+                        label=kind, **style)  # fmt: skip
+            ax_p.plot(x, c["pos"], ls=MODE_LINES.get(mode, "-"), label=f"{mode} {kind}", **style)
         ax.axhline(100 * result.get("threshold", 0.9), color="0.5", lw=0.8, ls=":")
         ax.set(ylim=(-3, 103), ylabel="success [%] (95% CI)" if col == 0 else None,
                title=f"{mode}: success")  # fmt: skip
@@ -143,21 +158,16 @@ def plot_sweep_overview(results: Sequence[dict[str, Any]], fig: Figure | None = 
     fig = fig or Figure(figsize=(3.1 * len(results), 2.5 * len(modes)), layout="constrained")
     axes = fig.subplots(len(modes), len(results), squeeze=False, sharey=True)
     for col, result in enumerate(results):
-        values = np.array([p["value"] for p in result["points"]], dtype=float)
-        order = np.argsort(values)
-        x = values[order]
+        x = np.sort(np.array([p["value"] for p in result["points"]], dtype=float))
         log = bool(x.min() > 0 and x.max() / x.min() >= 5)
         for row, mode in enumerate(modes):
             ax = axes[row, col]
             for kind in result["objects"]:
-                pts = [result["points"][i]["results"].get(mode, {}).get(kind) for i in order]
-                if not any(pts):
+                c = _curves(result, mode, kind)
+                if c is None:
                     continue
-                rate = np.array([np.nan if s is None or s["success_rate"] is None
-                                 else 100 * s["success_rate"] for s in pts])  # fmt: skip
-                lo = np.array([np.nan if s is None else 100 * s["ci95"][0] for s in pts])
-                hi = np.array([np.nan if s is None else 100 * s["ci95"][1] for s in pts])
-                ax.errorbar(x, rate, yerr=[rate - lo, hi - rate], capsize=2, lw=1.2, ms=4,
+                rate = c["rate"]
+                ax.errorbar(x, rate, yerr=[rate - c["lo"], c["hi"] - rate], capsize=2, lw=1.2, ms=4,
                             color=KIND_COLORS.get(kind), marker=KIND_MARKERS.get(kind, "o"),
                             label=kind)  # fmt: skip
             ax.axhline(100 * result.get("threshold", 0.9), color="0.5", lw=0.8, ls=":")
