@@ -21,6 +21,8 @@ from reorient.evaluation.runner import BACKENDS, evaluate, read_rows, select_row
 from reorient.evaluation.stats import summarize
 from reorient.evaluation.sweep import format_sweep, sweep
 from reorient.geometry.objects import OBJECT_KINDS
+from reorient.perception.estimate import SEGMENTERS
+from reorient.perception.perceive import PERCEPTION_SOURCES, PerceptionConfig
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
 from reorient.rollout.progress import ProgressBar
@@ -110,6 +112,7 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         _check_writable(parser, "--rrd", _per_mode(args.rrd, mode, modes), folder=False)
         _check_writable(parser, "--video", _per_mode(args.video, mode, modes), folder=False)
     placed = sample_scene(args.objects or list(OBJECT_KINDS), scene_rng(args.seed, 0))
+    perception = _perception(args, parser)
     head = (f"{'mode':5} {'object':8} {'edge':>4} {'upright':>7} {'tilt deg':>8} {'pos mm':>6} "
             f"{'yaw deg':>7} {'score':>5} {'cycle s':>7}  result")  # fmt: skip
     print(head)
@@ -119,7 +122,7 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         rrd, video = _per_mode(args.rrd, mode, modes), _per_mode(args.video, mode, modes)
         result = run_scene(
             placed, mode=mode, seed=args.seed, rrd_path=rrd, video_path=video,
-            progress=ProgressBar(f"{mode:5}"),
+            progress=ProgressBar(f"{mode:5}"), perception=perception,
         )  # fmt: skip
         for obj in result.objects:
             m = obj.metrics
@@ -191,6 +194,14 @@ def _randomization(args: argparse.Namespace, parser: argparse.ArgumentParser) ->
     raise AssertionError  # parser.error exits
 
 
+def _perception(args: argparse.Namespace, parser: argparse.ArgumentParser) -> PerceptionConfig:
+    """The ``--perception``, ``--segmentation`` and ``--depth-noise`` settings, checked."""
+    try:
+        return PerceptionConfig(args.perception, args.segmentation, args.depth_noise)
+    except ValueError as err:
+        parser.error(f"--depth-noise: {err}")
+
+
 def _interrupted(folder: Path, seed: int) -> int:
     rows = read_rows(folder / "trials.jsonl")
     done = len({(r["mode"], r["scene"]) for r in rows if r.get("seed") == seed})
@@ -210,7 +221,7 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         summary = evaluate(
             _modes(args.mode), objects, trials, args.seed, args.out, workers=args.workers,
             progress=not args.no_progress, scene_file=args.scene, randomization=randomization,
-            backend=args.backend, address=args.address,
+            backend=args.backend, address=args.address, perception=_perception(args, parser),
         )  # fmt: skip
     except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
         parser.error(str(err))
@@ -248,7 +259,7 @@ def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             args.factor, args.values, _modes(args.mode), args.objects or list(OBJECT_KINDS),
             args.trials, args.seed, args.out, workers=args.workers,
             progress=not args.no_progress, randomization=randomization, backend=args.backend,
-            address=args.address,
+            address=args.address, perception=_perception(args, parser),
         )  # fmt: skip
     except ValueError as err:  # a value out of range, a folder of another run or sweep
         parser.error(str(err))
@@ -308,6 +319,21 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument(
         "--seed", type=_non_negative, default=0, help="seed of the random fallen poses (>= 0)"
     )
+    common.add_argument(
+        "--perception", choices=PERCEPTION_SOURCES, default="truth",
+        help="where the planner's object poses come from: truth (the simulator) or depth (the "
+        "overhead depth camera: segmented points, estimated boxes, verified after each pivot)",
+    )  # fmt: skip
+    common.add_argument(
+        "--segmentation", choices=SEGMENTERS, default="geometric",
+        help="with --perception depth: geometric (points above the table clustered, no "
+        "simulator labels) or render (the renderer's object labels, privileged)",
+    )  # fmt: skip
+    common.add_argument(
+        "--depth-noise", type=float, default=1.0, metavar="MM",
+        help="with --perception depth: standard deviation of the depth noise at 1 m [mm], "
+        "growing with depth squared (default 1)",
+    )  # fmt: skip
     demo = sub.add_parser("demo", parents=[common], help="one scene, printed and recorded")
     demo.set_defaults(mode="both")
     demo.add_argument(

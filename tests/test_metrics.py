@@ -149,10 +149,16 @@ def test_failure_passed_in_takes_precedence(scene):
 
 def test_failure_reasons_are_fixed():
     assert FAILURE_REASONS[:4] == ("no_edge", "grasp", "ik", "plan")
-    assert {"tipped", "not_on_table", "unstable", "collision", "disturbed", "error"} <= set(
-        FAILURE_REASONS
-    )
-    assert len(set(FAILURE_REASONS)) == len(FAILURE_REASONS) == 13
+    assert {
+        "tipped",
+        "not_on_table",
+        "unstable",
+        "collision",
+        "disturbed",
+        "error",
+        "perception",
+    } <= set(FAILURE_REASONS)
+    assert len(set(FAILURE_REASONS)) == len(FAILURE_REASONS) == 14
     assert set(EXCLUDED_LABELS) == {"already_upright"} and "already_upright" in FAILURE_REASONS
     assert "failure" in TrialMetrics.__dataclass_fields__
 

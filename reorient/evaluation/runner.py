@@ -41,6 +41,7 @@ from tqdm import tqdm
 
 from reorient.evaluation.stats import summarize
 from reorient.geometry.objects import OBJECT_KINDS
+from reorient.perception.perceive import PerceptionConfig
 from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
@@ -71,6 +72,7 @@ def run_one_scene(
     index: int,
     placed: Sequence[PlacedObject] | None = None,
     randomization: Randomization | None = None,
+    perception: PerceptionConfig | None = None,
 ) -> list[TrialRow]:
     """Run scene ``index`` of a run with ``seed`` and return its rows (one per object).
 
@@ -82,6 +84,7 @@ def run_one_scene(
         placed: An explicit scene (from a scene file) instead of the random one.
         randomization: The distributions the scene's physics factors are drawn from, with
             ``(seed, index)`` (:mod:`reorient.sim.randomize`); None: the nominal scene.
+        perception: Where the planner's poses come from (None: the simulator's).
     """
     t0 = time.perf_counter()
     spec = randomization or Randomization()
@@ -90,7 +93,7 @@ def run_one_scene(
         placed = sample_scene(objects, scene_rng(seed, index), size_scale=physics.size_scale)
     result = run_scene(
         placed, mode=mode, ik=_ik(), seed=seed * 100_003 + index, physics=physics,
-        pose_noise=spec.pose_noise(physics, seed, index),
+        pose_noise=spec.pose_noise(physics, seed, index), perception=perception,
     )  # fmt: skip
     wall = time.perf_counter() - t0
     return [trial_row(obj, index, seed, wall, physics) for obj in result.objects]
@@ -300,6 +303,7 @@ def evaluate(
     randomization: Randomization | None = None,
     backend: str = "local",
     address: str | None = None,
+    perception: PerceptionConfig | None = None,
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
@@ -337,6 +341,10 @@ def evaluate(
             keys aside): this process alone writes them.
         address: With ``backend="ray"``, the Ray cluster to join (e.g. ``"auto"`` or
             ``"HEAD_IP:6379"``); None starts a local Ray instance with ``workers`` CPUs.
+        perception: Where the planner's poses come from (:mod:`reorient.perception.perceive`;
+            None: the simulator's). A run with depth perception stores its settings in
+            ``run.json`` (``perception``); one with the simulator's poses stores nothing, as
+            before perception existed, so older folders resume.
 
     Returns:
         The summary (also written to ``out/summary.json``): that of :func:`summarize` over this
@@ -381,6 +389,8 @@ def evaluate(
         raise ValueError("an address is only for the ray backend (backend='ray')")
     randomization = randomization or Randomization()
     run["randomize"] = randomization.to_json()
+    if perception is not None and perception.uses_cameras:
+        run["perception"] = perception.to_json()
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     _check_run(folder, run)
@@ -395,7 +405,7 @@ def evaluate(
     path = folder / "trials.jsonl"
     rows, done = _resume_rows(path, seed, modes, trials, size)
     jobs = [
-        (m, kinds, seed, i, None if explicit is None else explicit[i], randomization)
+        (m, kinds, seed, i, None if explicit is None else explicit[i], randomization, perception)
         for m, i in _pending(done, modes, trials)
     ]
     wall_before, runs_before = _previous_wall(folder)

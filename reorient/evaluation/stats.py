@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 import numpy as np
 
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.pivot import PIVOT_MODES
+from reorient.rollout.episode import EST_KEYS
 from reorient.rollout.judge import EXCLUDED_LABELS
 from reorient.rollout.rows import TrialRow
 
@@ -23,6 +24,9 @@ TARGETS = {
     "position_error_m_median": 0.002,
     "yaw_error_deg_median": 3.0,
 }
+#: An estimated up axis within this of the true one is right [deg] (a bottle seen the wrong way
+#: round is about 180 deg off).
+UP_RIGHT_DEG = 30.0
 
 
 def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
@@ -46,6 +50,13 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
     Rows labelled with one of :data:`reorient.rollout.judge.EXCLUDED_LABELS` (an object upright
     before anything moved) are not trials: ``excluded`` counts them by label, and they are in no
     other number. ``cycle_s_median`` is the median robot time per object over the executed ones.
+
+    With depth perception (rows with ``est_*`` values) each class also gets the medians of the
+    estimate errors (``est_center_error_m_median``, ...), ``est_up_right_rate`` (the fraction of
+    estimates whose up axis, a bottle's cap direction, is within ``UP_RIGHT_DEG`` of the truth)
+    and ``perceived_success_rate`` (how often the robot's own check after its pivot said
+    upright), with ``perceived_agreement`` (how often that check agreed with the final
+    judgement).
     """
     out: dict[str, Any] = {}
     for mode in sorted({r["mode"] for r in rows}):
@@ -74,10 +85,30 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
                 "cycle_s_median": med("cycle_s"),
                 "excluded": dict(Counter(r["failure"] for r in mine if r not in sel)),
             }
+            ups = [v for r in sel if (v := r.get("est_up_error_deg")) is not None]
+            if ups:
+                checks = [r for r in sel if r.get("perceived_success") is not None]
+                out[mode][kind].update(
+                    {f"{key}_median": med(key) for key in EST_KEYS}
+                    | {
+                        "est_up_right_rate": round(
+                            float(np.mean(np.array(ups) <= UP_RIGHT_DEG)), 4
+                        ),
+                        "perceived_success_rate": _rate(r["perceived_success"] for r in checks),
+                        "perceived_agreement": _rate(
+                            r["perceived_success"] == r["success"] for r in checks
+                        ),
+                    }
+                )
     out["wall_s"] = round(wall_s, 2) if wall_s is not None else None
     out["sim_s"] = round(sum(r["sim_s"] for r in rows), 2)
     out["scenes"] = len({(r["mode"], r["scene"]) for r in rows})
     return out
+
+
+def _rate(flags: Iterable[bool | None]) -> float | None:
+    values = [bool(f) for f in flags]
+    return round(sum(values) / len(values), 4) if values else None
 
 
 def check_targets(summary: dict[str, Any], mode: str = "slip") -> list[dict[str, Any]]:

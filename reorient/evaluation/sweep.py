@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from reorient.evaluation.runner import BACKENDS, evaluate, load_ray_backend
+from reorient.perception.perceive import PerceptionConfig
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.sim.physics import FACTOR_UNITS, FACTORS
 from reorient.sim.randomize import Randomization
@@ -61,13 +62,14 @@ def sweep(
     randomization: Randomization | None = None,
     backend: str = "local",
     address: str | None = None,
+    perception: PerceptionConfig | None = None,
 ) -> dict[str, Any]:
     """Evaluate every value of ``factor`` and write ``out/sweep.json``.
 
     Args:
         factor: One of :data:`reorient.sim.physics.FACTORS`.
         values: Its values, each within its range; their order is kept.
-        modes, objects, trials, seed, workers, progress, backend, address: As for
+        modes, objects, trials, seed, workers, progress, backend, address, perception: As for
             :func:`reorient.evaluation.runner.evaluate`, for each value.
         out: The sweep's folder.
         randomization: The base spec of the other factors (None: nominal).
@@ -105,7 +107,7 @@ def sweep(
             name = value_folder(factor, value)
             summary = evaluate(
                 modes, objects, trials, seed, folder / name, workers=workers, progress=progress,
-                randomization=spec, backend=backend, address=address,
+                randomization=spec, backend=backend, address=address, perception=perception,
             )  # fmt: skip
             results = {
                 mode: {kind: {k: s[k] for k in POINT_KEYS} for kind, s in summary[mode].items()}

@@ -62,21 +62,37 @@ def estimate_objects(
     K = intrinsics(scene.model, camera, renderer.width, renderer.height)
     noisy = noise.apply(depth, K, rng)
     X_WC = camera_pose(scene.model, data, camera)
-    if segmenter == "geometric":
-        segments = [(c, -1) for c in cluster_points(remove_table(backproject(noisy, K, X_WC),
-                                                                 scene.table_z))]  # fmt: skip
+    points = backproject(noisy, K, X_WC)
+    labels = None
+    if segmenter == "render":
+        labels = render_labels(renderer, data, camera, scene.body_ids)[noisy > 0.0]
+    return fit_segments(points, scene.table_z, labels, len(scene.objects))
+
+
+def fit_segments(
+    points: np.ndarray, table_z: float, labels: np.ndarray | None, n_objects: int
+) -> list[ObjectEstimate]:
+    """Remove the table from ``points`` (n, 3), segment the rest and fit a box to each segment.
+
+    Args:
+        points: World points of one or more cameras [m].
+        table_z: Height of the table top [m].
+        labels: Per point, the object index the renderer's segmentation gives (-1: none), for
+            the ``render`` segmenter; None: the ``geometric`` segmenter (voxel clusters).
+        n_objects: Objects in the scene (the labels' range).
+    """
+    if labels is None:
+        segments = [(c, -1) for c in cluster_points(remove_table(points, table_z))]
     else:
-        labels = render_labels(renderer, data, camera, scene.body_ids)
         segments = []
-        for i in range(len(scene.objects)):
-            pts = remove_table(backproject(np.where(labels == i, noisy, 0.0), K, X_WC),
-                               scene.table_z)  # fmt: skip
+        for i in range(n_objects):
+            pts = remove_table(points[labels == i], table_z)
             if len(pts) >= 3:
                 segments.append((pts, i))
     out = []
     for pts, label in segments:
         try:
-            box = gravity_aligned_box(pts, scene.table_z)
+            box = gravity_aligned_box(pts, table_z)
         except ValueError:  # a sliver seen edge-on: no box
             continue
         out.append(ObjectEstimate(box, pts, label))
@@ -104,7 +120,11 @@ def _horizontal_yaw(v: np.ndarray) -> float:
 
 
 def estimate_errors(
-    obj: ObjectSpec, X_WO: np.ndarray, est: ObjectEstimate, table_z: float
+    obj: ObjectSpec,
+    X_WO: np.ndarray,
+    est: ObjectEstimate,
+    table_z: float,
+    X_WO_estimated: np.ndarray | None = None,
 ) -> dict[str, float]:
     """The estimate's errors against the object's true pose ``X_WO``.
 
@@ -112,7 +132,8 @@ def estimate_errors(
     between the longer horizontal sides, modulo 180 deg; ``est_extent_error_m``: the largest
     difference of the sorted horizontal sides and of the heights; ``est_up_error_deg``: between
     the estimated and true up axes (the cuboid's longest side and the cylinder's axis, either way
-    round; the bottle's cap direction from the registration).
+    round; the bottle's cap direction from ``X_WO_estimated``, its estimated pose, or, without
+    one, from a registration made here).
     """
     true = object_box(obj, X_WO)
     R = true.X_WB[:3, :3]
@@ -129,8 +150,9 @@ def estimate_errors(
     )
     up_true = obj.upright_axes_W(X_WO)[0]
     if obj.kind == "bottle":
-        reg = register_mesh(est.points, bottle_mesh(), obj, est.box, table_z)
-        up_est = reg.X_WO[:3, 2]
+        if X_WO_estimated is None:
+            X_WO_estimated = register_mesh(est.points, bottle_mesh(), obj, est.box, table_z).X_WO
+        up_est = X_WO_estimated[:3, 2]
         up_err = np.degrees(np.arccos(np.clip(up_est @ up_true, -1.0, 1.0)))
     else:
         # The longest of the box's three sides is the up axis of a lying cuboid or cylinder.

@@ -3,8 +3,11 @@ renderer's segmentation image (privileged, for ablations).
 
 :func:`remove_table` keeps the points above the table top within a height band (the band's top
 drops the arm above the workspace); :func:`cluster_points` splits them into objects by the
-connected components of a voxel grid (26-neighbourhood), so two objects are apart when no voxel
-chain joins them (the sampler keeps footprints 20 mm apart: two voxels of 10 mm).
+connected components of a grid of 10 mm cells on the table plane (8-neighbourhood): objects lie
+on the table, never on each other, and the sampler keeps their footprints 20 mm apart (two
+cells). The grid is on the table plane, not in 3-D, because an object's sides and top project into
+its own footprint: in 3-D voxels, the steep side of a tall object seen obliquely is sampled too
+sparsely to connect to its top, and one object fell apart into two clusters.
 """
 
 from __future__ import annotations
@@ -45,14 +48,15 @@ def remove_table(
 def cluster_points(
     points: np.ndarray, voxel: float = VOXEL, min_points: int = MIN_POINTS
 ) -> list[np.ndarray]:
-    """The points split into connected clusters, largest first; clusters of fewer than
-    ``min_points`` points are dropped."""
+    """The points split into clusters connected on the table plane (see the module docstring),
+    largest first; clusters of fewer than ``min_points`` points are dropped."""
     if len(points) == 0:
         return []
-    idx = np.floor((points - points.min(axis=0)) / voxel).astype(int)
+    xy = points[:, :2]
+    idx = np.floor((xy - xy.min(axis=0)) / voxel).astype(int)
     grid = np.zeros(idx.max(axis=0) + 1, dtype=bool)
     grid[tuple(idx.T)] = True
-    labels, n = ndimage.label(grid, structure=np.ones((3, 3, 3), dtype=bool))
+    labels, n = ndimage.label(grid, structure=np.ones((3, 3), dtype=bool))
     point_label = labels[tuple(idx.T)]
     clusters = [points[point_label == k] for k in range(1, n + 1)]
     clusters = [c for c in clusters if len(c) >= min_points]
@@ -71,10 +75,12 @@ def render_labels(
     renderer.disable_segmentation_rendering()
     geom, kind = seg[..., 0], seg[..., 1]
     model = renderer.model
+    # Geom id -> index into body_ids (-1: none), looked up for the whole image at once.
+    lut = np.full(model.nbody, -1, dtype=int)
+    lut[np.asarray(body_ids, dtype=int)] = np.arange(len(body_ids))
+    geom_label = lut[model.geom_bodyid]
+    # An int, not the enum: comparing an array with the enum goes through Python per pixel.
+    is_geom = (kind == int(mujoco.mjtObj.mjOBJ_GEOM)) & (geom >= 0) & (geom < model.ngeom)
     out = np.full(geom.shape, -1, dtype=int)
-    is_geom = (kind == mujoco.mjtObj.mjOBJ_GEOM) & (geom >= 0)
-    body = np.full(geom.shape, -1, dtype=int)
-    body[is_geom] = model.geom_bodyid[geom[is_geom]]
-    for k, b in enumerate(body_ids):
-        out[body == b] = k
+    out[is_geom] = geom_label[geom[is_geom]]
     return out

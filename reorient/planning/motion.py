@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import copy
 import itertools
-from collections.abc import Collection
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass
 
 import mujoco
@@ -23,6 +23,7 @@ import ompl.geometric as og
 import ompl.util as ou
 import ruckig
 
+from reorient.geometry.objects import resting_pose_on_table
 from reorient.sim.panda import FINGER_OPEN, arm_joint_limits, finger_qpos_adr
 from reorient.sim.scene import Scene
 
@@ -70,14 +71,35 @@ class CollisionChecker:
         data: Data holding the current object poses; copied, never modified.
         ignore_objects: Object indices whose contacts with the robot are allowed (e.g. the
             object being grasped, during the final straight-line move).
+        believed: Object poses to check against instead of those in ``data``: index ->
+            ``(X_WO, T)``, the pose ``X_WO`` in the body frame the planner uses and ``T`` (4, 4)
+            that relabels it as the object's own body frame (``X_WO @ T``; identity when they are
+            the same). With depth perception the checker's world is the perceived one: the
+            objects' shapes at the poses the robot sees, each set down on the table (a perceived
+            height a millimetre low would sink it into the table, a held-object collision); the
+            held object's planned poses get the same vertical shift.
     """
 
     def __init__(
-        self, scene: Scene, data: mujoco.MjData, ignore_objects: Collection[int] = ()
+        self,
+        scene: Scene,
+        data: mujoco.MjData,
+        ignore_objects: Collection[int] = (),
+        believed: Mapping[int, tuple[np.ndarray, np.ndarray]] | None = None,
     ) -> None:
         self.scene, self.model = scene, scene.model
         self.data = copy.copy(data)
         self.ignore_objects = frozenset(ignore_objects)
+        self._frames: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for i, (X, T) in (believed or {}).items():
+            X_own = np.asarray(X, dtype=float) @ T
+            rest = resting_pose_on_table(
+                scene.objects[i], X_own[:3, :3], X_own[:2, 3], scene.table_z
+            )
+            shift = np.eye(4)
+            shift[2, 3] = rest[2, 3] - X_own[2, 3]
+            self._frames[i] = (shift, np.asarray(T, dtype=float))
+            self._place(i, rest)
         m = self.model
         # The robot is the body tree under link0 (so the slip variant's pad bodies count too).
         robot = np.flatnonzero(m.body_rootid == m.body("link0").id)
@@ -97,6 +119,14 @@ class CollisionChecker:
             m.geom_type == mujoco.mjtGeom.mjGEOM_BOX
         )
         self._table = np.array([m.geom(g).name == "table" for g in range(m.ngeom)])
+
+    def _place(self, index: int, X_WO: np.ndarray) -> None:
+        """Put object ``index`` at ``X_WO`` (its own body frame) in this checker's data."""
+        a = self.scene.qpos_adr[index]
+        self.data.qpos[a : a + 3] = X_WO[:3, 3]
+        mujoco.mju_mat2Quat(
+            self.data.qpos[a + 3 : a + 7], np.ascontiguousarray(X_WO[:3, :3]).ravel()
+        )
 
     def _collide(self, q: np.ndarray, gripper_opening: float) -> None:
         self.data.qpos[self.scene.arm_qpos_adr] = q
@@ -171,11 +201,13 @@ class CollisionChecker:
             object_tol: Allowed penetration into another object [m].
         """
         X = np.asarray(X_WO, dtype=float)
+        if index in self._frames:
+            shift, T = self._frames[index]
+            X = shift @ X @ T
         d = self.data
         a = self.scene.qpos_adr[index]
         saved = d.qpos[a : a + 7].copy()
-        d.qpos[a : a + 3] = X[:3, 3]
-        mujoco.mju_mat2Quat(d.qpos[a + 3 : a + 7], np.ascontiguousarray(X[:3, :3]).ravel())
+        self._place(index, X)
         try:
             self._collide(_arm_q(q, "q"), gripper_opening)
             out = []

@@ -7,6 +7,16 @@ slip, edge slide) is recorded with its label and the scene goes on with the next
 are done the arm returns home, the scene is simulated 1 s more, and each object is judged by
 :func:`reorient.rollout.judge.judge`; an object that was upright after its own pivot but fails at
 the end is labelled ``disturbed``.
+
+With depth perception (``perception=PerceptionConfig("depth")``) the robot plans from what the
+overhead camera shows (:mod:`reorient.perception.perceive`): before each object it moves the arm
+out of the camera's view (:func:`reorient.sim.panda.look_q`), waits for rest, looks, and plans
+from its belief of the object (size and pose) in a collision checker whose objects stand at their
+perceived poses. Its decisions read the belief too: an object seen upright is not handled, one
+not seen is a ``perception`` failure (planned again, like a planning failure, once a neighbour
+has moved), and the order of handling comes from the first look. After each pivot it looks
+again and makes its own success check on what it sees (``perceived_success``); the judgement
+stays on the true state, against the plan's goal (which carries the perception's error).
 """
 
 from __future__ import annotations
@@ -24,6 +34,15 @@ import numpy as np
 from reorient.geometry.edges import GRIPPER_MAX_OPENING, choose_pivot_edge
 from reorient.geometry.footprint import footprint, polygon_gap, rectangle
 from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, object_box
+from reorient.perception.perceive import (
+    Belief,
+    Perceiver,
+    PerceptionConfig,
+    belief_errors,
+    body_frame_to_true,
+    perceived_success,
+    perceived_tilt_ok,
+)
 from reorient.planning.grasp import grasp_candidates
 from reorient.planning.ik import PandaIK
 from reorient.planning.motion import CollisionChecker, plan_rrtconnect, time_parameterize
@@ -36,6 +55,7 @@ from reorient.planning.pivot import (
 )
 from reorient.rollout.controller import Controller, Trace, settle
 from reorient.rollout.judge import (
+    GOAL_DISTANCE,
     PLAN_REST_ANG_SPEED,
     PLAN_REST_SPEED,
     PLAN_REST_TIMEOUT,
@@ -50,7 +70,7 @@ from reorient.rollout.progress import ProgressBar
 from reorient.rollout.recording import RolloutRecorder
 from reorient.rollout.video import VideoRecorder
 from reorient.sim.clearance import CLEARANCE_EVERY
-from reorient.sim.panda import FINGER_JOINTS, HOME_Q
+from reorient.sim.panda import FINGER_JOINTS, HOME_Q, look_q
 from reorient.sim.physics import Physics, PoseNoise
 from reorient.sim.sampling import CLEARANCE, PlacedObject
 from reorient.sim.scene import Scene, build_scene
@@ -61,13 +81,17 @@ FINAL_HOLD = 1.0
 #: the slip and rigid rollouts alike; the next object's plan waits for rest anyway).
 OBJECT_HOLD = 0.5
 RRT_TIMEOUT = 2.0
+#: Time step of the waits for rest [s].
+REST_STEP = 0.05
 #: Rounds of planning again, after every object has been tried, for objects whose planning
 #: failed with one of ``RETRY_FAILURES`` when another object has moved since (a neighbour stood
 #: up can free a grasp or path).
 RETRY_ROUNDS = 2
 #: ``disturbed_by`` of an object moved by the arm's way home after the last object.
 HOME_MOVE = -1
-RETRY_FAILURES = ("ik", "plan")
+RETRY_FAILURES = ("ik", "plan", "perception")
+#: Estimate error keys of a row (None without depth perception).
+EST_KEYS = ("est_center_error_m", "est_yaw_error_deg", "est_up_error_deg", "est_extent_error_m")
 #: Half the side of the square kept free around a grasp point for the fingers [m]: half the
 #: opening plus the fingers' thickness.
 GRASP_REACH = 0.5 * GRIPPER_MAX_OPENING + 0.02
@@ -105,6 +129,12 @@ class ObjectResult:
         disturbed_by: Index of the object being handled when this one was moved (or knocked off
             the table) while it was not being handled (``HOME_MOVE``, -1: by the arm's way home
             after the last object), None if it never was.
+        perception: Where the planner's poses came from: ``truth`` or ``depth``.
+        belief: With depth perception, what the robot saw of it when it was last planned.
+        est_errors: That belief's errors against the true pose then (``EST_KEYS``), empty if
+            none.
+        perceived_success: With depth perception, the robot's own check after its pivot (seen
+            upright at the goal), None if not made.
     """
 
     index: int
@@ -129,6 +159,12 @@ class ObjectResult:
     grasps_tried: int = 0
     cycle_s: float | None = None
     disturbed_by: int | None = None
+    perception: str = "truth"
+    belief: Belief | None = None
+    est_errors: dict[str, float] = field(default_factory=dict)
+    perceived_success: bool | None = None
+    #: With depth perception, the beliefs of all objects at its last attempt (for retries).
+    seen: list[Belief | None] = field(default_factory=list)
 
 
 #: The spans of :attr:`SceneResult.timings`, in the order of a scene.
@@ -141,6 +177,7 @@ TIMING_SPANS = (
     "callbacks_s",  # per-step callbacks: Rerun state logging, video frames
     "record_s",  # Rerun plan logging, closing the recording and the video
     "judge_s",  # slip / edge-slide checks, hand clearance, the interim and final judgements
+    "perceive_s",  # depth perception: rendering, segmentation, estimation
     "other_s",  # the rest: the controller's Python loop, tracing, waits for rest
 )
 
@@ -239,7 +276,7 @@ def _approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int, spa
 
 
 def _wait_for_rest(
-    scene: Scene, ctrl: Controller, objects: Sequence[int], step: float = 0.05
+    scene: Scene, ctrl: Controller, objects: Sequence[int], step: float = REST_STEP
 ) -> float:
     """Hold the arm until the ``objects`` have stayed at rest for ``PLAN_REST_WINDOW`` (at most
     ``PLAN_REST_TIMEOUT``; see :mod:`reorient.rollout.judge`). Returns the simulated time waited
@@ -257,6 +294,68 @@ def _wait_for_rest(
     return float(data.time - t_start)
 
 
+#: Largest joint difference [rad] at which the arm counts as in its look posture already.
+LOOK_TOL = 0.01
+#: A perceived object that moved more than this between two looks has moved [m] (twice
+#: ``DISTURB_DISTANCE``: well above the estimates' noise of a few millimetres).
+PERCEIVED_MOVE = 0.01
+
+
+@dataclass
+class _Eyes:
+    """Depth perception during a scene: the perceiver, the latest beliefs, the recording."""
+
+    perceiver: Perceiver
+    seed: int
+    recorder: RolloutRecorder | None = None
+    last: list[Belief | None] = field(default_factory=list)
+    #: The arm's configuration before it last went to look: the IK's first seed, as without
+    #: perception (a seed at the look posture, joint 1 near its limit, leads the solver astray).
+    q_work: np.ndarray = field(default_factory=lambda: HOME_Q.copy())
+    #: Whether ``last`` still shows the scene: nothing has moved since (the arm went to look
+    #: and waited, and the objects were at rest).
+    fresh: bool = False
+
+
+def _look(scene: Scene, ctrl: Controller, eyes: _Eyes, spans: Spans) -> list[Belief | None]:
+    """Move the arm out of the overhead camera's view (unless it is there; from where it is if
+    no path is found), look, and keep the beliefs in ``eyes.last``."""
+    q = scene.arm_q(ctrl.data)
+    target = look_q(q)
+    if np.abs(q - target).max() > LOOK_TOL:
+        eyes.q_work = q
+        with contextlib.suppress(PlanningFailure):
+            _approach(scene, ctrl, target, eyes.seed, spans)
+    with spans("perceive_s"):
+        eyes.last = eyes.perceiver.beliefs(ctrl.data)
+    eyes.fresh = True
+    if eyes.recorder is not None and eyes.perceiver.last is not None:
+        with spans("record_s"):
+            eyes.recorder.log_look(ctrl.data, eyes.perceiver.last, eyes.last)
+    return eyes.last
+
+
+def _believed(
+    scene: Scene, data: Any, beliefs: Sequence[Belief | None]
+) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+    """The collision checker's objects at their perceived poses (unseen ones where they are)."""
+    return {
+        k: (b.X_WO, body_frame_to_true(b.spec, b.X_WO, scene.object_pose(data, k)))
+        for k, b in enumerate(beliefs)
+        if b is not None
+    }
+
+
+def _perceived_moved(before: Belief | None, after: Belief | None) -> bool:
+    """Whether an object moved between two looks, as the robot sees it: seen in one and not the
+    other, or its box centre moved by more than ``PERCEIVED_MOVE``, or it stood up or fell."""
+    if before is None or after is None:
+        return (before is None) != (after is None)
+    moved = np.linalg.norm(after.estimate.box.center - before.estimate.box.center)
+    stood = perceived_tilt_ok(before, UPRIGHT_TOL_DEG) != perceived_tilt_ok(after, UPRIGHT_TOL_DEG)
+    return bool(moved > PERCEIVED_MOVE or stood)
+
+
 def _reorient_one(
     scene: Scene,
     ctrl: Controller,
@@ -268,36 +367,53 @@ def _reorient_one(
     seed: int,
     spans: Spans,
     pose_noise: PoseNoise | None,
+    eyes: _Eyes | None = None,
 ) -> None:
     i = res.index
     data = ctrl.data
-    # Plan from rest: a bottle planned on its landing pose rolls away from it before the fingers
-    # close, and closing them rolls it back only in part (see docs/history.md, Planning from rest).
-    _wait_for_rest(scene, ctrl, [i])
+    X_true = scene.object_pose(data, i)
+    frame = np.eye(4)  # relabels the planner's body frame as the object's own (judging only)
+    if eyes is None:
+        # Plan from rest: a bottle planned on its landing pose rolls away from it before the
+        # fingers close, and closing them rolls it back only in part (see docs/history.md,
+        # Planning from rest). With perception the caller has waited before looking.
+        _wait_for_rest(scene, ctrl, [i])
+        X_true = scene.object_pose(data, i)
     t0 = time.perf_counter()
-    X_WO = scene.object_pose(data, i)
-    if pose_noise is not None:  # the planner is given a noisy pose (a randomisation factor)
-        X_WO = pose_noise(X_WO)
+    spec, X_WO = scene.objects[i], X_true
+    if eyes is not None:
+        b = eyes.last[i]
+        assert b is not None  # _attempt labels an object not seen
+        spec, X_WO = b.spec, b.X_WO
+        frame = body_frame_to_true(spec, X_WO, X_true)
+        checker = CollisionChecker(scene, data, believed=_believed(scene, data, eyes.last))
+    else:
+        if pose_noise is not None:  # the planner is given a noisy pose (a randomisation factor)
+            X_WO = pose_noise(X_WO)
+        checker = CollisionChecker(scene, data)
     try:
         with spans("plan_pivot_s"):
             plan = plan_pivot(
-                scene.objects[i],
+                spec,
                 X_WO,
                 i,
                 ik,
-                scene.arm_q(data),
+                scene.arm_q(data) if eyes is None else eyes.q_work,
                 scene.table_z,
                 mode=mode,
                 edge=edge,
                 timing=timing,
-                checker=CollisionChecker(scene, data),
+                checker=checker,
             )
     finally:
         res.plan_s = time.perf_counter() - t0
     res.plan, res.edge, res.theta_deg = plan, plan.screw.edge_index, np.degrees(plan.screw.theta)
+    res.X_WO_goal = plan.X_WO_goal @ frame
     res.grasps_tried += plan.grasps_tried
     t1 = time.perf_counter()
     t_cycle = data.time  # planning takes no simulated time: the cycle starts with the approach
+    if eyes is not None:
+        eyes.fresh = False  # the arm moves
     try:
         res.plan_s += _approach(scene, ctrl, plan.q_pregrasp, seed, spans)
     except PlanningFailure:
@@ -309,7 +425,9 @@ def _reorient_one(
     res.pivot_trace = ctrl.follow(plan.pivot_trajectory(ctrl.dt), watch=i)
     with spans("judge_s"):
         _, X_WG, X_WO_trace = res.pivot_trace.arrays()
-        failure, detail, stats = judge_pivot(plan, X_WG, X_WO_trace, X_OG_closed)
+        failure, detail, stats = judge_pivot(
+            plan, X_WG, X_WO_trace, X_OG_closed, X_WO_start=None if eyes is None else X_true
+        )
         res.extras.update(stats)
         res.extras.update(_hand_clearance(plan, scene.table_z))
     ctrl.gripper(close=False)
@@ -332,6 +450,7 @@ def run_scene(
     progress: ProgressBar | None = None,
     physics: Physics | None = None,
     pose_noise: PoseNoise | None = None,
+    perception: PerceptionConfig | None = None,
 ) -> SceneResult:
     """Build, settle and run one scene; every object gets a judged :class:`ObjectResult`.
 
@@ -348,12 +467,16 @@ def run_scene(
         progress: A progress bar to draw while the rollout runs, or None.
         physics: The scene's physical parameters (:class:`reorient.sim.physics.Physics`; None:
             nominal). Its ``size_scale`` has acted already, on ``placed``.
-        pose_noise: Noise on each object pose the planner reads, or None (the true poses).
+        pose_noise: Noise on each object pose the planner reads, or None (the true poses);
+            with depth perception the camera's noise stands in for it (it is not applied).
+        perception: Where the planner's poses come from (None: the simulator's); with
+            ``source="depth"`` the closed loop of the module docstring.
     """
     if mode not in PIVOT_MODES:
         raise ValueError(f"Unknown mode {mode!r}; valid modes: {PIVOT_MODES}")
     wall0 = time.perf_counter()
     spans = Spans()
+    perception = perception or PerceptionConfig()
     with spans("build_s"):
         ik = ik or PandaIK()
         scene = build_scene(
@@ -368,7 +491,9 @@ def run_scene(
     video: VideoRecorder | None = None
     if rrd_path is not None:
         with spans("record_s"):
-            recorder = RolloutRecorder(scene, rrd_path, every=10)
+            recorder = RolloutRecorder(
+                scene, rrd_path, every=10, perception=perception.uses_cameras
+            )
             recorder.log_static_scene()
         fingers = [scene.model.joint(n).qposadr[0] for n in FINGER_JOINTS]
 
@@ -382,38 +507,59 @@ def run_scene(
             video = VideoRecorder(scene, video_path)
         cbs.append(video)
     ctrl = Controller(scene, data, cbs)
+    eyes: _Eyes | None = None
+    if perception.uses_cameras:
+        with spans("perceive_s"):
+            perceiver = Perceiver(
+                scene, perception, np.random.default_rng([seed, 5]), cameras=("overhead",)
+            )
+        eyes = _Eyes(perceiver, seed * 100 + 98, recorder)
     # Everything at rest before the first move, so that an object rolling onto its resting side
     # is not taken for one disturbed by the first object's handling.
     _wait_for_rest(scene, ctrl, range(len(placed)))
     edges = list(edges) if edges is not None else [None] * len(placed)
     results = [
-        ObjectResult(i, p.spec.kind, p.spec.label(), mode, scene.object_pose(data, i))
+        ObjectResult(
+            i,
+            p.spec.kind,
+            p.spec.label(),
+            mode,
+            scene.object_pose(data, i),
+            perception=perception.source,
+        )
         for i, p in enumerate(placed)
     ]
     for res in results:
         res.extras.update(initial_pose_stats(scene.objects[res.index], res.X_WO_initial))
         if res.extras["initial_tilt_deg"] <= UPRIGHT_TOL_DEG:
             res.failure, res.detail = "already_upright", "upright before anything moved"
-    order = handling_order(scene, data, edges)
-    # The poses of all objects when each object was last planned.
-    seen: dict[int, list[np.ndarray]] = {}
+    poses = None
+    if eyes is not None:
+        poses = [None if b is None else (b.spec, b.X_WO) for b in _look(scene, ctrl, eyes, spans)]
+    order = handling_order(scene, data, edges, poses)
+    # The poses of all objects (with perception: the beliefs) when each was last planned.
+    seen: dict[int, list[Any]] = {}
     for attempt in range(1 + RETRY_ROUNDS):
         if attempt == 0:
             todo = [i for i in order if results[i].failure != "already_upright"]
             if progress is not None:
                 progress.start(len(todo), float(data.time))
         else:  # standing up a neighbour can free a grasp or a path: plan the failures again
-            todo = [i for i in order if i in seen and _retry(scene, data, results[i], seen[i])]
+            if eyes is not None:
+                _look(scene, ctrl, eyes, spans)
+            todo = [
+                i for i in order if i in seen and _retry(scene, data, results[i], seen[i], eyes)
+            ]
             if progress is not None:
                 progress.add_objects(len(todo))
         for i in todo:
             res = results[i]
             before = [scene.object_pose(data, k) for k in range(len(results))]
-            seen[i] = before
             _attempt(
                 scene, ctrl, ik, res, mode, edges[i], timing, seed, attempt, spans, recorder,
-                pose_noise,
+                pose_noise, eyes,
             )  # fmt: skip
+            seen[i] = before if eyes is None else res.seen
             if progress is not None:
                 progress.object_done()
             for k, X in enumerate(before):
@@ -434,6 +580,9 @@ def run_scene(
         for closer in (recorder, video, progress):
             if closer is not None:
                 closer.close()
+    if eyes is not None:
+        with spans("perceive_s"):
+            eyes.perceiver.close()
     with spans("judge_s"):
         _judge_all(scene, data, results)
     wall = time.perf_counter() - wall0
@@ -443,13 +592,19 @@ def run_scene(
     return SceneResult(scene, results, wall, float(data.time), timings, ctrl.steps)
 
 
-def _retry(scene: Scene, data: Any, res: ObjectResult, seen: Sequence[np.ndarray]) -> bool:
+def _retry(
+    scene: Scene, data: Any, res: ObjectResult, seen: Sequence[Any], eyes: _Eyes | None = None
+) -> bool:
     """Whether an object is planned again: its last attempt failed in planning (``ik``,
-    ``plan``), so nothing was executed, and another object has moved since (:func:`disturbed`:
-    stood up, pushed), which may have freed its grasp or path; planning an unchanged scene
-    again would repeat the same failure."""
+    ``plan``) or perception, so nothing was executed, and another object has moved since
+    (:func:`disturbed`: stood up, pushed; with perception, as the robot sees it:
+    :func:`_perceived_moved` between ``seen``, the beliefs of its last attempt, and the latest
+    look), which may have freed its grasp, path or view; planning an unchanged scene again would
+    repeat the same failure."""
     if res.failure not in RETRY_FAILURES or res.pivot_trace is not None:
         return False
+    if eyes is not None:
+        return any(_perceived_moved(b, eyes.last[k]) for k, b in enumerate(seen) if k != res.index)
     return any(
         disturbed(scene.objects[k], X, scene.object_pose(data, k), scene.table_z)
         for k, X in enumerate(seen)
@@ -470,29 +625,62 @@ def _attempt(
     spans: Spans,
     recorder: RolloutRecorder | None,
     pose_noise: PoseNoise | None = None,
+    eyes: _Eyes | None = None,
 ) -> None:
     """One attempt at object ``res.index``: plan, execute and check it; a failure is labelled in
     ``res``, never raised (except the caller's own bad ``edge``)."""
     i, data = res.index, ctrl.data
     res.attempts += 1
     res.failure, res.detail, res.plan = "", "", None
+    res.belief, res.perceived_success = None, None
     t_sim, t_wall = data.time, time.perf_counter()
     try:
         if recorder is not None:
             with spans("record_s"):
                 recorder.log_plan_inputs(data, i)
+        if eyes is not None:
+            waited = _wait_for_rest(scene, ctrl, [i])  # plan from rest (see _reorient_one)
+            # The last look still shows the scene if the arm has not moved since and the object
+            # was at rest at once (the shortest wait); else look again.
+            if not (eyes.fresh and waited <= PLAN_REST_WINDOW + REST_STEP):
+                _look(scene, ctrl, eyes, spans)
+            res.seen = list(eyes.last)
+            b = res.seen[i]
+            res.belief = b
+            if b is None:
+                raise PlanningFailure(
+                    "perception",
+                    "not seen by the overhead camera (occluded by a neighbour, a sliver seen "
+                    "edge-on, off the image)",
+                )
+            res.est_errors = belief_errors(
+                scene.objects[i], scene.object_pose(data, i), b, scene.table_z
+            )
         X_now = scene.object_pose(data, i)
-        if tilt_deg(scene.objects[i], X_now) <= UPRIGHT_TOL_DEG:  # stood up by another's pivot
+        tilt_now = tilt_deg(scene.objects[i], X_now)
+        upright = tilt_now <= UPRIGHT_TOL_DEG
+        if res.belief is not None:
+            upright = perceived_tilt_ok(res.belief, UPRIGHT_TOL_DEG)
+        if upright:  # stood up by another's pivot
             res.X_WO_goal = X_now
+            if tilt_now > UPRIGHT_TOL_DEG:
+                res.failure = "perception"
+                res.detail = f"seen upright, but tilted {tilt_now:.0f} deg: not handled"
         else:
             rrt_seed = seed * 100 + i + 30 * attempt
-            _reorient_one(scene, ctrl, ik, res, mode, edge, timing, rrt_seed, spans, pose_noise)
+            _reorient_one(
+                scene, ctrl, ik, res, mode, edge, timing, rrt_seed, spans, pose_noise, eyes
+            )
             ctrl.hold(OBJECT_HOLD)
-            assert res.plan is not None  # _reorient_one returns only with a plan
-            res.X_WO_goal = res.plan.X_WO_goal
+            assert res.plan is not None and res.X_WO_goal is not None  # set with the plan
             with spans("judge_s"):
-                interim = judge(scene, data, i, res.plan.X_WO_goal, res.X_WO_initial)
+                interim = judge(scene, data, i, res.X_WO_goal, res.X_WO_initial)
             res.interim_success = interim.success
+            if eyes is not None:  # the robot's own check, on what it sees
+                after = _look(scene, ctrl, eyes, spans)[i]
+                res.perceived_success = perceived_success(
+                    after, res.plan.X_WO_goal, UPRIGHT_TOL_DEG, GOAL_DISTANCE
+                )
     except PlanningFailure as err:
         res.failure, res.detail = err.reason, err.detail
         res.grasps_tried += err.grasps_tried
@@ -513,7 +701,12 @@ def _attempt(
             recorder.log_plan_result(res.plan, res.pivot_trace)
 
 
-def handling_order(scene: Scene, data: Any, edges: Sequence[int | None] | None = None) -> list[int]:
+def handling_order(
+    scene: Scene,
+    data: Any,
+    edges: Sequence[int | None] | None = None,
+    poses: Sequence[tuple[ObjectSpec, np.ndarray] | None] | None = None,
+) -> list[int]:
     """The order to handle the objects in: an object whose goal would block another's grasp
     goes after it.
 
@@ -521,13 +714,20 @@ def handling_order(scene: Scene, data: Any, edges: Sequence[int | None] | None =
     object ``i`` blocks object ``j`` when ``i``'s upright footprint at its goal comes within
     ``CLEARANCE`` of the square ``GRASP_REACH`` around ``j``'s grasp point (the open fingers and
     the pads). Blocked objects go first; the rest keep their scene order (a cycle, too).
+    ``poses`` gives each object's spec and pose as perceived (None: not seen, no constraint);
+    without it the true ones are used.
     """
     n = len(scene.objects)
     edges = list(edges) if edges is not None else [None] * n
     goals: list[np.ndarray | None] = [None] * n
     grips: list[np.ndarray | None] = [None] * n
-    for i, obj in enumerate(scene.objects):
-        X = scene.object_pose(data, i)
+    for i in range(n):
+        if poses is None:
+            obj, X = scene.objects[i], scene.object_pose(data, i)
+        elif (seen := poses[i]) is None:
+            continue
+        else:
+            obj, X = seen
         box = object_box(obj, X)
         try:
             screw = choose_pivot_edge(box, obj.upright_axes_W(X), scene.table_z, edge=edges[i])

@@ -8,7 +8,8 @@ part of the robot, within ``GOAL_DISTANCE`` (20 mm, horizontal) of the planned g
 and no failure labelled during execution.
 
 Judgement order: a failure labelled during execution (``"no_edge"``, ``"grasp"``, ``"ik"``,
-``"plan"``, ``"slip"``, ``"edge_slide"``, ``"error"``, or ``"disturbed"`` from the scene runner)
+``"plan"``, ``"perception"``, ``"slip"``, ``"edge_slide"``, ``"error"``, or ``"disturbed"`` from the
+scene runner)
 takes precedence; otherwise the reason is the first that applies to the final state:
 
 1. ``"collision"``: the object touches the robot;
@@ -45,6 +46,8 @@ FAILURE_DESCRIPTIONS: dict[str, str] = {
     "ik": "IK fails or crosses a joint limit on the pivot, the descent or the retreat",
     "plan": "no collision-free motion: the approach (RRTConnect), or the descent, the pivot or the "
     "retreat would touch the table or another object, or the held object would hit the hand",
+    "perception": "depth perception did not see the object (occluded, off the image) when it was "
+    "to be planned, or saw it upright when it was not",
     "slip": "the object slipped in or out of the grasp during the pivot",
     "edge_slide": "the pivot edge slid on the table",
     "tipped": "upright was reached but the object fell over: tilt > UPRIGHT_TOL_DEG at the end",
@@ -337,7 +340,11 @@ def _angle(R: np.ndarray) -> float:
 
 
 def judge_pivot(
-    plan: PivotPlan, X_WG: npt.ArrayLike, X_WO: npt.ArrayLike, X_OG_closed: npt.ArrayLike
+    plan: PivotPlan,
+    X_WG: npt.ArrayLike,
+    X_WO: npt.ArrayLike,
+    X_OG_closed: npt.ArrayLike,
+    X_WO_start: npt.ArrayLike | None = None,
 ) -> tuple[str, str, dict[str, float]]:
     """Label slip or edge slide from an executed pivot, and measure its path.
 
@@ -346,6 +353,10 @@ def judge_pivot(
         X_WG: Tcp poses sampled during the pivot, shape (k, 4, 4).
         X_WO: Object poses at the same times, shape (k, 4, 4).
         X_OG_closed: The grasp in the object frame when the fingers had closed, shape (4, 4).
+        X_WO_start: The object's pose (its own body frame) when it was planned, which fixes the
+            material point that was at the planned edge; None: the plan's ``X_WO_start`` (the
+            pose the planner was given). Depth perception passes the true pose: the plan's is
+            the perceived one, in the belief's body frame.
 
     Returns:
         The failure (``"slip"``, ``"edge_slide"`` or ``""``), why in words, and the path
@@ -359,7 +370,8 @@ def judge_pivot(
     drift = np.linalg.norm(X_OG[:, :3, 3] - X_OG_c[:3, 3], axis=1)
     R_rel = np.einsum("ji,njk->nik", X_OG_c[:3, :3], X_OG[:, :3, :3])
     turn = np.arccos(np.clip((np.trace(R_rel, axis1=1, axis2=2) - 1.0) / 2.0, -1.0, 1.0))
-    r_O = np.linalg.inv(plan.X_WO_start) @ np.append(plan.screw.point, 1.0)
+    X_start = plan.X_WO_start if X_WO_start is None else np.asarray(X_WO_start, dtype=float)
+    r_O = np.linalg.inv(X_start) @ np.append(plan.screw.point, 1.0)
     edge_W = np.einsum("nij,j->ni", X_WO, r_O)[:, :3]
     slide = np.linalg.norm(edge_W - plan.screw.point, axis=1)
     q = plan.pivot_ik.q

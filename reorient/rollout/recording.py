@@ -9,7 +9,11 @@ can write at once, e.g. in notebooks and tests. Entity layout:
 - ``world/<name>``: boxes, edges, screw axes, paths and frames drawn by the planner;
 - ``metrics/<name>``: scalar time series (``metrics/object_<i>_<kind>/...`` per object: the
   planned and actual height of its centre during its pivot and the position errors;
-  ``metrics/gripper/opening_m``); ``log``: text messages.
+  ``metrics/gripper/opening_m``); ``log``: text messages;
+- with depth perception, at every look: ``perception/<camera>/depth`` (the noisy depth image the
+  robot saw, robot pixels removed), ``world/perception/object_<i>_<kind>/points`` (the object's
+  segmented points), ``.../estimated_box`` (the box of its belief, magenta) beside
+  ``.../true_box`` (the true one, grey).
 
 Every recording carries a blueprint (:meth:`RolloutRecorder.blueprint`), the viewer's layout: a
 large 3-D view of the table seen from behind the robot, and one time-series panel per object,
@@ -36,6 +40,7 @@ import rerun.blueprint as rrb
 
 from reorient.geometry.edges import candidate_edges, ground_edges
 from reorient.geometry.objects import object_box
+from reorient.perception.perceive import Belief, Look
 from reorient.planning.pivot import PivotPlan
 from reorient.rollout.controller import Trace
 from reorient.sim.scene import Scene
@@ -113,6 +118,8 @@ class RolloutRecorder:
         recording_name: Optional human-readable recording name.
         every: ``log_state`` logs body poses on every ``every``-th call only (physics runs at
             500 Hz; ``every=10`` gives 50 Hz, which is plenty for viewing).
+        perception: Whether the rollout looks with depth perception (its layout then has a
+            panel for the overhead depth image).
     """
 
     def __init__(
@@ -123,12 +130,14 @@ class RolloutRecorder:
         recording_name: str | None = None,
         *,
         every: int = 1,
+        perception: bool = False,
     ) -> None:
         if every < 1:
             raise ValueError(f"every must be >= 1, got {every}")
         self.scene = scene
         self.path = Path(path)
         self.every = every
+        self.perception = perception
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.rec = rr.RecordingStream(application_id, make_default=False)
         self.rec.save(self.path)
@@ -153,11 +162,13 @@ class RolloutRecorder:
         """The viewer's layout: the 3-D scene large on the left, seen from behind the robot, and
         a column of time-series panels, one per object (planned and actual height of its centre,
         position errors) and one for the gripper."""
-        series = [
+        series: list[Any] = [
             rrb.TimeSeriesView(origin=f"metrics/{name}", name=name)
             for name in (self.object_name(i) for i in range(len(self.scene.objects)))
         ]
         series.append(rrb.TimeSeriesView(origin="metrics/gripper", name="gripper"))
+        if self.perception:
+            series.insert(0, rrb.Spatial2DView(origin="perception/overhead", name="overhead depth"))
         eye = rrb.EyeControls3D(position=CAMERA_POSITION, look_target=CAMERA_TARGET,
                                 eye_up=(0.0, 0.0, 1.0))  # fmt: skip
         return rrb.Blueprint(
@@ -315,6 +326,22 @@ class RolloutRecorder:
                 color=(0, 200, 255),
                 radius=0.003,
             )
+
+    def log_look(self, data: mujoco.MjData, look: Look, beliefs: list[Belief | None]) -> None:
+        """Log one look of depth perception at the current time (see the module docstring)."""
+        self.set_time(float(data.time))
+        for cam, depth in look.depth.items():
+            self.rec.log(f"perception/{cam}/depth", rr.DepthImage(depth, meter=1.0))
+        for i, b in enumerate(beliefs):
+            name = f"perception/{self.object_name(i)}"
+            true = object_box(self.scene.objects[i], self.scene.object_pose(data, i))
+            self.log_obb(f"{name}/true_box", true, color=(160, 160, 160), radius=0.001)
+            if b is None:
+                self.rec.log(f"world/{name}/points", rr.Clear(recursive=False))
+                continue
+            pts = rr.Points3D(b.estimate.points, colors=[(0, 160, 255)], radii=[0.0015])
+            self.rec.log(f"world/{name}/points", pts)
+            self.log_obb(f"{name}/estimated_box", object_box(b.spec, b.X_WO), color=(255, 0, 200))
 
     def log_plan_result(self, plan: PivotPlan, trace: Trace | None) -> None:
         """Log a pivot plan (chosen edge, screw axis, planned paths) and, when it was executed,

@@ -13,7 +13,7 @@ from typing import Any, TypedDict
 
 import numpy as np
 
-from reorient.rollout.episode import ObjectResult
+from reorient.rollout.episode import EST_KEYS, ObjectResult
 from reorient.sim.physics import Physics
 
 
@@ -59,6 +59,14 @@ class _RequiredRow(TypedDict):
     rand_pose_noise_m: float  # std of the planner's position noise [m]
     rand_yaw_noise_deg: float  # std of the planner's yaw noise [deg]
     rand_timestep: float  # physics timestep [s]
+    # Perception (reorient.perception.perceive): where the planner's poses came from, and with
+    # depth the errors of the belief it last planned from (null with truth or if never seen).
+    perception: str  # "truth" (the simulator's poses) or "depth" (the overhead camera)
+    est_center_error_m: float | None  # horizontal distance of the box centres [m]
+    est_yaw_error_deg: float | None  # heading of the longer horizontal side [deg]
+    est_up_error_deg: float | None  # up axis (a bottle's cap direction) [deg]
+    est_extent_error_m: float | None  # largest error of a side of the box [m]
+    perceived_success: bool | None  # the robot's own check after its pivot, on what it saw
 
 
 class TrialRow(_RequiredRow, total=False):
@@ -133,5 +141,8 @@ def trial_row(
         "seed": seed,
         "scene_wall_s": round(scene_wall_s, 4),
         **{k: _num(v) for k, v in (physics or Physics()).as_row().items()},
+        "perception": res.perception,
+        **{k: _num(res.est_errors[k]) if k in res.est_errors else None for k in EST_KEYS},
+        "perceived_success": res.perceived_success,
     }
     return row  # type: ignore[return-value]

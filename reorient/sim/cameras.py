@@ -1,11 +1,12 @@
 """The scene's cameras, added with ``MjSpec``: a fixed RGB-D camera over the table and one on the
 hand, configured like common tabletop depth sensors.
 
-- ``overhead``: 1.40 m above the table top, straight above the robot base, looking down (image up
-  = world +x, straight ahead). 848 x 480 px with a vertical field of view of 58 deg (87 deg
-  across): an Intel RealSense D435's depth stream. It sees 2.7 x 1.6 m of table at 3.3 mm a pixel,
-  every object centre the sampler places (0.30-0.70 m from the base) included, unless the arm is
-  in the way.
+- ``overhead``: 1.40 m above the table top, 0.10 m in front of the robot base, looking down
+  (image up = world +x, straight ahead). 848 x 480 px with a vertical field of view of 58 deg
+  (87 deg across): an Intel RealSense D435's depth stream. It sees 2.7 x 1.6 m of table (world x
+  from -0.68 to 0.88 m) at 3.3 mm a pixel: all of every object the sampler places (centres
+  0.30-0.70 m from the base, ends up to 0.83 m), unless something is in the way. The arm is kept
+  out of its view while it looks: :data:`reorient.sim.panda.LOOK_Q`.
 - ``wrist``: on the hand, 5 cm behind the tcp's base and 6 cm to the side, looking along the
   fingers; vertical field of view 58 deg at 320 x 240 px (a RealSense D405-like short-range
   sensor on the hand).
@@ -26,6 +27,8 @@ CAMERA_RESOLUTION = {"overhead": (848, 480), "wrist": (320, 240)}
 CAMERA_FOVY = {"overhead": 58.0, "wrist": 58.0}
 #: The overhead camera's height above the table top [m].
 OVERHEAD_HEIGHT = 1.40
+#: The overhead camera's position in front of the robot base (world x) [m].
+OVERHEAD_X = 0.10
 
 
 def add_cameras(spec: mujoco.MjSpec, table_z: float) -> None:
@@ -37,7 +40,7 @@ def add_cameras(spec: mujoco.MjSpec, table_z: float) -> None:
     # Looking down: camera -z = world -z; image up (+y) = world +x; image right (+x) = world -y.
     spec.worldbody.add_camera(
         name="overhead",
-        pos=[0.0, 0.0, table_z + OVERHEAD_HEIGHT],
+        pos=[OVERHEAD_X, 0.0, table_z + OVERHEAD_HEIGHT],
         xyaxes=[0.0, -1.0, 0.0, 1.0, 0.0, 0.0],
         fovy=CAMERA_FOVY["overhead"],
         resolution=list(CAMERA_RESOLUTION["overhead"]),

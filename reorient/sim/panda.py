@@ -30,6 +30,11 @@ TCP_OFFSET = 0.1034
 
 #: The Panda's ready configuration (the Menagerie keyframe ``home``) [rad], gripper open.
 HOME_Q = np.array([0.0, 0.0, 0.0, -1.57079, 0.0, 1.57079, -0.7853])
+#: Where the arm waits while the overhead camera looks (depth perception): the home posture
+#: turned 160 deg about joint 1, so the arm stands behind the base, over the wedge of table
+#: (+-45 deg about -x) where the sampler places no object, out of the camera's view of the rest.
+#: ``look_q`` picks this or its mirror image (joint 1 negated), whichever is nearer.
+LOOK_Q = np.array([2.79, 0.0, 0.0, -1.57079, 0.0, 1.57079, -0.7853])
 ARM_JOINTS = tuple(f"joint{i}" for i in range(1, 8))
 ARM_ACTUATORS = tuple(f"actuator{i}" for i in range(1, 8))
 #: The two finger joints (slides coupled by the tendon ``split``), 0 closed to ``FINGER_OPEN``.
@@ -190,3 +195,11 @@ def palm_extent() -> tuple[float, float]:
         pts.append(v @ data.geom_xmat[g].reshape(3, 3).T + data.geom_xpos[g])
     local = (np.vstack(pts) - p_WH) @ R_WH  # the hand frame has the tcp's axes
     return float(TCP_OFFSET - local[:, 2].max()), float(np.abs(local[:, 0]).max())
+
+
+def look_q(q_now: np.ndarray) -> np.ndarray:
+    """The look posture (:data:`LOOK_Q`) on the side of joint 1's current angle."""
+    q = LOOK_Q.copy()
+    if q_now[0] < 0.0:
+        q[0] = -q[0]
+    return q

@@ -1,0 +1,280 @@
+"""What the robot believes about the objects: the closed loop's eyes.
+
+A :class:`Perceiver` looks with the scene's cameras (the fixed ``overhead`` camera and the
+``wrist`` camera on the hand, fused into one cloud), and turns each object's points into a
+:class:`Belief`: an :class:`~reorient.geometry.objects.ObjectSpec` and a pose ``X_WO`` that the
+unchanged planning pipeline takes in place of the simulator's. The rollout looks before planning
+each object (and before choosing the handling order) and again after each pivot, where the robot's
+own success check is made on what it sees (:func:`perceived_success`); the final judgement stays
+on the true state.
+
+From points to a belief, per kind (the object's kind is known, as in a list of the objects on the
+table; its size and pose are not):
+
+- cuboid: the gravity-aligned box (:func:`reorient.perception.fit.gravity_aligned_box`) is the
+  object, its longest side the up axis (the rule of
+  :func:`reorient.geometry.objects.upright_axes`);
+- cylinder: the box's longest side is its axis, the radius the mean half of the two other sides
+  (the sampler's cylinders are longer than wide: 90-220 mm against 30-70 mm);
+- bottle (a known model): standing (its box taller than long), cap up; lying, the vendored mesh
+  registered to the points
+  (:func:`reorient.perception.register.register_mesh`) gives the cap's direction and the side it
+  lies on; its position then comes from the box: the mesh's table-aligned box is centred on the
+  points' box and its lowest point set on the table, because a one-sided view leaves the
+  registration free to slide along the bottle by 1-2 cm while the box of what is seen from above is
+  the bottle's footprint.
+
+The robot's own body is removed from each image before anything else, as a self-filter with the
+robot's known model and joint angles does on a real robot: here from the renderer's labels of the
+robot's geoms (exact), never of the objects'. What the arm hides stays hidden.
+
+Which belief is which object's is bookkeeping (the row it goes to): the nearest true box centre
+within ``MATCH_DISTANCE`` (:func:`reorient.perception.estimate.match_estimates`); an object with no
+estimate there is not seen, a ``perception`` failure.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+
+import mujoco
+import numpy as np
+
+from reorient.geometry.objects import (
+    ObjectSpec,
+    bottle_mesh,
+    object_box,
+    resting_pose_on_table,
+    upright_axes,
+)
+from reorient.perception.depth import DepthNoise, backproject, intrinsics, render_depth
+from reorient.perception.estimate import (
+    SEGMENTERS,
+    ObjectEstimate,
+    estimate_errors,
+    fit_segments,
+    match_estimates,
+)
+from reorient.perception.register import register_mesh
+from reorient.perception.segment import render_labels
+from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
+from reorient.sim.scene import Scene
+
+#: Where the planner's object poses come from: the simulator (``truth``) or the depth cameras.
+PERCEPTION_SOURCES = ("truth", "depth")
+#: The cameras a look fuses.
+LOOK_CAMERAS = ("overhead", "wrist")
+
+
+@dataclass(frozen=True)
+class PerceptionConfig:
+    """How the robot sees the objects (``--perception``, ``--segmentation``, ``--depth-noise``).
+
+    Attributes:
+        source: ``truth`` (the simulator's poses, the default) or ``depth`` (the cameras).
+        segmentation: ``geometric`` (points above the table clustered, no simulator labels) or
+            ``render`` (the renderer's object labels: privileged, for ablations).
+        depth_noise_mm: Standard deviation of the depth noise at 1 m [mm]
+            (:class:`reorient.perception.depth.DepthNoise`; it grows with depth squared).
+    """
+
+    source: str = "truth"
+    segmentation: str = "geometric"
+    depth_noise_mm: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.source not in PERCEPTION_SOURCES:
+            raise ValueError(
+                f"Unknown perception {self.source!r}; valid: {', '.join(PERCEPTION_SOURCES)}"
+            )
+        if self.segmentation not in SEGMENTERS:
+            raise ValueError(
+                f"Unknown segmentation {self.segmentation!r}; valid: {', '.join(SEGMENTERS)}"
+            )
+        if not np.isfinite(self.depth_noise_mm) or self.depth_noise_mm < 0:
+            raise ValueError(f"depth noise must be >= 0 mm, got {self.depth_noise_mm}")
+
+    @property
+    def uses_cameras(self) -> bool:
+        """Whether the planner reads the cameras (``source == "depth"``)."""
+        return self.source == "depth"
+
+    @property
+    def noise(self) -> DepthNoise:
+        """The sensor noise model."""
+        return DepthNoise(sigma_1m=1e-3 * self.depth_noise_mm)
+
+    def to_json(self) -> dict[str, object]:
+        """The settings as stored in ``run.json`` (``perception``)."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Belief:
+    """What the robot believes about one object.
+
+    Attributes:
+        spec: The object as perceived (a cuboid's or cylinder's size from its box; the bottle's
+            known model).
+        X_WO: Its perceived pose, in the body frame of ``spec``, (4, 4).
+        estimate: The segment and its box.
+    """
+
+    spec: ObjectSpec
+    X_WO: np.ndarray
+    estimate: ObjectEstimate
+
+
+@dataclass(frozen=True)
+class Look:
+    """One look: each camera's noisy depth image [m] (0: no return) and the estimates."""
+
+    depth: dict[str, np.ndarray]
+    estimates: list[ObjectEstimate]
+
+
+class Perceiver:
+    """The cameras of one scene and the estimates made from them (see the module docstring).
+
+    Args:
+        scene: The scene; its model has the cameras (:mod:`reorient.sim.cameras`).
+        config: Segmenter and noise.
+        rng: Draws the depth noise (and the registration's point subsets).
+        cameras: The cameras fused in a look.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        config: PerceptionConfig,
+        rng: np.random.Generator,
+        cameras: Sequence[str] = LOOK_CAMERAS,
+    ) -> None:
+        self.scene, self.config, self.rng = scene, config, rng
+        self.cameras = tuple(cameras)
+        model = scene.model
+        self.renderers = {
+            cam: mujoco.Renderer(
+                model, height=CAMERA_RESOLUTION[cam][1], width=CAMERA_RESOLUTION[cam][0]
+            )
+            for cam in self.cameras
+        }
+        link0 = model.body("link0").id
+        self.robot_bodies = tuple(
+            b for b in range(model.nbody) if model.body_rootid[b] == model.body_rootid[link0]
+        )
+        self.last: Look | None = None
+
+    def close(self) -> None:
+        """Free the renderers."""
+        for r in self.renderers.values():
+            r.close()
+
+    def look(self, data: mujoco.MjData) -> Look:
+        """Render every camera, drop the robot's pixels, add the sensor's noise, back-project,
+        fuse, and segment and fit (the configured segmenter)."""
+        noise = self.config.noise
+        clouds, object_labels, depths = [], [], {}
+        for cam, renderer in self.renderers.items():
+            depth = render_depth(renderer, data, cam)
+            K = intrinsics(self.scene.model, cam, renderer.width, renderer.height)
+            noisy = noise.apply(depth, K, self.rng)
+            robot = render_labels(renderer, data, cam, self.robot_bodies) >= 0
+            noisy[robot] = 0.0  # the self-filter
+            depths[cam] = noisy
+            valid = noisy > 0.0
+            clouds.append(backproject(noisy, K, camera_pose(self.scene.model, data, cam)))
+            if self.config.segmentation == "render":
+                seg = render_labels(renderer, data, cam, self.scene.body_ids)
+                object_labels.append(seg[valid])
+        points = np.concatenate(clouds)
+        labels = np.concatenate(object_labels) if object_labels else None
+        estimates = fit_segments(points, self.scene.table_z, labels, len(self.scene.objects))
+        self.last = Look(depths, estimates)
+        return self.last
+
+    def beliefs(self, data: mujoco.MjData) -> list[Belief | None]:
+        """Look, and per object of the scene its belief, or None where it is not seen."""
+        look = self.look(data)
+        matched = match_estimates(self.scene, data, look.estimates)
+        return [
+            None if est is None else belief(obj.kind, est, self.scene.table_z, self.rng)
+            for obj, est in zip(self.scene.objects, matched, strict=True)
+        ]
+
+
+def belief(
+    kind: str, est: ObjectEstimate, table_z: float, rng: np.random.Generator | None = None
+) -> Belief:
+    """The spec and pose of an object of ``kind`` from its estimate (see the module docstring)."""
+    box = est.box
+    axes = box.X_WB[:3, :3]  # columns: the longer side, the shorter side, vertical
+    if kind == "bottle":
+        spec = ObjectSpec.bottle()
+        if box.extents[2] >= box.extents[0]:  # standing (it is taller than long): cap up
+            R = axes
+        else:
+            R = register_mesh(est.points, bottle_mesh(), spec, box, table_z, rng).X_WO[:3, :3]
+        X = resting_pose_on_table(spec, R, box.center[:2], table_z)
+        offset = object_box(spec, X).center[:2] - X[:2, 3]
+        X = resting_pose_on_table(spec, X[:3, :3], box.center[:2] - offset, table_z)
+        return Belief(spec, X, est)
+    up = int(np.argmax(box.extents))
+    a, b = (up + 1) % 3, (up + 2) % 3  # (a, b, up) is a right-handed cyclic order
+    X = np.eye(4)
+    X[:3, :3] = axes[:, [a, b, up]]
+    X[:3, 3] = box.center
+    ext = box.extents
+    if kind == "cuboid":
+        spec = ObjectSpec.cuboid(ext[a], ext[b], ext[up])
+    elif kind == "cylinder":
+        spec = ObjectSpec.cylinder(0.25 * (ext[a] + ext[b]), ext[up])
+    else:
+        raise ValueError(f"no perception for object kind {kind!r}; valid: cuboid, cylinder, bottle")
+    return Belief(spec, X, est)
+
+
+def body_frame_to_true(spec: ObjectSpec, X_belief: np.ndarray, X_true: np.ndarray) -> np.ndarray:
+    """The rotation that relabels a belief's body axes as the true object's, (4, 4): the signed
+    axis permutation nearest to ``R_belief^T R_true`` (identity for the bottle, whose frame is the
+    model's).
+
+    A perceived cuboid's axes are the box's, in whatever order; the plan's goal ``X_goal`` (in the
+    belief's frame) is judged as ``X_goal @ body_frame_to_true(...)``, which keeps the goal's
+    position (and so the perception's error in it) and expresses its orientation in the true body
+    frame. Evaluation only: it reads the true pose.
+    """
+    T = np.eye(4)
+    if spec.kind == "bottle":
+        return T
+    M = X_belief[:3, :3].T @ X_true[:3, :3]
+    P = np.zeros((3, 3))
+    for col in range(3):
+        row = int(np.argmax(np.abs(M[:, col])))
+        P[row, col] = np.sign(M[row, col])
+    T[:3, :3] = P
+    return T
+
+
+def perceived_tilt_ok(b: Belief, tol_deg: float) -> bool:
+    """Whether the belief is upright within ``tol_deg`` (the success test's rule, on the belief)."""
+    axes = upright_axes(b.spec.kind, b.spec.extents, b.X_WO[:3, :3])
+    return bool(np.degrees(np.arccos(np.clip(axes[:, 2].max(), -1.0, 1.0))) <= tol_deg)
+
+
+def perceived_success(b: Belief | None, X_goal: np.ndarray, tol_deg: float, goal_m: float) -> bool:
+    """The robot's own check after a pivot, on what it sees: the object seen, upright within
+    ``tol_deg`` and within ``goal_m`` of the planned goal position (horizontal)."""
+    if b is None:
+        return False
+    return perceived_tilt_ok(b, tol_deg) and bool(
+        np.linalg.norm(b.X_WO[:2, 3] - X_goal[:2, 3]) <= goal_m
+    )
+
+
+def belief_errors(obj: ObjectSpec, X_WO: np.ndarray, b: Belief, table_z: float) -> dict[str, float]:
+    """The row's ``est_*`` errors of a belief against the true object (see
+    :func:`reorient.perception.estimate.estimate_errors`); the bottle's up error from the
+    belief's pose (no second registration)."""
+    return estimate_errors(obj, X_WO, b.estimate, table_z, X_WO_estimated=b.X_WO)
