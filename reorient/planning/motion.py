@@ -23,7 +23,7 @@ import ompl.geometric as og
 import ompl.util as ou
 import ruckig
 
-from reorient.geometry.objects import resting_pose_on_table
+from reorient.geometry.objects import ObjectSpec, lowest_point_offset, resting_pose_on_table
 from reorient.sim.panda import FINGER_OPEN, arm_joint_limits, finger_qpos_adr
 from reorient.sim.scene import Scene
 
@@ -72,12 +72,14 @@ class CollisionChecker:
         ignore_objects: Object indices whose contacts with the robot are allowed (e.g. the
             object being grasped, during the final straight-line move).
         believed: Object poses to check against instead of those in ``data``: index ->
-            ``(X_WO, T)``, the pose ``X_WO`` in the body frame the planner uses and ``T`` (4, 4)
-            that relabels it as the object's own body frame (``X_WO @ T``; identity when they are
-            the same). With depth perception the checker's world is the perceived one: the
-            objects' shapes at the poses the robot sees, each set down on the table (a perceived
-            height a millimetre low would sink it into the table, a held-object collision); the
-            held object's planned poses get the same vertical shift.
+            ``(X_WO, T, spec)``, the pose ``X_WO`` of the object as the planner sees it
+            (``spec``, its perceived size) and ``T`` (4, 4) that relabels that body frame as the
+            object's own (``X_WO @ T``; identity when they are the same). With depth perception
+            the checker's world is the perceived one: the objects' own shapes at the poses the
+            robot sees, each set down on the table; a held object's planned pose is given the
+            height at which its own shape's lowest point is where the perceived shape's is (a
+            perceived length a few millimetres short would otherwise sink it into the table when
+            it stands).
     """
 
     def __init__(
@@ -85,21 +87,19 @@ class CollisionChecker:
         scene: Scene,
         data: mujoco.MjData,
         ignore_objects: Collection[int] = (),
-        believed: Mapping[int, tuple[np.ndarray, np.ndarray]] | None = None,
+        believed: Mapping[int, tuple[np.ndarray, np.ndarray, ObjectSpec]] | None = None,
     ) -> None:
         self.scene, self.model = scene, scene.model
         self.data = copy.copy(data)
         self.ignore_objects = frozenset(ignore_objects)
-        self._frames: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        for i, (X, T) in (believed or {}).items():
+        self._frames: dict[int, tuple[np.ndarray, ObjectSpec]] = {}
+        for i, (X, T, spec) in (believed or {}).items():
             X_own = np.asarray(X, dtype=float) @ T
-            rest = resting_pose_on_table(
-                scene.objects[i], X_own[:3, :3], X_own[:2, 3], scene.table_z
+            self._frames[i] = (np.asarray(T, dtype=float), spec)
+            self._place(
+                i,
+                resting_pose_on_table(scene.objects[i], X_own[:3, :3], X_own[:2, 3], scene.table_z),
             )
-            shift = np.eye(4)
-            shift[2, 3] = rest[2, 3] - X_own[2, 3]
-            self._frames[i] = (shift, np.asarray(T, dtype=float))
-            self._place(i, rest)
         m = self.model
         # The robot is the body tree under link0 (so the slip variant's pad bodies count too).
         robot = np.flatnonzero(m.body_rootid == m.body("link0").id)
@@ -202,8 +202,12 @@ class CollisionChecker:
         """
         X = np.asarray(X_WO, dtype=float)
         if index in self._frames:
-            shift, T = self._frames[index]
-            X = shift @ X @ T
+            T, spec = self._frames[index]
+            X_own = X @ T
+            X_own[2, 3] += lowest_point_offset(spec, X[:3, :3]) - lowest_point_offset(
+                self.scene.objects[index], X_own[:3, :3]
+            )
+            X = X_own
         d = self.data
         a = self.scene.qpos_adr[index]
         saved = d.qpos[a : a + 7].copy()

@@ -337,10 +337,10 @@ def _look(scene: Scene, ctrl: Controller, eyes: _Eyes, spans: Spans) -> list[Bel
 
 def _believed(
     scene: Scene, data: Any, beliefs: Sequence[Belief | None]
-) -> dict[int, tuple[np.ndarray, np.ndarray]]:
+) -> dict[int, tuple[np.ndarray, np.ndarray, ObjectSpec]]:
     """The collision checker's objects at their perceived poses (unseen ones where they are)."""
     return {
-        k: (b.X_WO, body_frame_to_true(b.spec, b.X_WO, scene.object_pose(data, k)))
+        k: (b.X_WO, body_frame_to_true(b.spec, b.X_WO, scene.object_pose(data, k)), b.spec)
         for k, b in enumerate(beliefs)
         if b is not None
     }
