@@ -40,6 +40,7 @@ from dataclasses import asdict, dataclass
 
 import mujoco
 import numpy as np
+from scipy.optimize import least_squares
 
 from reorient.geometry.objects import (
     ObjectSpec,
@@ -56,7 +57,8 @@ from reorient.perception.estimate import (
     fit_segments,
     match_estimates,
 )
-from reorient.perception.register import register_mesh
+from reorient.perception.fit import EstimatedBox
+from reorient.perception.register import refine_position, register_mesh
 from reorient.perception.segment import render_labels
 from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
 from reorient.sim.scene import Scene
@@ -198,14 +200,20 @@ class Perceiver:
         """Look, and per object of the scene its belief, or None where it is not seen."""
         look = self.look(data)
         matched = match_estimates(self.scene, data, look.estimates)
+        # The bottle's position is refined against the mesh as seen from the first camera.
+        eye = camera_pose(self.scene.model, data, self.cameras[0])[:3, 3]
         return [
-            None if est is None else belief(obj.kind, est, self.scene.table_z, self.rng)
+            None if est is None else belief(obj.kind, est, self.scene.table_z, self.rng, eye)
             for obj, est in zip(self.scene.objects, matched, strict=True)
         ]
 
 
 def belief(
-    kind: str, est: ObjectEstimate, table_z: float, rng: np.random.Generator | None = None
+    kind: str,
+    est: ObjectEstimate,
+    table_z: float,
+    rng: np.random.Generator | None = None,
+    camera: np.ndarray | None = None,
 ) -> Belief:
     """The spec and pose of an object of ``kind`` from its estimate (see the module docstring)."""
     box = est.box
@@ -219,6 +227,8 @@ def belief(
         X = resting_pose_on_table(spec, R, box.center[:2], table_z)
         offset = object_box(spec, X).center[:2] - X[:2, 3]
         X = resting_pose_on_table(spec, X[:3, :3], box.center[:2] - offset, table_z)
+        if box.extents[2] < box.extents[0] and camera is not None:
+            X = refine_position(est.points, bottle_mesh(), X, camera, rng=rng)
         return Belief(spec, X, est)
     up = int(np.argmax(box.extents))
     a, b = (up + 1) % 3, (up + 2) % 3  # (a, b, up) is a right-handed cyclic order
@@ -230,9 +240,36 @@ def belief(
         spec = ObjectSpec.cuboid(ext[a], ext[b], ext[up])
     elif kind == "cylinder":
         spec = ObjectSpec.cylinder(0.25 * (ext[a] + ext[b]), ext[up])
+        if up != 2:  # lying: its cross-section from a circle fitted to the points
+            across = axes[:, a] if a != 2 else axes[:, b]
+            shift, radius = _lying_circle(est.points, box.center, across, table_z, spec.size[0])
+            spec = ObjectSpec.cylinder(radius, ext[up])
+            X[:3, 3] = box.center + shift * across
+            X[2, 3] = table_z + radius
     else:
         raise ValueError(f"no perception for object kind {kind!r}; valid: cuboid, cylinder, bottle")
     return Belief(spec, X, est)
+
+
+def _lying_circle(
+    points: np.ndarray, center: np.ndarray, across: np.ndarray, table_z: float, r0: float
+) -> tuple[float, float]:
+    """A lying cylinder's cross-section from its points: the circle touching the table that fits
+    them best (robust least squares), as its centre's offset along ``across`` from ``center`` and
+    its radius [m].
+
+    The box of the points is narrow on the side away from the camera (seen obliquely, the far
+    silhouette is above the widest line) and its centre is off by the difference; the circle
+    through the seen arc is not.
+    """
+    u = (points - center) @ across
+    z = points[:, 2] - table_z
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        return np.hypot(u - p[0], z - p[1]) - p[1]
+
+    fit = least_squares(residual, x0=[0.0, r0], loss="soft_l1", f_scale=0.002)
+    return float(fit.x[0]), float(fit.x[1])
 
 
 def body_frame_to_true(spec: ObjectSpec, X_belief: np.ndarray, X_true: np.ndarray) -> np.ndarray:
@@ -274,7 +311,20 @@ def perceived_success(b: Belief | None, X_goal: np.ndarray, tol_deg: float, goal
 
 
 def belief_errors(obj: ObjectSpec, X_WO: np.ndarray, b: Belief, table_z: float) -> dict[str, float]:
-    """The row's ``est_*`` errors of a belief against the true object (see
-    :func:`reorient.perception.estimate.estimate_errors`); the bottle's up error from the
-    belief's pose (no second registration)."""
-    return estimate_errors(obj, X_WO, b.estimate, table_z, X_WO_estimated=b.X_WO)
+    """The row's ``est_*`` errors of a belief against the true object: those of
+    :func:`reorient.perception.estimate.estimate_errors` for the box of the belief (its spec at its
+    pose: after the circle fit, the base anchoring), the bottle's up axis from the belief's pose."""
+    box = object_box(b.spec, b.X_WO)
+    R = box.X_WB[:3, :3]
+    ext = np.asarray(box.extents, dtype=float)
+    vertical = int(np.argmax(np.abs(R[2])))
+    horiz = sorted((k for k in range(3) if k != vertical), key=lambda k: -ext[k])
+    long_axis = R[:, horiz[0]]
+    seen = EstimatedBox(
+        center=np.asarray(box.center, dtype=float),
+        yaw=float(np.mod(np.arctan2(long_axis[1], long_axis[0]), np.pi)),
+        extents=np.array([ext[horiz[0]], ext[horiz[1]], ext[vertical]]),
+        points=b.estimate.box.points,
+    )
+    est = ObjectEstimate(seen, b.estimate.points, b.estimate.label)
+    return estimate_errors(obj, X_WO, est, table_z, X_WO_estimated=b.X_WO)

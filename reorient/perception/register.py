@@ -20,6 +20,7 @@ from functools import cache
 
 import numpy as np
 import trimesh
+from scipy.spatial import cKDTree
 from scipy.spatial.transform import Rotation
 
 from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
@@ -33,6 +34,8 @@ ROLLS = 4
 ICP_POINTS = 300
 #: ICP iterations per start pose.
 ICP_ITERATIONS = 20
+#: Iterations of the position refinement (:func:`refine_position`).
+POSITION_ITERATIONS = 15
 #: Points on the model's surface registered to.
 MODEL_POINTS = 20_000
 
@@ -85,9 +88,48 @@ def register_mesh(
     return best
 
 
-@cache
 def _surface_points(mesh: trimesh.Trimesh, n: int = MODEL_POINTS) -> np.ndarray:
     """``n`` points spread evenly over the mesh's surface, the same every call (sampled once per
     mesh and process: about 0.1 s for the bottle)."""
-    points, _ = trimesh.sample.sample_surface_even(mesh, n, seed=0)
-    return np.asarray(points)
+    return _surface_samples(mesh, n)[0]
+
+
+@cache
+def _surface_samples(mesh: trimesh.Trimesh, n: int = MODEL_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` points spread evenly over the mesh's surface and their outward normals, (n, 3) each."""
+    points, faces = trimesh.sample.sample_surface_even(mesh, n, seed=0)
+    return np.asarray(points), np.asarray(mesh.face_normals[faces])
+
+
+def refine_position(
+    points: np.ndarray,
+    mesh: trimesh.Trimesh,
+    X_WO: np.ndarray,
+    camera: np.ndarray,
+    iterations: int = POSITION_ITERATIONS,
+    rng: np.random.Generator | None = None,
+) -> np.ndarray:
+    """``X_WO`` moved in the table plane so that the mesh's surface seen from ``camera`` (world
+    position, (3,)) fits ``points`` best: its orientation and height kept, (4, 4).
+
+    ICP with the whole model slides along a one-sided view (the model's hidden side pulls it);
+    matching only the model points whose normals face the camera does not. Each iteration moves
+    the pose by the mean horizontal offset from the points to their nearest seen model points.
+    """
+    rng = rng or np.random.default_rng(0)
+    pts = (
+        points if len(points) <= ICP_POINTS else points[rng.choice(len(points), ICP_POINTS, False)]
+    )
+    model, normals = _surface_samples(mesh)
+    X = np.array(X_WO, dtype=float)
+    p_W = model @ X[:3, :3].T + X[:3, 3]
+    seen = (normals @ X[:3, :3].T * (camera - p_W)).sum(1) > 0.0
+    local = model[seen]
+    tree = cKDTree(local @ X[:3, :3].T)  # orientation fixed: only the offset changes
+    for _ in range(iterations):
+        _, idx = tree.query(pts - X[:3, 3])
+        step = (local[idx] @ X[:3, :3].T + X[:3, 3] - pts).mean(axis=0)
+        X[:2, 3] -= step[:2]
+        if np.linalg.norm(step[:2]) < 1e-4:
+            break
+    return X

@@ -23,7 +23,7 @@ import ompl.geometric as og
 import ompl.util as ou
 import ruckig
 
-from reorient.geometry.objects import ObjectSpec, lowest_point_offset, resting_pose_on_table
+from reorient.geometry.objects import ObjectSpec
 from reorient.sim.panda import FINGER_OPEN, arm_joint_limits, finger_qpos_adr
 from reorient.sim.scene import Scene
 
@@ -63,6 +63,23 @@ def _scale(speed_scale: float) -> float:
     return float(speed_scale)
 
 
+def _resize(model: mujoco.MjModel, body: int, spec: ObjectSpec, T: np.ndarray) -> None:
+    """Give the primitive geom of ``body`` the size of ``spec`` (a cuboid or cylinder whose body
+    axes ``T`` relabels as the geom's), in place; meshes are left as they are."""
+    half_b = 0.5 * spec.extents  # along the spec's axes
+    half = np.abs(T[:3, :3]).T @ half_b  # along the body's own axes
+    for g in np.flatnonzero(model.geom_bodyid == body):
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX and spec.kind == "cuboid":
+            model.geom_size[g] = half
+        elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER and spec.kind == "cylinder":
+            half = np.array([spec.size[0], spec.size[0], 0.5 * spec.size[1]])
+            model.geom_size[g] = [spec.size[0], 0.5 * spec.size[1], 0.0]
+        else:
+            continue
+        model.geom_rbound[g] = float(np.linalg.norm(half))
+        model.geom_aabb[g] = [0.0, 0.0, 0.0, *half]
+
+
 class CollisionChecker:
     """Collision queries of the arm against the table, the objects and itself.
 
@@ -75,11 +92,11 @@ class CollisionChecker:
             ``(X_WO, T, spec)``, the pose ``X_WO`` of the object as the planner sees it
             (``spec``, its perceived size) and ``T`` (4, 4) that relabels that body frame as the
             object's own (``X_WO @ T``; identity when they are the same). With depth perception
-            the checker's world is the perceived one: the objects' own shapes at the poses the
-            robot sees, each set down on the table; a held object's planned pose is given the
-            height at which its own shape's lowest point is where the perceived shape's is (a
-            perceived length a few millimetres short would otherwise sink it into the table when
-            it stands).
+            the checker's world is the perceived one: each seen object at the pose and, for a
+            cuboid or cylinder, the size the robot sees (the checker's own copy of the model with
+            those geoms resized; the bottle is its known mesh). Its own shape at the perceived
+            pose would not do: a perceived length a few millimetres short sinks the true shape
+            into the table when it stands, a radius short puts it into the palm.
     """
 
     def __init__(
@@ -92,14 +109,14 @@ class CollisionChecker:
         self.scene, self.model = scene, scene.model
         self.data = copy.copy(data)
         self.ignore_objects = frozenset(ignore_objects)
-        self._frames: dict[int, tuple[np.ndarray, ObjectSpec]] = {}
+        self._frames: dict[int, np.ndarray] = {}
+        if believed:
+            self.model = copy.copy(scene.model)  # resized geoms must not reach the simulation
         for i, (X, T, spec) in (believed or {}).items():
-            X_own = np.asarray(X, dtype=float) @ T
-            self._frames[i] = (np.asarray(T, dtype=float), spec)
-            self._place(
-                i,
-                resting_pose_on_table(scene.objects[i], X_own[:3, :3], X_own[:2, 3], scene.table_z),
-            )
+            T = np.asarray(T, dtype=float)
+            self._frames[i] = T
+            _resize(self.model, scene.body_ids[i], spec, T)
+            self._place(i, np.asarray(X, dtype=float) @ T)
         m = self.model
         # The robot is the body tree under link0 (so the slip variant's pad bodies count too).
         robot = np.flatnonzero(m.body_rootid == m.body("link0").id)
@@ -202,12 +219,7 @@ class CollisionChecker:
         """
         X = np.asarray(X_WO, dtype=float)
         if index in self._frames:
-            T, spec = self._frames[index]
-            X_own = X @ T
-            X_own[2, 3] += lowest_point_offset(spec, X[:3, :3]) - lowest_point_offset(
-                self.scene.objects[index], X_own[:3, :3]
-            )
-            X = X_own
+            X = X @ self._frames[index]
         d = self.data
         a = self.scene.qpos_adr[index]
         saved = d.qpos[a : a + 7].copy()
