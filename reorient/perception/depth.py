@@ -93,11 +93,15 @@ class DepthNoise:
 
 
 def _grazing(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
-    """Angle between each pixel's viewing ray and its surface normal [rad], from the gradient of
-    the back-projected points (camera frame); pi/2 where the depth jumps (silhouettes)."""
+    """Angle between each pixel's viewing ray and its surface normal [rad], from the differences
+    of the back-projected points (camera frame) to the neighbours on the same surface: along each
+    image axis, the smaller of the forward and backward difference, so that a pixel at a
+    silhouette takes its normal from its own side. (Central differences span the depth jump there
+    and dropped a pixel or two along every far edge of an object: its box came out 3-7 mm short on
+    the side away from the camera.)"""
     P = camera_points(depth, K)
-    du = np.gradient(P, axis=1)
-    dv = np.gradient(P, axis=0)
+    du = _one_sided(P, axis=1)
+    dv = _one_sided(P, axis=0)
     n = np.cross(du, dv)
     norm = np.linalg.norm(n, axis=-1)
     ray = P / np.maximum(np.linalg.norm(P, axis=-1, keepdims=True), 1e-12)
@@ -105,3 +109,16 @@ def _grazing(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
     angle = np.arccos(np.clip(cos, 0.0, 1.0))
     angle[(norm == 0.0) | (depth <= 0.0)] = 0.5 * np.pi
     return angle
+
+
+def _one_sided(P: np.ndarray, axis: int) -> np.ndarray:
+    """Per pixel, the forward or backward difference of ``P`` along ``axis``, whichever is
+    shorter (one-sided at the image's border)."""
+    d = np.diff(P, axis=axis)
+    pad = [(0, 0)] * P.ndim
+    pad[axis] = (1, 0)
+    back = np.pad(d, pad, mode="edge")
+    pad[axis] = (0, 1)
+    fwd = np.pad(d, pad, mode="edge")
+    use_back = np.linalg.norm(back, axis=-1) < np.linalg.norm(fwd, axis=-1)
+    return np.where(use_back[..., None], back, fwd)

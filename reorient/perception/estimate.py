@@ -70,7 +70,11 @@ def estimate_objects(
 
 
 def fit_segments(
-    points: np.ndarray, table_z: float, labels: np.ndarray | None, n_objects: int
+    points: np.ndarray,
+    table_z: float,
+    labels: np.ndarray | None,
+    n_objects: int,
+    pixel: float = 0.0,
 ) -> list[ObjectEstimate]:
     """Remove the table from ``points`` (n, 3), segment the rest and fit a box to each segment.
 
@@ -80,6 +84,8 @@ def fit_segments(
         labels: Per point, the object index the renderer's segmentation gives (-1: none), for
             the ``render`` segmenter; None: the ``geometric`` segmenter (voxel clusters).
         n_objects: Objects in the scene (the labels' range).
+        pixel: The width of a pixel at the objects' distance [m] (see
+            :func:`reorient.perception.fit.gravity_aligned_box`).
     """
     if labels is None:
         segments = [(c, -1) for c in cluster_points(remove_table(points, table_z))]
@@ -92,7 +98,7 @@ def fit_segments(
     out = []
     for pts, label in segments:
         try:
-            box = gravity_aligned_box(pts, table_z)
+            box = gravity_aligned_box(pts, table_z, pixel=pixel)
         except ValueError:  # a sliver seen edge-on: no box
             continue
         out.append(ObjectEstimate(box, pts, label))

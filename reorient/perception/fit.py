@@ -46,14 +46,17 @@ class EstimatedBox:
 
 
 def gravity_aligned_box(
-    points: np.ndarray, table_z: float, trim: float = TRIM_PERCENT
+    points: np.ndarray, table_z: float, trim: float = TRIM_PERCENT, pixel: float = 0.0
 ) -> EstimatedBox:
     """Fit a box standing on the table at ``table_z`` to an object's points (n, 3) [m].
 
     The rectangle: for each edge direction of the convex hull of the points' table-plane
     projection, the extents between the ``trim`` and ``100 - trim`` percentiles along it and
-    across it; the one of least area wins. The height: the ``100 - trim`` percentile of the
-    points' heights above the table.
+    across it; the one of least area wins; ``pixel``, the width of a pixel on the object [m], is
+    added to each side (the extreme points are pixel centres, on average half a pixel inside the
+    edges at both ends). The height: the top's height, the mode of the upper half of the
+    points' heights (``top_height``), robust to the depth noise where a high percentile is not
+    (at 1 mm noise at 1 m, the 99th percentile put a flat top 4 mm high at 1.4 m).
 
     Raises:
         ValueError: With fewer than 3 points, or points that do not span an area on the table.
@@ -79,17 +82,38 @@ def gravity_aligned_box(
             best = (area, angle, lo, hi)
     assert best is not None
     _, angle, lo, hi = best
-    size = hi - lo
+    size = hi - lo + pixel
     mid = 0.5 * (lo + hi)
     c, s = np.cos(angle), np.sin(angle)
     center_xy = mid[0] * np.array([c, s]) + mid[1] * np.array([-s, c])
     if size[1] > size[0]:  # the longer side first
         size, angle = size[::-1], angle + 0.5 * np.pi
-    top = float(np.percentile(pts[:, 2], 100.0 - trim))
-    height = top - table_z
+    height = top_height(pts[:, 2], trim) - table_z
     return EstimatedBox(
         center=np.array([*center_xy, table_z + 0.5 * height]),
         yaw=float(np.mod(angle, np.pi)),
         extents=np.array([size[0], size[1], height]),
         points=len(pts),
     )
+
+
+#: Bin of the height histogram of :func:`top_height` [m].
+TOP_BIN = 0.001
+#: Fewer points than this: the top is the high percentile.
+TOP_MIN_POINTS = 50
+
+
+def top_height(z: np.ndarray, trim: float = TRIM_PERCENT) -> float:
+    """The height of an object's top from its points' heights ``z`` [m]: the mode of the upper
+    half (a histogram of ``TOP_BIN`` smoothed over three bins), where a flat top or the crest of
+    a lying cylinder puts most points; the ``100 - trim`` percentile for fewer than
+    ``TOP_MIN_POINTS`` points, or when the mode lies above it."""
+    high = float(np.percentile(z, 100.0 - trim))
+    upper = z[z >= np.median(z)]
+    if len(upper) < TOP_MIN_POINTS or high - upper.min() < 2 * TOP_BIN:
+        return high
+    edges = np.arange(upper.min(), upper.max() + TOP_BIN, TOP_BIN)
+    counts, edges = np.histogram(upper, bins=edges)
+    smooth = np.convolve(counts, [0.25, 0.5, 0.25], mode="same")
+    mode = float(0.5 * (edges[:-1] + edges[1:])[int(np.argmax(smooth))])
+    return min(mode, high)

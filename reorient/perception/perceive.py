@@ -57,7 +57,7 @@ from reorient.perception.estimate import (
     fit_segments,
     match_estimates,
 )
-from reorient.perception.fit import EstimatedBox
+from reorient.perception.fit import EstimatedBox, gravity_aligned_box
 from reorient.perception.register import refine_position, register_mesh
 from reorient.perception.segment import render_labels
 from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
@@ -192,9 +192,18 @@ class Perceiver:
                 object_labels.append(seg[valid])
         points = np.concatenate(clouds)
         labels = np.concatenate(object_labels) if object_labels else None
-        estimates = fit_segments(points, self.scene.table_z, labels, len(self.scene.objects))
+        estimates = fit_segments(
+            points, self.scene.table_z, labels, len(self.scene.objects), self._pixel(data)
+        )
         self.last = Look(depths, estimates)
         return self.last
+
+    def _pixel(self, data: mujoco.MjData) -> float:
+        """The width of a pixel of the first camera on the table [m] (3.2 mm for the overhead
+        camera 1.40 m above it)."""
+        cam = self.cameras[0]
+        K = intrinsics(self.scene.model, cam, *CAMERA_RESOLUTION[cam])
+        return float(camera_pose(self.scene.model, data, cam)[2, 3] - self.scene.table_z) / K[1, 1]
 
     def beliefs(self, data: mujoco.MjData) -> list[Belief | None]:
         """Look, and per object of the scene its belief, or None where it is not seen."""
@@ -202,8 +211,9 @@ class Perceiver:
         matched = match_estimates(self.scene, data, look.estimates)
         # The bottle's position is refined against the mesh as seen from the first camera.
         eye = camera_pose(self.scene.model, data, self.cameras[0])[:3, 3]
+        pixel = self._pixel(data)
         return [
-            None if est is None else belief(obj.kind, est, self.scene.table_z, self.rng, eye)
+            None if est is None else belief(obj.kind, est, self.scene.table_z, self.rng, eye, pixel)
             for obj, est in zip(self.scene.objects, matched, strict=True)
         ]
 
@@ -214,16 +224,21 @@ def belief(
     table_z: float,
     rng: np.random.Generator | None = None,
     camera: np.ndarray | None = None,
+    pixel: float = 0.0,
 ) -> Belief:
-    """The spec and pose of an object of ``kind`` from its estimate (see the module docstring)."""
+    """The spec and pose of an object of ``kind`` from its estimate (see the module docstring);
+    ``pixel`` is the width of a pixel on the table [m] (the box fit's edge correction)."""
     box = est.box
+    if kind == "cuboid":
+        box = _top_face_box(est.points, box, table_z, pixel)
     axes = box.X_WB[:3, :3]  # columns: the longer side, the shorter side, vertical
     if kind == "bottle":
         spec = ObjectSpec.bottle()
         if box.extents[2] >= box.extents[0]:  # standing (it is taller than long): cap up
             R = axes
         else:
-            R = register_mesh(est.points, bottle_mesh(), spec, box, table_z, rng).X_WO[:3, :3]
+            reg = register_mesh(est.points, bottle_mesh(), spec, box, table_z, rng, camera)
+            R = reg.X_WO[:3, :3]
         X = resting_pose_on_table(spec, R, box.center[:2], table_z)
         offset = object_box(spec, X).center[:2] - X[:2, 3]
         X = resting_pose_on_table(spec, X[:3, :3], box.center[:2] - offset, table_z)
@@ -249,6 +264,34 @@ def belief(
     else:
         raise ValueError(f"no perception for object kind {kind!r}; valid: cuboid, cylinder, bottle")
     return Belief(spec, X, est)
+
+
+#: Smallest half-width of a cuboid's top-face band [m].
+TOP_BAND_MIN = 0.003
+
+
+def _top_face_box(
+    points: np.ndarray, box: EstimatedBox, table_z: float, pixel: float
+) -> EstimatedBox:
+    """A cuboid's box with its rectangle fitted to its top face alone, the height kept.
+
+    The sides seen obliquely spread toward the camera with the depth noise (each point moves
+    along its ray) and pulled the whole box's centre 3 mm toward it; the top face, seen nearly
+    head-on, has the footprint's exact outline. Its points: within three robust standard
+    deviations (at least ``TOP_BAND_MIN``) of the top's height.
+    """
+    top = table_z + box.extents[2]
+    near = points[np.abs(points[:, 2] - top) < 0.01, 2]
+    sigma = 1.4826 * float(np.median(np.abs(near - np.median(near)))) if len(near) else 0.0
+    face = points[points[:, 2] >= top - max(TOP_BAND_MIN, 3.0 * sigma)]
+    if len(face) < 30:
+        return box
+    try:
+        flat = gravity_aligned_box(face, table_z, pixel=pixel)
+    except ValueError:
+        return box
+    center = np.array([*flat.center[:2], box.center[2]])
+    return EstimatedBox(center, flat.yaw, np.array([*flat.extents[:2], box.extents[2]]), box.points)
 
 
 def _lying_circle(

@@ -55,16 +55,19 @@ def register_mesh(
     box: EstimatedBox,
     table_z: float,
     rng: np.random.Generator | None = None,
+    camera: np.ndarray | None = None,
 ) -> Registration:
     """The pose of ``mesh`` (in its body frame) that best explains ``points`` (n, 3) [m], started
-    from ``box`` (see the module docstring)."""
+    from ``box`` (see the module docstring). With ``camera`` (its position in world, (3,)), each
+    start is registered to the model's surface that faces the camera at that start only: the
+    hidden side has no points to match and, registered to, pulls the model off them."""
     rng = rng or np.random.default_rng(0)
     pts = (
         points if len(points) <= ICP_POINTS else points[rng.choice(len(points), ICP_POINTS, False)]
     )
     # Registered to points on the mesh's surface (a KD-tree: trimesh's point-to-surface query
     # needs rtree), evenly spread, so that the scan's dense and sparse regions weigh alike.
-    model_points = _surface_points(mesh)
+    model_points, normals = _surface_samples(mesh)
     along = np.array([np.cos(box.yaw), np.sin(box.yaw), 0.0])
     best: Registration | None = None
     for sign in (1.0, -1.0):
@@ -73,10 +76,14 @@ def register_mesh(
         for k in range(ROLLS):
             R = Rotation.from_rotvec(sign * along * 2 * np.pi * k / ROLLS).as_matrix() @ tip
             X0 = resting_pose_on_table(spec, R, box.center[:2], table_z)
+            target = model_points
+            if camera is not None:
+                p_W = model_points @ R.T + X0[:3, 3]
+                target = model_points[((normals @ R.T) * (camera - p_W)).sum(1) > 0.0]
             # trimesh registers points to the mesh: X moves the points into the mesh frame.
             X, _, cost = trimesh.registration.icp(
                 pts,
-                model_points,
+                target,
                 initial=np.linalg.inv(X0),
                 max_iterations=ICP_ITERATIONS,
                 reflection=False,
