@@ -71,9 +71,12 @@ def main() -> int:
                         stats.setdefault(key, []).append(
                             belief_errors(scene.objects[k], X, b, scene.table_z)
                         )
-    print(f"{args.scenes} scenes, seed {args.seed}; the overhead camera, the arm in its look posture")
-    print(f"{'noise':>5} {'segmenter':9} {'object':8} {'seen':>7} {'centre mm':>9} {'yaw deg':>7} "
-          f"{'up deg':>6} {'up right':>8} {'extent mm':>9} {'ms/object':>9}  (medians)")  # fmt: skip
+    print(
+        f"{args.scenes} scenes, seed {args.seed}; the overhead camera, the arm in its look posture"
+    )
+    print(f"{'noise':>5} {'segmenter':9} {'object':8} {'seen':>7} {'centre mm':>9} "
+          f"{'yaw deg':>7} {'up deg':>6} {'up right':>8} {'extent mm':>9} {'ms/object':>9}"
+          "  (medians)")  # fmt: skip
     for key in sorted(found):
         mm, seg, kind = key
         rows = stats.get(key, [])

@@ -1,6 +1,7 @@
 """Depth perception in the loop: beliefs from estimated boxes, the frame that relabels them, the
 closed-loop rollout (rows, recording), and a perception failure labelled, not raised."""
 
+import mujoco
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -10,19 +11,25 @@ from reorient.geometry.objects import ObjectSpec, object_box, resting_pose_on_ta
 from reorient.perception.estimate import ObjectEstimate
 from reorient.perception.fit import EstimatedBox
 from reorient.perception.perceive import (
+    Perceiver,
     PerceptionConfig,
     belief,
+    belief_errors,
     body_frame_to_true,
     perceived_success,
     perceived_tilt_ok,
 )
 from reorient.planning.ik import PandaIK
+from reorient.rollout.controller import settle
 from reorient.rollout.episode import run_scene
 from reorient.rollout.recording import verify_recording
 from reorient.rollout.rows import ROW_KEYS, trial_row
 from reorient.sim.panda import LOOK_Q, look_q
 from reorient.sim.sampling import PlacedObject, lying_pose
-from reorient.sim.scene import TABLE_Z
+from reorient.sim.scene import TABLE_Z, build_scene
+
+#: The bottle's believed box centre within this of the truth [m].
+MM_BOTTLE = 0.006
 
 
 @pytest.fixture(scope="module")
@@ -75,6 +82,24 @@ def test_the_relabelling_frame_maps_the_belief_axes_onto_the_true_body_axes():
     assert angle < 2.0  # only the perception's yaw error is left
     np.testing.assert_allclose((b.X_WO @ T)[:3, 3], b.X_WO[:3, 3])  # the belief's position kept
     assert perceived_success(b, b.X_WO, 95.0, 0.01) and not perceived_success(None, b.X_WO, 5, 1)
+
+
+@pytest.mark.parametrize("yaw_deg", [30.0, 200.0])
+def test_a_lying_bottle_is_believed_cap_first_within_millimetres(yaw_deg):
+    bottle = ObjectSpec.bottle()
+    scene = build_scene([bottle], [lying_pose(bottle, yaw_deg, [0.5, -0.15])])
+    data = scene.make_data()
+    settle(scene, data)
+    data.qpos[scene.arm_qpos_adr] = LOOK_Q
+    mujoco.mj_forward(scene.model, data)
+    perceiver = Perceiver(scene, PerceptionConfig("depth"), np.random.default_rng(1),
+                          cameras=("overhead",))  # fmt: skip
+    (b,) = perceiver.beliefs(data)
+    perceiver.close()
+    X = scene.object_pose(data, 0)
+    errors = belief_errors(bottle, X, b, TABLE_Z)
+    assert errors["est_up_error_deg"] < 10.0  # the cap's direction
+    assert errors["est_center_error_m"] < MM_BOTTLE
 
 
 def test_bad_perception_settings_name_the_valid_choices():

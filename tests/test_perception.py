@@ -142,6 +142,24 @@ def test_backprojection_puts_the_table_on_its_plane_and_the_box_on_its_pose(rend
     assert abs(np.angle(np.exp(2j * box.yaw))) / 2 < np.radians(3.0)  # its 60 mm side along x
 
 
+def test_the_grazing_dropout_keeps_the_edges_away_from_the_camera(rendered):
+    # Without depth noise the dropout alone acts: the box of what is left is the box of the
+    # noiseless points, far edge included (central differences across the silhouette's depth jump
+    # dropped a pixel or two there: boxes 3-7 mm short on the side away from the camera).
+    scene, data, depth, K, _ = rendered
+    X_WC = camera_pose(scene.model, data, "overhead")
+    kept = DepthNoise(sigma_1m=0.0, quantum=0.0).apply(depth, K, np.random.default_rng(0))
+    assert (kept == 0).sum() > 0  # some pixels are seen too obliquely
+    for image in (depth, kept):
+        clouds = cluster_points(remove_table(backproject(image, K, X_WC), TABLE_Z))
+        cloud = min(clouds, key=lambda c: np.linalg.norm(c[:, :2].mean(0) - [0.45, 0.25]))
+        box = gravity_aligned_box(cloud, TABLE_Z, trim=0.0)
+        if image is depth:
+            reference = box
+    np.testing.assert_allclose(box.extents, reference.extents, atol=1e-3)
+    np.testing.assert_allclose(box.center, reference.center, atol=1e-3)
+
+
 def test_both_segmenters_find_the_same_objects(rendered):
     """The geometric segmenter (no labels) and the renderer's labels give the same clouds."""
     scene, data, depth, K, labels = rendered

@@ -67,6 +67,12 @@ from reorient.sim.scene import Scene
 PERCEPTION_SOURCES = ("truth", "depth")
 #: The cameras a look fuses.
 LOOK_CAMERAS = ("overhead", "wrist")
+#: Pixels added to each side of a box's rectangle, in total (half at each end): the edge facing
+#: away from the camera is seen at the last pixel centre on the object, on average half a pixel
+#: inside; the edge facing it is seen exactly (the side below it projects onto it). Measured on 8
+#: random cuboids and cylinders each (seed 9, 1 mm noise): mean side errors +0.4 / 0.0 / -3.8 mm
+#: (cuboid) with none, +1.6 / +2.0 / -0.5 with a whole pixel, +1.0 / +1.0 / -2.2 with half.
+EDGE_PIXELS = 0.5
 
 
 @dataclass(frozen=True)
@@ -199,11 +205,12 @@ class Perceiver:
         return self.last
 
     def _pixel(self, data: mujoco.MjData) -> float:
-        """The width of a pixel of the first camera on the table [m] (3.2 mm for the overhead
-        camera 1.40 m above it)."""
+        """The edge correction of the box fit [m]: ``EDGE_PIXELS`` of the first camera's pixel on
+        the table (a pixel is 3.2 mm for the overhead camera 1.40 m above it)."""
         cam = self.cameras[0]
         K = intrinsics(self.scene.model, cam, *CAMERA_RESOLUTION[cam])
-        return float(camera_pose(self.scene.model, data, cam)[2, 3] - self.scene.table_z) / K[1, 1]
+        height = float(camera_pose(self.scene.model, data, cam)[2, 3] - self.scene.table_z)
+        return EDGE_PIXELS * height / K[1, 1]
 
     def beliefs(self, data: mujoco.MjData) -> list[Belief | None]:
         """Look, and per object of the scene its belief, or None where it is not seen."""

@@ -1,0 +1,109 @@
+"""Ground truth against depth perception on the same scenes: the README's perception tables.
+
+Reads the slip rows of a ground-truth evaluation and of a depth-perception one made with the same
+seed (the same scenes), keeps the scenes both have, and prints, per object class, the success of
+each with its Wilson interval, the median final position error, the medians of the estimate
+errors, how often the up axis (a bottle's cap) was right, and how often the robot's own check
+after its pivot agreed with the judgement. With ``--noise DIR`` it also prints success against
+depth noise and segmenter from the folders ``DIR/<segmentation>_<mm>mm``.
+
+Usage::
+
+    .venv/bin/python scripts/perception_table.py data/results/study data/results/perception \\
+        --noise data/results/perception_noise
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+import numpy as np
+
+from reorient.evaluation.runner import read_rows
+from reorient.evaluation.stats import UP_RIGHT_DEG, wilson_interval
+from reorient.geometry.objects import OBJECT_KINDS
+from reorient.rollout.judge import EXCLUDED_LABELS
+
+
+def _slip(folder: Path) -> dict[tuple[int, int], dict]:
+    return {
+        (r["scene"], r["object_index"]): r
+        for r in read_rows(folder / "trials.jsonl")
+        if r["mode"] == "slip"
+    }
+
+
+def _rate(rows: list[dict]) -> str:
+    n, k = len(rows), sum(bool(r["success"]) for r in rows)
+    lo, hi = wilson_interval(k, n)
+    return f"{k}/{n} ({100 * k / n:.1f}%) [{100 * lo:.1f}, {100 * hi:.1f}]" if n else "-"
+
+
+def _med(rows: list[dict], key: str, scale: float = 1.0) -> str:
+    vals = [r[key] for r in rows if r.get(key) is not None]
+    return f"{scale * np.median(vals):.1f}" if vals else "-"
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
+    p.add_argument("truth", type=Path, help="evaluation folder with --perception truth")
+    p.add_argument("depth", type=Path, help="evaluation folder with --perception depth")
+    p.add_argument("--noise", type=Path, default=None, help="folder of <seg>_<mm>mm evaluations")
+    args = p.parse_args()
+    truth, depth = _slip(args.truth), _slip(args.depth)
+    keys = sorted(set(truth) & set(depth))
+    scenes = len({s for s, _ in keys})
+    print(f"{scenes} scenes in both (slip); the depth run's failures by label in the last column\n")
+    print("| object | truth: success [95% CI] | depth: success [95% CI] | pos mm truth / depth "
+          "| centre mm | yaw deg | up deg | up right | extent mm | own check agrees | "
+          "depth failures |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for kind in OBJECT_KINDS:
+        ks = [k for k in keys if truth[k]["object"] == kind]
+        ks = [k for k in ks if truth[k]["failure"] not in EXCLUDED_LABELS
+              and depth[k]["failure"] not in EXCLUDED_LABELS]  # fmt: skip
+        if not ks:
+            continue
+        t, d = [truth[k] for k in ks], [depth[k] for k in ks]
+        ups = [r["est_up_error_deg"] for r in d if r.get("est_up_error_deg") is not None]
+        right = f"{100 * np.mean(np.array(ups) <= UP_RIGHT_DEG):.1f}%" if ups else "-"
+        checks = [r for r in d if r.get("perceived_success") is not None]
+        agree = (f"{100 * np.mean([r['perceived_success'] == r['success'] for r in checks]):.1f}%"
+                 if checks else "-")  # fmt: skip
+        fails: dict[str, int] = {}
+        for r in d:
+            if not r["success"]:
+                fails[r["failure"]] = fails.get(r["failure"], 0) + 1
+        why = ", ".join(f"{v} {k}" for k, v in sorted(fails.items())) or "-"
+        print(f"| {kind} | {_rate(t)} | {_rate(d)} | {_med(t, 'position_error_m', 1e3)} / "
+              f"{_med(d, 'position_error_m', 1e3)} | {_med(d, 'est_center_error_m', 1e3)} | "
+              f"{_med(d, 'est_yaw_error_deg')} | {_med(d, 'est_up_error_deg')} | {right} | "
+              f"{_med(d, 'est_extent_error_m', 1e3)} | {agree} | {why} |")  # fmt: skip
+    if args.noise is not None:
+        runs = sorted(args.noise.glob("*_*mm"))
+        print("\nSuccess (slip) against depth noise at 1 m and segmenter, the same scenes:\n")
+        print("| segmentation | noise mm | " + " | ".join(OBJECT_KINDS) + " | centre mm (all) |")
+        print("|---|---|" + "---|" * len(OBJECT_KINDS) + "---|")
+        for run in sorted(
+            runs, key=lambda q: (q.name.split("_")[0], float(q.name.split("_")[1][:-2]))
+        ):
+            m = re.fullmatch(r"(\w+)_([\d.]+)mm", run.name)
+            if m is None or not (run / "trials.jsonl").exists():
+                continue
+            rows = [
+                r for r in read_rows(run / "trials.jsonl") if r["failure"] not in EXCLUDED_LABELS
+            ]
+            cells = []
+            for kind in OBJECT_KINDS:
+                sel = [r for r in rows if r["object"] == kind]
+                k = sum(bool(r["success"]) for r in sel)
+                cells.append(f"{k}/{len(sel)} ({100 * k / len(sel):.0f}%)" if sel else "-")
+            print(f"| {m.group(1)} | {m.group(2)} | " + " | ".join(cells)
+                  + f" | {_med(rows, 'est_center_error_m', 1e3)} |")  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
