@@ -118,7 +118,7 @@ def test_the_look_posture_is_within_the_joint_limits_on_either_side():
     assert look_q(-np.ones(7))[0] == -LOOK_Q[0]
 
 
-def test_a_rollout_with_depth_perception_plans_from_what_it_sees(ik, tmp_path):
+def test_a_rollout_with_depth_perception_plans_from_what_it_sees(ik, tmp_path, entities):
     obj = ObjectSpec.cuboid(0.05, 0.04, 0.16)
     path = tmp_path / "depth.rrd"
     result = run_scene(
@@ -138,6 +138,14 @@ def test_a_rollout_with_depth_perception_plans_from_what_it_sees(ik, tmp_path):
     assert summary["est_center_error_m_median"] == row["est_center_error_m"]
     assert summary["perceived_agreement"] == 1.0
     verify_recording(path)
+    ents = entities(path)
+    assert "/perception/overhead/depth" in ents
+    obj_path = "/world/perception/object_0_cuboid"
+    assert {
+        f"{obj_path}/points",
+        f"{obj_path}/estimated_box/edges",
+        f"{obj_path}/true_box/edges",
+    } <= ents
 
 
 def test_an_object_hidden_by_a_neighbour_is_a_labelled_perception_failure(ik):

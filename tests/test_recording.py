@@ -1,10 +1,5 @@
 """Rollout recording: a small scene written to an ``.rrd`` file, checked with the rerun CLI."""
 
-import re
-import subprocess
-import sys
-from pathlib import Path
-
 import mujoco
 import numpy as np
 import pytest
@@ -21,24 +16,12 @@ from reorient.sim.scene import TABLE_Z, build_scene
 SIZE = (0.05, 0.06, 0.16)
 
 
-def _entities(path: Path) -> set[str]:
-    rerun = Path(sys.executable).parent / "rerun"
-    out = subprocess.run(
-        [str(rerun if rerun.exists() else "rerun"), "rrd", "stats", str(path)],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
-    section = out.split("Num chunks per entity", 1)[1].split("\n\n", 1)[0]
-    return set(re.findall(r"^(/\S+):", section, flags=re.M))
-
-
 def test_quaternion_order_is_converted_once():
     np.testing.assert_array_equal(_xyzw_from_wxyz([1.0, 2.0, 3.0, 4.0]), [2.0, 3.0, 4.0, 1.0])
     np.testing.assert_array_equal(_xyzw_from_wxyz([[1, 0, 0, 0]] * 2), [[0, 0, 0, 1]] * 2)
 
 
-def test_rollout_recording_is_valid_and_has_bodies(tmp_path):
+def test_rollout_recording_is_valid_and_has_bodies(tmp_path, entities):
     obj = ObjectSpec.cuboid(*SIZE)
     lying = Rotation.from_euler("x", 90, degrees=True).as_matrix()
     scene = build_scene([obj], [resting_pose_on_table(obj, lying, [0.5, 0.0], TABLE_Z)])
@@ -69,7 +52,7 @@ def test_rollout_recording_is_valid_and_has_bodies(tmp_path):
     assert path.is_file() and path.stat().st_size > 0
     verify_recording(path)
 
-    ents = _entities(path)
+    ents = entities(path)
     bodies = ["link0", "link7", "hand", "left_finger", "object_0"]
     assert {f"/world/bodies/{b}" for b in bodies} <= ents
     assert "/world/bodies/object_0/object_0_geom" in ents
@@ -92,7 +75,7 @@ def test_verify_rejects_a_broken_file(tmp_path):
         verify_recording(tmp_path / "missing.rrd")
 
 
-def test_a_scene_recording_names_objects_and_overlays_plan_and_pivot(tmp_path):
+def test_a_scene_recording_names_objects_and_overlays_plan_and_pivot(tmp_path, entities):
     # One slip rollout written through run_scene: the blueprint is sent with the recording, and
     # the per-object series are named after the object and hold planned and actual heights.
     obj = ObjectSpec.cuboid(*SIZE)
@@ -102,7 +85,7 @@ def test_a_scene_recording_names_objects_and_overlays_plan_and_pivot(tmp_path):
     )
     assert result.objects[0].metrics is not None and result.objects[0].metrics.success
     verify_recording(path)
-    ents = _entities(path)
+    ents = entities(path)
     series = "/metrics/object_0_cuboid"
     assert {f"{series}/height_planned_m", f"{series}/height_actual_m"} <= ents
     assert "/metrics/gripper/opening_m" in ents

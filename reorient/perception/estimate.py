@@ -1,7 +1,7 @@
 """From a depth image to per-object estimates, and their errors against the true poses.
 
 :func:`estimate_objects` renders a camera, adds the sensor's noise, back-projects, removes the
-table, segments (``geometric``: voxel clusters, no simulator labels; ``render``: the renderer's
+table, segments (``geometric``: Euclidean clusters, no simulator labels; ``render``: the renderer's
 segmentation image, privileged), fits a gravity-aligned box to each segment and, for a bottle,
 registers its mesh to find the cap's direction. :func:`match_estimates` pairs estimates with the
 scene's objects (nearest box centre), and :func:`estimate_errors` gives the row keys of the
@@ -82,7 +82,7 @@ def fit_segments(
         points: World points of one or more cameras [m].
         table_z: Height of the table top [m].
         labels: Per point, the object index the renderer's segmentation gives (-1: none), for
-            the ``render`` segmenter; None: the ``geometric`` segmenter (voxel clusters).
+            the ``render`` segmenter; None: the ``geometric`` segmenter (Euclidean clusters).
         n_objects: Objects in the scene (the labels' range).
         pixel: The width of a pixel at the objects' distance [m] (see
             :func:`reorient.perception.fit.gravity_aligned_box`).

@@ -53,9 +53,9 @@ def gravity_aligned_box(
     The rectangle: for each edge direction of the convex hull of the points' table-plane
     projection, the extents between the ``trim`` and ``100 - trim`` percentiles along it and
     across it; the one of least area wins; ``pixel`` [m] is added to each side of it, half at each
-    end (an edge correction for the pixels: see
-    :data:`reorient.perception.perceive.EDGE_PIXELS`). The height: the top's height, the mode of the upper half of the
-    points' heights (``top_height``), robust to the depth noise where a high percentile is not
+    end (an edge correction for the pixels: see :data:`reorient.perception.perceive.EDGE_PIXELS`).
+    The height: the top's height, the mode of the upper half of the points' heights
+    (``top_height``), robust to the depth noise where a high percentile is not
     (at 1 mm noise at 1 m, the 99th percentile put a flat top 4 mm high at 1.4 m).
 
     Raises:

@@ -2,12 +2,13 @@
 renderer's segmentation image (privileged, for ablations).
 
 :func:`remove_table` keeps the points above the table top within a height band (the band's top
-drops the arm above the workspace); :func:`cluster_points` splits them into objects by the
-connected components of a grid of 10 mm cells on the table plane (8-neighbourhood): objects lie
-on the table, never on each other, and the sampler keeps their footprints 20 mm apart (two
-cells). The grid is on the table plane, not in 3-D, because an object's sides and top project into
-its own footprint: in 3-D voxels, the steep side of a tall object seen obliquely is sampled too
-sparsely to connect to its top, and one object fell apart into two clusters.
+drops the arm above the workspace); :func:`cluster_points` splits them into objects by Euclidean
+clustering on the table plane, with a density test against noise (DBSCAN's core points): objects
+lie on the table, never on each other, and the sampler keeps their footprints 20 mm apart. On the
+table plane, not in 3-D, because an object's sides and top project into its own footprint: in 3-D
+(voxels), the steep side of a tall object seen obliquely is sampled too sparsely to connect to
+its top, and one object fell apart into two clusters. A grid of 10 mm cells on the plane joined
+objects 20 mm apart along a diagonal.
 """
 
 from __future__ import annotations
@@ -16,7 +17,9 @@ from collections.abc import Sequence
 
 import mujoco
 import numpy as np
-from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 #: Points this close to the table top belong to it [m].
 TABLE_TOL = 0.004
@@ -25,8 +28,14 @@ OBJECT_Z_MAX = 0.30
 #: Points this close to the robot base's axis are the robot's [m] (object centres are at least
 #: 0.30 m away).
 BASE_RADIUS = 0.20
-#: Voxel side of the geometric segmenter [m].
-VOXEL = 0.01
+#: Neighbourhood radius of the geometric segmenter on the table plane [m]: well under the 20 mm
+#: the sampler keeps between objects, well over the 3.3 mm between pixels on the table.
+CLUSTER_RADIUS = 0.008
+#: A point with fewer neighbours within ``CLUSTER_RADIUS`` is noise, never a bridge: table
+#: pixels that the depth noise lifts above ``TABLE_TOL`` (2.5% of them at 1 mm noise at 1 m, 2 mm
+#: at the table) lie scattered, and chained two objects 20 mm apart into one (a cuboid and a bottle
+#: seen as one 280 x 141 mm box); a point on an object has about twenty.
+MIN_NEIGHBOURS = 4
 #: Clusters with fewer points are noise.
 MIN_POINTS = 30
 
@@ -46,19 +55,23 @@ def remove_table(
 
 
 def cluster_points(
-    points: np.ndarray, voxel: float = VOXEL, min_points: int = MIN_POINTS
+    points: np.ndarray, radius: float = CLUSTER_RADIUS, min_points: int = MIN_POINTS
 ) -> list[np.ndarray]:
-    """The points split into clusters connected on the table plane (see the module docstring),
-    largest first; clusters of fewer than ``min_points`` points are dropped."""
+    """The points split into objects (see the module docstring), largest first: the connected
+    components of the core points (at least ``MIN_NEIGHBOURS`` others within ``radius`` on the
+    table plane) joined when within ``radius`` of each other; points that are not core are
+    dropped, and so are clusters of fewer than ``min_points`` points."""
     if len(points) == 0:
         return []
     xy = points[:, :2]
-    idx = np.floor((xy - xy.min(axis=0)) / voxel).astype(int)
-    grid = np.zeros(idx.max(axis=0) + 1, dtype=bool)
-    grid[tuple(idx.T)] = True
-    labels, n = ndimage.label(grid, structure=np.ones((3, 3), dtype=bool))
-    point_label = labels[tuple(idx.T)]
-    clusters = [points[point_label == k] for k in range(1, n + 1)]
+    near = cKDTree(xy).query_ball_point(xy, radius, return_length=True)
+    core = np.flatnonzero(near > MIN_NEIGHBOURS)  # the point itself counts
+    if len(core) == 0:
+        return []
+    pairs = cKDTree(xy[core]).query_pairs(radius, output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), (len(core), len(core)))
+    n, labels = connected_components(graph, directed=False)
+    clusters = [points[core[labels == k]] for k in range(n)]
     clusters = [c for c in clusters if len(c) >= min_points]
     return sorted(clusters, key=len, reverse=True)
 

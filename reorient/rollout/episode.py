@@ -319,20 +319,41 @@ class _Eyes:
 
 def _look(scene: Scene, ctrl: Controller, eyes: _Eyes, spans: Spans) -> list[Belief | None]:
     """Move the arm out of the overhead camera's view (unless it is there; from where it is if
-    no path is found), look, and keep the beliefs in ``eyes.last``."""
+    no path is found), look, and keep the beliefs in ``eyes.last``.
+
+    If an object of the scene's list is not seen, the arm may be hiding it (it stands behind
+    the base, on one side, and its upper links hide some of the table beyond it from the
+    camera): the arm goes to the mirrored look posture and looks once more, and each object
+    keeps the belief of the look that saw the most of it."""
     q = scene.arm_q(ctrl.data)
     target = look_q(q)
     if np.abs(q - target).max() > LOOK_TOL:
         eyes.q_work = q
         with contextlib.suppress(PlanningFailure):
             _approach(scene, ctrl, target, eyes.seed, spans)
-    with spans("perceive_s"):
-        eyes.last = eyes.perceiver.beliefs(ctrl.data)
+    beliefs = _look_here(ctrl, eyes, spans)
+    if any(b is None for b in beliefs):
+        with contextlib.suppress(PlanningFailure):
+            _approach(scene, ctrl, look_q(-target), eyes.seed + 1, spans)
+            again = _look_here(ctrl, eyes, spans)
+            beliefs = [
+                b if c is None or (b is not None and b.estimate.box.points >= c.estimate.box.points)
+                else c
+                for b, c in zip(beliefs, again, strict=True)
+            ]  # fmt: skip
+    eyes.last = beliefs
     eyes.fresh = True
+    return eyes.last
+
+
+def _look_here(ctrl: Controller, eyes: _Eyes, spans: Spans) -> list[Belief | None]:
+    """One look from where the arm is (and its recording)."""
+    with spans("perceive_s"):
+        beliefs = eyes.perceiver.beliefs(ctrl.data)
     if eyes.recorder is not None and eyes.perceiver.last is not None:
         with spans("record_s"):
-            eyes.recorder.log_look(ctrl.data, eyes.perceiver.last, eyes.last)
-    return eyes.last
+            eyes.recorder.log_look(ctrl.data, eyes.perceiver.last, beliefs)
+    return beliefs
 
 
 def _believed(
