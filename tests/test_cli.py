@@ -26,6 +26,9 @@ def _fails(argv, capsys):
         (["evaluate", "--workers", "-2"], "argument --workers: must be 0 or more, got -2"),
         (["demo", "--mode", "stiff"], "choose from 'rigid', 'slip', 'both'"),
         (["demo", "--objects", "cuboid,sphere"], "valid: cuboid,cylinder,bottle"),
+        (["demo", "--perception", "lidar"], "choose from 'truth', 'depth'"),
+        (["evaluate", "--segmentation", "oracle"], "choose from 'geometric', 'render'"),
+        (["demo", "--perception", "depth", "--depth-noise", "-1"], "depth noise must be >= 0 mm"),
     ],
 )
 def test_bad_arguments_give_one_line_and_status_2(argv, message, capsys):
