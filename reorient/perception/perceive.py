@@ -1,28 +1,30 @@
 """What the robot believes about the objects: the closed loop's eyes.
 
-A :class:`Perceiver` looks with the scene's cameras (the fixed ``overhead`` camera and the
-``wrist`` camera on the hand, fused into one cloud), and turns each object's points into a
-:class:`Belief`: an :class:`~reorient.geometry.objects.ObjectSpec` and a pose ``X_WO`` that the
-unchanged planning pipeline takes in place of the simulator's. The rollout looks before planning
-each object (and before choosing the handling order) and again after each pivot, where the robot's
-own success check is made on what it sees (:func:`perceived_success`); the final judgement stays
-on the true state.
+A :class:`Perceiver` looks with some of the scene's cameras, fused into one cloud (the rollout
+uses the fixed ``overhead`` camera alone; the ``wrist`` camera on the hand can be added), and
+turns each object's points into a :class:`Belief`: an
+:class:`~reorient.geometry.objects.ObjectSpec` and a pose ``X_WO`` that the unchanged planning
+pipeline takes in place of the simulator's. The rollout looks before planning each object (and
+before choosing the handling order) and again after each pivot, where the robot's own success
+check is made on what it sees (:func:`perceived_success`); the final judgement stays on the true
+state.
 
 From points to a belief, per kind (the object's kind is known, as in a list of the objects on the
 table; its size and pose are not):
 
-- cuboid: the gravity-aligned box (:func:`reorient.perception.fit.gravity_aligned_box`) is the
-  object, its longest side the up axis (the rule of
-  :func:`reorient.geometry.objects.upright_axes`);
-- cylinder: the box's longest side is its axis, the radius the mean half of the two other sides
-  (the sampler's cylinders are longer than wide: 90-220 mm against 30-70 mm);
+- cuboid: the gravity-aligned box (:func:`reorient.perception.fit.gravity_aligned_box`), its
+  rectangle refitted to the top face alone (:func:`_top_face_box`), is the object, its longest
+  side the up axis (the rule of :func:`reorient.geometry.objects.upright_axes`);
+- cylinder: the box's longest side is its axis (the sampler's cylinders are longer than wide:
+  90-220 mm against 30-70 mm); lying, its radius and position across come from a circle fitted
+  to the cross-section (:func:`_lying_circle`);
 - bottle (a known model): standing (its box taller than long), cap up; lying, the vendored mesh
-  registered to the points
+  registered to the points against its camera-facing side
   (:func:`reorient.perception.register.register_mesh`) gives the cap's direction and the side it
-  lies on; its position then comes from the box: the mesh's table-aligned box is centred on the
-  points' box and its lowest point set on the table, because a one-sided view leaves the
-  registration free to slide along the bottle by 1-2 cm while the box of what is seen from above is
-  the bottle's footprint.
+  lies on; its position comes from the box (the mesh's table-aligned box centred on the points'
+  box, its lowest point on the table), then is refined in the table plane against the mesh's
+  camera-facing side (:func:`reorient.perception.register.refine_position`): ICP alone slid along
+  the bottle by 1-2 cm on the one-sided view.
 
 The robot's own body is removed from each image before anything else, as a self-filter with the
 robot's known model and joint angles does on a real robot: here from the renderer's labels of the
@@ -183,18 +185,19 @@ class Perceiver:
         """Render every camera, drop the robot's pixels, add the sensor's noise, back-project,
         fuse, and segment and fit (the configured segmenter)."""
         noise = self.config.noise
+        n = len(self.scene.objects)
         clouds, object_labels, depths = [], [], {}
         for cam, renderer in self.renderers.items():
             depth = render_depth(renderer, data, cam)
             K = intrinsics(self.scene.model, cam, renderer.width, renderer.height)
             noisy = noise.apply(depth, K, self.rng)
-            robot = render_labels(renderer, data, cam, self.robot_bodies) >= 0
-            noisy[robot] = 0.0  # the self-filter
+            # One segmentation image: indices below n are the objects, the rest the robot.
+            seg = render_labels(renderer, data, cam, (*self.scene.body_ids, *self.robot_bodies))
+            noisy[seg >= n] = 0.0  # the self-filter
             depths[cam] = noisy
             valid = noisy > 0.0
             clouds.append(backproject(noisy, K, camera_pose(self.scene.model, data, cam)))
             if self.config.segmentation == "render":
-                seg = render_labels(renderer, data, cam, self.scene.body_ids)
                 object_labels.append(seg[valid])
         points = np.concatenate(clouds)
         labels = np.concatenate(object_labels) if object_labels else None

@@ -5,12 +5,13 @@ not which end is which nor which side is down.
 The bottle lies with its cap axis (body +z) horizontal along the box's longer side: the start
 poses are the two directions of that axis times ``ROLLS`` turns about it (the side it lies on),
 each set on the table (lowest point on it) at the box's centre; the registration with the least
-mean distance wins.
+mean distance wins. Given the camera's position, each start is registered to the model's surface
+that faces the camera only.
 
-Measured (``tests/test_perception.py``, the bottle lying at two headings, 1 mm depth noise, the
-overhead camera): the cap's direction within 10 deg, the position 11 and 22 mm off. The
-one-sided view leaves the registration free to slide; the cap's direction is what it is good
-for so far.
+The one-sided view leaves the registration free to slide along the bottle (1-2 cm with the whole
+model: ``tests/test_perception.py``); the cap's direction and the side it lies on are what it is
+good for. :func:`refine_position` then places the mesh in the table plane against its seen side
+(``tests/test_perceive.py``: within 6 mm).
 """
 
 from __future__ import annotations
@@ -95,15 +96,10 @@ def register_mesh(
     return best
 
 
-def _surface_points(mesh: trimesh.Trimesh, n: int = MODEL_POINTS) -> np.ndarray:
-    """``n`` points spread evenly over the mesh's surface, the same every call (sampled once per
-    mesh and process: about 0.1 s for the bottle)."""
-    return _surface_samples(mesh, n)[0]
-
-
 @cache
 def _surface_samples(mesh: trimesh.Trimesh, n: int = MODEL_POINTS) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` points spread evenly over the mesh's surface and their outward normals, (n, 3) each."""
+    """``n`` points spread evenly over the mesh's surface and their outward normals, (n, 3) each,
+    the same every call (sampled once per mesh and process: about 0.1 s for the bottle)."""
     points, faces = trimesh.sample.sample_surface_even(mesh, n, seed=0)
     return np.asarray(points), np.asarray(mesh.face_normals[faces])
 
