@@ -15,6 +15,8 @@ from reorient.perception import (
     remove_table,
     render_depth,
     render_labels,
+    split_touching,
+    table_tolerance,
 )
 from reorient.perception.estimate import (
     SEGMENTERS,
@@ -107,6 +109,37 @@ def test_geometric_segmenter_splits_objects_20_mm_apart():
     assert len(clusters) == 2 and sorted(map(len, clusters)) == [len(a), len(b)]
 
 
+def _touching_box_and_cylinder(spacing=0.003):
+    """A 60 mm high box (x from -60 to 0 mm) and a lying 25 mm cylinder against its side (axis
+    along y at x = 25 mm), both 150 mm long, as seen from straight above: a grid of points at the
+    top of the height map."""
+    x, y = np.meshgrid(np.arange(-0.06, 0.05, spacing) + 1e-4, np.arange(-0.075, 0.075, spacing))
+    top = np.where(x < 0.0, 0.06, 0.025 + np.sqrt(np.clip(0.025**2 - (x - 0.025) ** 2, 0, None)))
+    return np.stack([x.ravel(), y.ravel(), TABLE_Z + top.ravel()], 1)
+
+
+def test_touching_objects_are_split_at_the_saddle_between_their_peaks():
+    # One cluster on the table plane; in 3-D the cylinder's side falls away from the box's top.
+    pts = _touching_box_and_cylinder()
+    (merged,) = cluster_points(pts)
+    parts = split_touching([merged], 2, TABLE_Z)
+    assert len(parts) == 2 and sum(map(len, parts)) == len(merged)
+    box, cylinder = sorted(parts, key=lambda p: p[:, 0].mean())
+    assert (box[:, 0] < 0.0).all() and (cylinder[:, 0] > 0.0).all()
+    assert split_touching([merged], 1, TABLE_Z) == [merged]  # only when objects are missing
+
+
+def test_the_table_band_follows_the_table_noise():
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(-0.5, 0.5, (100_000, 2))
+    for sigma in (0.0, 0.002, 0.006):
+        table = np.column_stack([xy, TABLE_Z + sigma * rng.normal(size=len(xy))])
+        tol = table_tolerance(table, TABLE_Z)
+        assert tol == pytest.approx(max(0.004, 3.0 * sigma), rel=0.03)
+        assert (table[:, 2] - TABLE_Z > tol).mean() < 0.002
+        assert cluster_points(remove_table(table, TABLE_Z)) == []  # what is left is scattered
+
+
 @pytest.fixture(scope="module")
 def rendered():
     objs = [ObjectSpec.cuboid(0.06, 0.05, 0.18), ObjectSpec.cylinder(0.03, 0.14)]
@@ -140,6 +173,16 @@ def test_backprojection_puts_the_table_on_its_plane_and_the_box_on_its_pose(rend
     np.testing.assert_allclose(box.center[:2], [0.45, 0.25], atol=pixel)
     np.testing.assert_allclose(box.extents, [0.06, 0.05, 0.18], atol=2 * pixel)  # standing
     assert abs(np.angle(np.exp(2j * box.yaw))) / 2 < np.radians(3.0)  # its 60 mm side along x
+
+
+def test_a_tall_box_seen_obliquely_is_not_split(rendered):
+    # Its side, seen 17 deg off vertical, is sampled in rows 11 mm apart: apart in 3-D, but each
+    # row has the next one above it, so none is a peak of its own.
+    scene, data, depth, K, _ = rendered
+    points = backproject(depth, K, camera_pose(scene.model, data, "overhead"))
+    clouds = cluster_points(remove_table(points, TABLE_Z))
+    assert len(clouds) == 2
+    assert len(split_touching(clouds, 3, TABLE_Z)) == 2
 
 
 def test_the_grazing_dropout_keeps_the_edges_away_from_the_camera(rendered):

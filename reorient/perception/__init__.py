@@ -18,7 +18,13 @@ from reorient.perception.perceive import (
     belief_errors,
 )
 from reorient.perception.register import Registration, register_mesh
-from reorient.perception.segment import cluster_points, remove_table, render_labels
+from reorient.perception.segment import (
+    cluster_points,
+    remove_table,
+    render_labels,
+    split_touching,
+    table_tolerance,
+)
 
 __all__ = [
     "PERCEPTION_SOURCES",
@@ -38,4 +44,6 @@ __all__ = [
     "remove_table",
     "render_depth",
     "render_labels",
+    "split_touching",
+    "table_tolerance",
 ]

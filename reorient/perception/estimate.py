@@ -21,7 +21,13 @@ from reorient.geometry.objects import ObjectSpec, bottle_mesh, object_box
 from reorient.perception.depth import DepthNoise, backproject, intrinsics, render_depth
 from reorient.perception.fit import EstimatedBox, gravity_aligned_box
 from reorient.perception.register import register_mesh
-from reorient.perception.segment import cluster_points, remove_table, render_labels
+from reorient.perception.segment import (
+    cluster_points,
+    remove_table,
+    render_labels,
+    split_touching,
+    table_tolerance,
+)
 from reorient.sim.cameras import camera_pose
 from reorient.sim.scene import Scene
 
@@ -87,12 +93,14 @@ def fit_segments(
         pixel: The width of a pixel at the objects' distance [m] (see
             :func:`reorient.perception.fit.gravity_aligned_box`).
     """
+    tol = table_tolerance(points, table_z)  # from the whole cloud, table included
     if labels is None:
-        segments = [(c, -1) for c in cluster_points(remove_table(points, table_z))]
+        clusters = cluster_points(remove_table(points, table_z, tol))
+        segments = [(c, -1) for c in split_touching(clusters, n_objects, table_z, tol)]
     else:
         segments = []
         for i in range(n_objects):
-            pts = remove_table(points[labels == i], table_z)
+            pts = remove_table(points[labels == i], table_z, tol)
             if len(pts) >= 3:
                 segments.append((pts, i))
     out = []

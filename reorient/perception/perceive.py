@@ -304,6 +304,11 @@ def _top_face_box(
     return EstimatedBox(center, flat.yaw, np.array([*flat.extents[:2], box.extents[2]]), box.points)
 
 
+#: The lying cylinder's circle fit stays within this fraction of the box's radius of it, in radius
+#: and in centre (the box's error is 1-3 mm on radii of 20-40 mm: well inside).
+CIRCLE_BOUND = 0.3
+
+
 def _lying_circle(
     points: np.ndarray, center: np.ndarray, across: np.ndarray, table_z: float, r0: float
 ) -> tuple[float, float]:
@@ -313,7 +318,9 @@ def _lying_circle(
 
     The box of the points is narrow on the side away from the camera (seen obliquely, the far
     silhouette is above the widest line) and its centre is off by the difference; the circle
-    through the seen arc is not.
+    through the seen arc is not. The fit is held within ``CIRCLE_BOUND`` of the box's radius
+    ``r0`` and of its centre: an arc seen from one side, with noise, fits circles of any size
+    (unbounded, it returned radii of metres at 3 mm noise).
     """
     u = (points - center) @ across
     z = points[:, 2] - table_z
@@ -321,7 +328,9 @@ def _lying_circle(
     def residual(p: np.ndarray) -> np.ndarray:
         return np.hypot(u - p[0], z - p[1]) - p[1]
 
-    fit = least_squares(residual, x0=[0.0, r0], loss="soft_l1", f_scale=0.002)
+    lo, hi = (1.0 - CIRCLE_BOUND) * r0, (1.0 + CIRCLE_BOUND) * r0
+    bounds = ([-CIRCLE_BOUND * r0, lo], [CIRCLE_BOUND * r0, hi])
+    fit = least_squares(residual, x0=[0.0, r0], bounds=bounds, loss="soft_l1", f_scale=0.002)
     return float(fit.x[0]), float(fit.x[1])
 
 
