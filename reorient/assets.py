@@ -7,6 +7,9 @@ from an editable install, a plain ``pip install .`` and a source checkout on ``s
 
 from __future__ import annotations
 
+import json
+from dataclasses import dataclass
+from functools import cache
 from importlib.util import find_spec
 from pathlib import Path
 
@@ -39,6 +42,42 @@ BOTTLE_MASS = 0.435  # [kg], from the `manipulation` package's hydroelastic SDF 
 
 #: More YCB objects (CC BY 4.0), one folder per YCB id (``scripts/prepare_ycb.py``).
 YCB_DIR = DATA_DIR / "ycb"
+
+
+@dataclass(frozen=True)
+class YcbAsset:
+    """One vendored YCB object beyond the bottle (its folder's ``provenance.json``).
+
+    Attributes:
+        kind: Its object kind name (``sugar_box``, ...).
+        mesh: Watertight visual mesh, body frame O (origin at its box centre, +z its upright).
+        collision_parts: Convex collision meshes (CoACD), sorted by name.
+        mass: Mass from the YCB data [kg].
+        upright_axis: Body axis that points up when upright.
+    """
+
+    kind: str
+    mesh: Path
+    collision_parts: tuple[Path, ...]
+    mass: float
+    upright_axis: tuple[float, float, float]
+
+
+@cache
+def ycb_assets() -> dict[str, YcbAsset]:
+    """The vendored YCB objects beyond the bottle, by kind, in the order of their YCB ids."""
+    out = {}
+    for info_path in sorted(YCB_DIR.glob("*/provenance.json")):
+        info = json.loads(info_path.read_text())
+        kind, folder = info["kind"], info_path.parent
+        out[kind] = YcbAsset(
+            kind=kind,
+            mesh=folder / f"{kind}.obj",
+            collision_parts=tuple(sorted(folder.glob("collision_*.obj"))),
+            mass=float(info["mass_kg"]),
+            upright_axis=tuple(float(v) for v in info["upright_axis"]),  # type: ignore[arg-type]
+        )
+    return out
 
 
 def bottle_collision_parts() -> list[Path]:

@@ -20,7 +20,7 @@ from reorient.evaluation.report import format_comparison, format_summary
 from reorient.evaluation.runner import BACKENDS, evaluate, read_rows, select_rows
 from reorient.evaluation.stats import summarize
 from reorient.evaluation.sweep import format_sweep, sweep
-from reorient.geometry.objects import OBJECT_KINDS
+from reorient.geometry.objects import ALL_KINDS, OBJECT_KINDS, YCB_KINDS
 from reorient.perception.estimate import SEGMENTERS
 from reorient.perception.perceive import PERCEPTION_SOURCES, PerceptionConfig
 from reorient.planning.pivot import PIVOT_MODES
@@ -30,7 +30,7 @@ from reorient.rollout.recording import rerun_executable, verify_recording
 from reorient.rollout.video import VIDEO_FPS, VIDEO_SIZE
 from reorient.sim.physics import FACTORS
 from reorient.sim.randomize import Randomization, load_randomization
-from reorient.sim.sampling import sample_scene, scene_rng
+from reorient.sim.sampling import INITIAL_POSES, sample_scene, scene_rng
 from reorient.sim.scene_file import load_scene_file
 from reorient.viz.evaluation import write_plots
 from reorient.viz.sweep import write_sweep_plot
@@ -93,11 +93,10 @@ def _modes(mode: str) -> list[str]:
 
 def _objects(text: str) -> list[str]:
     kinds = [k.strip() for k in text.split(",") if k.strip()]
-    bad = [k for k in kinds if k not in OBJECT_KINDS]
+    bad = [k for k in kinds if k not in ALL_KINDS]
     if bad or not kinds:
         raise argparse.ArgumentTypeError(
-            f"unknown object kind(s) {', '.join(bad) or repr(text)}; "
-            f"valid: {','.join(OBJECT_KINDS)}"
+            f"unknown object kind(s) {', '.join(bad) or repr(text)}; valid: {','.join(ALL_KINDS)}"
         )
     return kinds
 
@@ -111,7 +110,9 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     for mode in modes:
         _check_writable(parser, "--rrd", _per_mode(args.rrd, mode, modes), folder=False)
         _check_writable(parser, "--video", _per_mode(args.video, mode, modes), folder=False)
-    placed = sample_scene(args.objects or list(OBJECT_KINDS), scene_rng(args.seed, 0))
+    placed = sample_scene(
+        args.objects or list(OBJECT_KINDS), scene_rng(args.seed, 0), initial=args.initial
+    )
     perception = _perception(args, parser)
     head = (f"{'mode':5} {'object':8} {'edge':>4} {'upright':>7} {'tilt deg':>8} {'pos mm':>6} "
             f"{'yaw deg':>7} {'score':>5} {'cycle s':>7}  result")  # fmt: skip
@@ -222,6 +223,7 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             _modes(args.mode), objects, trials, args.seed, args.out, workers=args.workers,
             progress=not args.no_progress, scene_file=args.scene, randomization=randomization,
             backend=args.backend, address=args.address, perception=_perception(args, parser),
+            initial=args.initial,
         )  # fmt: skip
     except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
         parser.error(str(err))
@@ -259,7 +261,7 @@ def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             args.factor, args.values, _modes(args.mode), args.objects or list(OBJECT_KINDS),
             args.trials, args.seed, args.out, workers=args.workers,
             progress=not args.no_progress, randomization=randomization, backend=args.backend,
-            address=args.address, perception=_perception(args, parser),
+            address=args.address, perception=_perception(args, parser), initial=args.initial,
         )  # fmt: skip
     except ValueError as err:  # a value out of range, a folder of another run or sweep
         parser.error(str(err))
@@ -314,11 +316,18 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
     common.add_argument(
         "--objects", type=_objects, default=None,
-        help=f"comma-separated kinds, one of each per scene (default {','.join(OBJECT_KINDS)})",
+        help=f"comma-separated kinds, one of each per scene (default {','.join(OBJECT_KINDS)}; "
+        f"also the YCB scans {','.join(YCB_KINDS)})",
     )  # fmt: skip
     common.add_argument(
         "--seed", type=_non_negative, default=0, help="seed of the random fallen poses (>= 0)"
     )
+    common.add_argument(
+        "--initial", choices=INITIAL_POSES, default="lying",
+        help="how the random scenes' objects lie: lying (fallen on a side, one pivot from "
+        "upright) or stable (any resting pose by its probability: upside down and flat too, "
+        "planned through the object's pivot graph)",
+    )  # fmt: skip
     common.add_argument(
         "--perception", choices=PERCEPTION_SOURCES, default="truth",
         help="where the planner's object poses come from: truth (the simulator) or depth (the "

@@ -64,7 +64,16 @@ def _fake_scenes(monkeypatch, sleep_s: float = 0.0, stop_at: int = -1) -> list[t
     ``stop_at``); returns the ``(mode, scene)`` s run."""
     calls: list[tuple[str, int]] = []
 
-    def fake(mode, objects, seed, index, placed=None, randomization=None, perception=None):
+    def fake(
+        mode,
+        objects,
+        seed,
+        index,
+        placed=None,
+        randomization=None,
+        perception=None,
+        initial="lying",
+    ):
         time.sleep(sleep_s)
         if len(calls) == stop_at:
             raise KeyboardInterrupt

@@ -158,8 +158,9 @@ def test_failure_reasons_are_fixed():
         "error",
         "perception",
     } <= set(FAILURE_REASONS)
-    assert len(set(FAILURE_REASONS)) == len(FAILURE_REASONS) == 14
-    assert set(EXCLUDED_LABELS) == {"already_upright"} and "already_upright" in FAILURE_REASONS
+    assert len(set(FAILURE_REASONS)) == len(FAILURE_REASONS) == 15
+    assert set(EXCLUDED_LABELS) == {"already_upright", "unreachable"}
+    assert set(EXCLUDED_LABELS) <= set(FAILURE_REASONS)
     assert "failure" in TrialMetrics.__dataclass_fields__
 
 

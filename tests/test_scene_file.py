@@ -62,7 +62,7 @@ def test_two_coordinate_position_rests_the_object_on_the_table():
         ({"dimensions": [0.05, 0.06]}, r"dimensions: expected \[x, y, z\] \[m\], a list of 3"),
         ({"dimensions": None}, r"a cuboid needs dimensions \[x, y, z\]"),
         ({"dimensions": [0.05, -0.06, 0.1]}, "sizes must be positive"),
-        ({"kind": "bottle"}, "the bottle is the vendored YCB scan and takes no dimensions"),
+        ({"kind": "bottle"}, "the bottle is a vendored YCB scan and takes no dimensions"),
         ({"position": [0.5]}, r"position: expected \[x, y\] or \[x, y, z\]"),
         ({"orientation": [0.0, 0.0, 90.0]}, r"orientation: expected \[w, x, y, z\]"),
         ({"orientation": [1.0, 0.2, 0.0, 0.0]}, "has norm 1, this one 1.0198"),

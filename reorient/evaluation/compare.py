@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from reorient.evaluation.stats import wilson_interval
-from reorient.geometry.objects import OBJECT_KINDS
+from reorient.geometry.objects import ALL_KINDS
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.judge import EXCLUDED_LABELS, PLANNING_FAILURES
 from reorient.sim.sampling import PlacedObject, sample_scene, scene_rng
@@ -90,7 +90,7 @@ class Comparison:
 
     Attributes:
         modes: The two modes, e.g. ``("rigid", "slip")``.
-        stats: One entry per object class and mode, classes in ``OBJECT_KINDS`` order.
+        stats: One entry per object class and mode, classes in ``ALL_KINDS`` order.
         only: Mode -> poses ``(seed, scene, object_index, object)`` that only this mode solves.
         pairs: Number of paired poses.
         unpaired: Rows left out because the other mode has no row for their pose.
@@ -231,7 +231,7 @@ def compare_modes(
     pairs = paired_rows(rows, modes)
     a, b = _check_modes(rows, modes)
     mine = sum(r["mode"] in (a, b) for r in rows)
-    kinds = [k for k in OBJECT_KINDS if any(ra["object"] == k for ra, _ in pairs)]
+    kinds = [k for k in ALL_KINDS if any(ra["object"] == k for ra, _ in pairs)]
     stats = []
     for kind in kinds:
         sel = [p for p in pairs if p[0]["object"] == kind]

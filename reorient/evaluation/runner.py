@@ -40,14 +40,14 @@ import numpy as np
 from tqdm import tqdm
 
 from reorient.evaluation.stats import summarize
-from reorient.geometry.objects import OBJECT_KINDS
-from reorient.perception.perceive import PerceptionConfig
+from reorient.geometry.objects import ALL_KINDS
+from reorient.perception.perceive import PERCEIVED_KINDS, PerceptionConfig
 from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
 from reorient.rollout.rows import TrialRow, trial_row
 from reorient.sim.randomize import Randomization
-from reorient.sim.sampling import PlacedObject, sample_scene, scene_rng
+from reorient.sim.sampling import INITIAL_POSES, PlacedObject, sample_scene, scene_rng
 from reorient.sim.scene_file import file_digest, load_scene_file
 
 
@@ -73,6 +73,7 @@ def run_one_scene(
     placed: Sequence[PlacedObject] | None = None,
     randomization: Randomization | None = None,
     perception: PerceptionConfig | None = None,
+    initial: str = "lying",
 ) -> list[TrialRow]:
     """Run scene ``index`` of a run with ``seed`` and return its rows (one per object).
 
@@ -85,12 +86,15 @@ def run_one_scene(
         randomization: The distributions the scene's physics factors are drawn from, with
             ``(seed, index)`` (:mod:`reorient.sim.randomize`); None: the nominal scene.
         perception: Where the planner's poses come from (None: the simulator's).
+        initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`).
     """
     t0 = time.perf_counter()
     spec = randomization or Randomization()
     physics = spec.draw(seed, index)
     if placed is None:
-        placed = sample_scene(objects, scene_rng(seed, index), size_scale=physics.size_scale)
+        placed = sample_scene(
+            objects, scene_rng(seed, index), size_scale=physics.size_scale, initial=initial
+        )
     result = run_scene(
         placed, mode=mode, ik=_ik(), seed=seed * 100_003 + index, physics=physics,
         pose_noise=spec.pose_noise(physics, seed, index), perception=perception,
@@ -304,6 +308,7 @@ def evaluate(
     backend: str = "local",
     address: str | None = None,
     perception: PerceptionConfig | None = None,
+    initial: str = "lying",
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
@@ -345,6 +350,9 @@ def evaluate(
             None: the simulator's). A run with depth perception stores its settings in
             ``run.json`` (``perception``); one with the simulator's poses stores nothing, as
             before perception existed, so older folders resume.
+        initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`);
+            ``stable`` is stored in ``run.json`` (``initial``), ``lying`` (the default, as before
+            the option existed) is not.
 
     Returns:
         The summary (also written to ``out/summary.json``): that of :func:`summarize` over this
@@ -372,11 +380,9 @@ def evaluate(
         run: dict[str, Any] = {"seed": seed, "objects": None, "scene_file": Path(scene_file).name,
                "scene_file_sha256": file_digest(scene_file)}  # fmt: skip
     else:
-        bad = [k for k in objects or () if k not in OBJECT_KINDS]
+        bad = [k for k in objects or () if k not in ALL_KINDS]
         if bad or not objects:
-            raise ValueError(
-                f"Unknown object kind(s) {bad or objects}; valid kinds: {OBJECT_KINDS}"
-            )
+            raise ValueError(f"Unknown object kind(s) {bad or objects}; valid kinds: {ALL_KINDS}")
         if trials is None or trials < 1:
             raise ValueError(f"trials must be at least 1, got {trials}")
         run = {"seed": seed, "objects": list(objects), "scene_file": None,
@@ -389,7 +395,18 @@ def evaluate(
         raise ValueError("an address is only for the ray backend (backend='ray')")
     randomization = randomization or Randomization()
     run["randomize"] = randomization.to_json()
+    if initial not in INITIAL_POSES:
+        raise ValueError(f"Unknown initial poses {initial!r}; valid: {INITIAL_POSES}")
+    if initial != "lying":
+        if scene_file is not None:
+            raise ValueError("initial poses are for random scenes; a scene file gives its own")
+        run["initial"] = initial
     if perception is not None and perception.uses_cameras:
+        unseen = [k for k in objects or () if k not in PERCEIVED_KINDS]
+        if unseen:
+            raise ValueError(
+                f"depth perception has no estimator for {unseen}; valid kinds: {PERCEIVED_KINDS}"
+            )
         run["perception"] = perception.to_json()
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -405,7 +422,16 @@ def evaluate(
     path = folder / "trials.jsonl"
     rows, done = _resume_rows(path, seed, modes, trials, size)
     jobs = [
-        (m, kinds, seed, i, None if explicit is None else explicit[i], randomization, perception)
+        (
+            m,
+            kinds,
+            seed,
+            i,
+            None if explicit is None else explicit[i],
+            randomization,
+            perception,
+            initial,
+        )
         for m, i in _pending(done, modes, trials)
     ]
     wall_before, runs_before = _previous_wall(folder)

@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from reorient.geometry.objects import OBJECT_KINDS
+from reorient.geometry.objects import ALL_KINDS
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import EST_KEYS
 from reorient.rollout.judge import EXCLUDED_LABELS
@@ -61,7 +61,7 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
     out: dict[str, Any] = {}
     for mode in sorted({r["mode"] for r in rows}):
         out[mode] = {}
-        for kind in [k for k in OBJECT_KINDS if any(r["object"] == k for r in rows)]:
+        for kind in [k for k in ALL_KINDS if any(r["object"] == k for r in rows)]:
             mine = [r for r in rows if r["mode"] == mode and r["object"] == kind]
             sel = [r for r in mine if r["failure"] not in EXCLUDED_LABELS]
             n, k = len(sel), sum(bool(r["success"]) for r in sel)

@@ -63,13 +63,15 @@ def sweep(
     backend: str = "local",
     address: str | None = None,
     perception: PerceptionConfig | None = None,
+    initial: str = "lying",
 ) -> dict[str, Any]:
     """Evaluate every value of ``factor`` and write ``out/sweep.json``.
 
     Args:
         factor: One of :data:`reorient.sim.physics.FACTORS`.
         values: Its values, each within its range; their order is kept.
-        modes, objects, trials, seed, workers, progress, backend, address, perception: As for
+        modes, objects, trials, seed, workers, progress, backend, address, perception, initial: As
+            for
             :func:`reorient.evaluation.runner.evaluate`, for each value.
         out: The sweep's folder.
         randomization: The base spec of the other factors (None: nominal).
@@ -108,6 +110,7 @@ def sweep(
             summary = evaluate(
                 modes, objects, trials, seed, folder / name, workers=workers, progress=progress,
                 randomization=spec, backend=backend, address=address, perception=perception,
+                initial=initial,
             )  # fmt: skip
             results = {
                 mode: {kind: {k: s[k] for k in POINT_KEYS} for kind, s in summary[mode].items()}

@@ -25,6 +25,7 @@ from reorient.geometry.footprint import (
 )
 from reorient.geometry.mesh_object import (
     MeshObject,
+    mesh_object,
     primitive_object,
     ycb_object,
     ycb_objects,
@@ -35,13 +36,17 @@ from reorient.geometry.obb import (
     validate_transform,
 )
 from reorient.geometry.objects import (
+    ALL_KINDS,
+    MESH_KINDS,
     OBJECT_KINDS,
     UPRIGHT_TOL_DEG,
+    YCB_KINDS,
     ObjectSpec,
     bottle_mesh,
     lowest_point_height,
     lowest_point_offset,
     object_box,
+    object_mesh,
     resting_pose_on_table,
     upright_axes,
 )
@@ -75,11 +80,14 @@ from reorient.geometry.stable import (
 )
 
 __all__ = [
+    "ALL_KINDS",
     "GRASP_MARGIN",
     "GRIPPER_MAX_OPENING",
+    "MESH_KINDS",
     "OBJECT_KINDS",
     "TIME_SCALINGS",
     "UPRIGHT_TOL_DEG",
+    "YCB_KINDS",
     "MeshObject",
     "ObjectSpec",
     "OrientedBox",
@@ -105,7 +113,9 @@ __all__ = [
     "lowest_point_height",
     "lowest_point_offset",
     "match_axes",
+    "mesh_object",
     "object_box",
+    "object_mesh",
     "pivot_graph",
     "pivot_screw",
     "polygon_gap",

@@ -11,7 +11,6 @@ pivot graph of any object come from one code path.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from functools import cache, cached_property
 from pathlib import Path
@@ -20,7 +19,7 @@ import numpy as np
 import trimesh
 
 from reorient import assets
-from reorient.geometry.objects import ObjectSpec, bottle_mesh, upright_axes
+from reorient.geometry.objects import YCB_KINDS, ObjectSpec, bottle_mesh, object_mesh, upright_axes
 from reorient.geometry.stable import PivotGraph, StablePose, pivot_graph, stable_poses
 
 #: Segments around a primitive cylinder's mesh (its hull then has that many side facets).
@@ -55,6 +54,12 @@ class MeshObject:
         """Its pivot graph between resting poses."""
         return pivot_graph(self.mesh, self.up_axes_O)
 
+    def resting_pose(self, R_WO: np.ndarray) -> StablePose:
+        """The resting pose of the graph nearest to orientation ``R_WO``: the one whose face
+        normal is nearest to world -z seen in the body frame."""
+        down_O = np.asarray(R_WO, dtype=float)[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+        return max(self.graph.poses, key=lambda p: float(p.normal_O @ down_O))
+
 
 def primitive_object(spec: ObjectSpec) -> MeshObject:
     """A :class:`MeshObject` of a cuboid, cylinder or the bottle (its scan)."""
@@ -72,10 +77,7 @@ def primitive_object(spec: ObjectSpec) -> MeshObject:
 @cache
 def ycb_objects() -> dict[str, Path]:
     """The vendored YCB objects beyond the bottle: kind -> folder (``data/ycb/<id>/``)."""
-    out = {}
-    for info in sorted(assets.YCB_DIR.glob("*/provenance.json")):
-        out[json.loads(info.read_text())["kind"]] = info.parent
-    return out
+    return {kind: a.mesh.parent for kind, a in assets.ycb_assets().items()}
 
 
 @cache
@@ -85,12 +87,14 @@ def ycb_object(kind: str) -> MeshObject:
     Raises:
         ValueError: For a kind that is not vendored (the valid ones are listed).
     """
-    folders = ycb_objects()
-    if kind not in folders:
-        raise ValueError(f"Unknown YCB object {kind!r}; vendored: {', '.join(folders)}")
-    folder = folders[kind]
-    info = json.loads((folder / "provenance.json").read_text())
-    mesh = trimesh.load_mesh(folder / f"{kind}.obj", process=False)
-    parts = tuple(sorted(folder.glob("collision_*.obj")))
-    up = np.asarray(info["upright_axis"], dtype=float).reshape(1, 3)
-    return MeshObject(kind, mesh, float(info["mass_kg"]), up, parts)
+    if kind not in YCB_KINDS:
+        raise ValueError(f"Unknown YCB object {kind!r}; vendored: {', '.join(YCB_KINDS)}")
+    spec = ObjectSpec.scan(kind)
+    parts = assets.ycb_assets()[kind].collision_parts
+    return MeshObject(kind, object_mesh(kind), spec.mass, spec.upright_axes_O(), parts)
+
+
+def mesh_object(spec: ObjectSpec) -> MeshObject:
+    """The :class:`MeshObject` of any object: a YCB scan's (cached), or a primitive's or the
+    bottle's (:func:`primitive_object`)."""
+    return ycb_object(spec.kind) if spec.kind in YCB_KINDS else primitive_object(spec)

@@ -45,6 +45,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from reorient.geometry.objects import (
+    OBJECT_KINDS,
     ObjectSpec,
     bottle_mesh,
     object_box,
@@ -228,6 +229,10 @@ class Perceiver:
         ]
 
 
+#: The kinds depth perception can estimate (the YCB scans beyond the bottle are not yet).
+PERCEIVED_KINDS = OBJECT_KINDS
+
+
 def belief(
     kind: str,
     est: ObjectEstimate,
@@ -272,7 +277,7 @@ def belief(
             X[:3, 3] = box.center + shift * across
             X[2, 3] = table_z + radius
     else:
-        raise ValueError(f"no perception for object kind {kind!r}; valid: cuboid, cylinder, bottle")
+        raise ValueError(f"no perception for object kind {kind!r}; valid: {PERCEIVED_KINDS}")
     return Belief(spec, X, est)
 
 

@@ -440,8 +440,13 @@ def plan_pivot(
     edge: int | None = None,
     timing: str = "quintic",
     checker: CollisionChecker | None = None,
+    up_axes_W: npt.ArrayLike | None = None,
 ) -> PivotPlan:
     """Plan the pivot of one object from its current pose.
+
+    The pivot brings one of the object's upright axes vertical, or with ``up_axes_W`` one of
+    those world directions (a pivot of a longer plan, to the next resting face: the inward
+    normal of that face, which then points up).
 
     The edge is ``edge`` if given; otherwise the admissible edge farthest from the robot base is
     tried first and, if its grasp or path has no IK solution, the other admissible edges in order
@@ -457,7 +462,7 @@ def plan_pivot(
     X_WO = np.asarray(X_WO, dtype=float)
     q_now = np.asarray(q_now, dtype=float)
     box = object_box(obj, X_WO)
-    ups = obj.upright_axes_W(X_WO)
+    ups = obj.upright_axes_W(X_WO) if up_axes_W is None else np.atleast_2d(up_axes_W)
     if edge is not None:
         first = choose_pivot_edge(box, ups, table_z, edge=edge)
         screws: Iterable[PivotScrew] = [first]

@@ -33,8 +33,10 @@ import numpy as np
 
 from reorient.geometry.edges import GRIPPER_MAX_OPENING, choose_pivot_edge
 from reorient.geometry.footprint import footprint, polygon_gap, rectangle
-from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, object_box
+from reorient.geometry.mesh_object import ycb_object
+from reorient.geometry.objects import UPRIGHT_TOL_DEG, YCB_KINDS, ObjectSpec, object_box
 from reorient.perception.perceive import (
+    PERCEIVED_KINDS,
     Belief,
     Perceiver,
     PerceptionConfig,
@@ -55,6 +57,7 @@ from reorient.planning.pivot import (
 )
 from reorient.rollout.controller import Controller, Trace, settle
 from reorient.rollout.judge import (
+    EXCLUDED_LABELS,
     GOAL_DISTANCE,
     PLAN_REST_ANG_SPEED,
     PLAN_REST_SPEED,
@@ -165,6 +168,8 @@ class ObjectResult:
     perceived_success: bool | None = None
     #: With depth perception, the beliefs of all objects at its last attempt (for retries).
     seen: list[Belief | None] = field(default_factory=list)
+    #: Pivots executed (a YCB scan's plan through its pivot graph may take several).
+    pivots: int = 0
 
 
 #: The spans of :attr:`SceneResult.timings`, in the order of a scene.
@@ -218,23 +223,36 @@ class SceneResult:
     steps: int = 0
 
 
-def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float]:
+def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | int | None]:
     """Where and how an object lies before it is moved, for failure maps.
 
     ``initial_x_m``, ``initial_y_m``: its origin on the table [m] (world, robot base at 0);
     ``initial_heading_deg``: the direction in the table plane of its first upright axis (the axis
     that should end up vertical), ``atan2(y, x)`` in (-180, 180] [deg] (0: pointing away from the
     base along +x); ``initial_tilt_deg``: its tilt from upright [deg]; ``initial_height_m``:
-    its height as it lies, the vertical extent of its planning box [m].
+    its height as it lies, the vertical extent of its planning box [m]. For a YCB scan beyond the
+    bottle, its resting pose in its pivot graph: ``initial_pose_index``,
+    ``initial_pose_probability``, and ``planned_pivots``, the graspable pivots from it to upright
+    (None: unreachable); None for the others.
     """
     up = obj.upright_axes_W(X_WO)[0]
     z = object_box(obj, X_WO).vertices[:, 2]
+    index = probability = planned = None
+    if obj.kind in YCB_KINDS:
+        scan = ycb_object(obj.kind)
+        pose = scan.resting_pose(X_WO[:3, :3])
+        plan = scan.graph.plan(pose.index)
+        index, probability = pose.index, pose.probability
+        planned = None if plan is None else len(plan)
     return {
         "initial_x_m": float(X_WO[0, 3]),
         "initial_y_m": float(X_WO[1, 3]),
         "initial_heading_deg": float(np.degrees(np.arctan2(up[1], up[0]))),
         "initial_tilt_deg": tilt_deg(obj, X_WO),
         "initial_height_m": float(z.max() - z.min()),
+        "initial_pose_index": index,
+        "initial_pose_probability": probability,
+        "planned_pivots": planned,
     }
 
 
@@ -389,7 +407,10 @@ def _reorient_one(
     spans: Spans,
     pose_noise: PoseNoise | None,
     eyes: _Eyes | None = None,
+    up_axes_W: np.ndarray | None = None,
 ) -> None:
+    """Plan and execute one pivot of object ``res.index``: to upright, or with ``up_axes_W`` to
+    bring one of those world directions vertical (a pivot of a longer plan)."""
     i = res.index
     data = ctrl.data
     X_true = scene.object_pose(data, i)
@@ -425,9 +446,10 @@ def _reorient_one(
                 edge=edge,
                 timing=timing,
                 checker=checker,
+                up_axes_W=up_axes_W,
             )
     finally:
-        res.plan_s = time.perf_counter() - t0
+        res.plan_s += time.perf_counter() - t0
     res.plan, res.edge, res.theta_deg = plan, plan.screw.edge_index, np.degrees(plan.screw.theta)
     res.X_WO_goal = plan.X_WO_goal @ frame
     res.grasps_tried += plan.grasps_tried
@@ -444,6 +466,7 @@ def _reorient_one(
     ctrl.gripper(close=True)
     X_OG_closed = np.linalg.inv(scene.object_pose(data, i)) @ scene.tcp_pose(data)
     res.pivot_trace = ctrl.follow(plan.pivot_trajectory(ctrl.dt), watch=i)
+    res.pivots += 1
     with spans("judge_s"):
         _, X_WG, X_WO_trace = res.pivot_trace.arrays()
         failure, detail, stats = judge_pivot(
@@ -453,9 +476,46 @@ def _reorient_one(
         res.extras.update(_hand_clearance(plan, scene.table_z))
     ctrl.gripper(close=False)
     ctrl.follow(dense_trajectory(plan.retreat, plan.retreat_duration, ctrl.dt))
-    res.cycle_s = float(data.time - t_cycle)
+    res.cycle_s = (res.cycle_s or 0.0) + float(data.time - t_cycle)
     if failure:
         res.failure, res.detail = failure, detail
+
+
+#: The most pivots of one object's plan through its pivot graph.
+MAX_PIVOTS = 3
+#: :func:`_next_pivot`'s answer when the object is upright.
+_UPRIGHT = np.zeros(3)
+
+
+def _next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.ndarray | None:
+    """What the next pivot of object ``res.index`` brings vertical: None, one of its upright axes
+    (the last pivot of its plan, the only one but for a YCB scan); else, for a YCB scan whose plan
+    through its pivot graph (:mod:`reorient.geometry.stable`) from where it rests now has more
+    pivots, the inward normal of the first pivot's target face in world, (1, 3); ``_UPRIGHT`` if
+    a pivot already stood it up.
+
+    Raises:
+        PlanningFailure: ``no_edge`` if a pivot left it on a face from which no graspable pivots
+            lead upright.
+    """
+    obj = scene.objects[res.index]
+    if obj.kind not in YCB_KINDS:
+        return _UPRIGHT if step else None
+    scan = ycb_object(obj.kind)
+    R = scene.object_pose(data, res.index)[:3, :3]
+    pose = scan.resting_pose(R)
+    plan = scan.graph.plan(pose.index)
+    if plan is None:
+        raise PlanningFailure(
+            "no_edge",
+            f"after {res.pivots} pivot(s) it rests on pose {pose.index}, from which no graspable "
+            "pivots lead upright",
+        )
+    if not plan:
+        return _UPRIGHT if step else None  # tilted within its upright face: the planner's call
+    if len(plan) == 1:
+        return None
+    return (-(R @ scan.graph.poses[plan[0].target].normal_O))[None]
 
 
 def run_scene(
@@ -498,6 +558,11 @@ def run_scene(
     wall0 = time.perf_counter()
     spans = Spans()
     perception = perception or PerceptionConfig()
+    unseen = [p.spec.kind for p in placed if p.spec.kind not in PERCEIVED_KINDS]
+    if perception.uses_cameras and unseen:
+        raise ValueError(
+            f"depth perception has no estimator for {unseen}; valid kinds: {PERCEIVED_KINDS}"
+        )
     with spans("build_s"):
         ik = ik or PandaIK()
         scene = build_scene(
@@ -554,6 +619,10 @@ def run_scene(
         res.extras.update(initial_pose_stats(scene.objects[res.index], res.X_WO_initial))
         if res.extras["initial_tilt_deg"] <= UPRIGHT_TOL_DEG:
             res.failure, res.detail = "already_upright", "upright before anything moved"
+        elif res.kind in YCB_KINDS and res.extras["planned_pivots"] is None:
+            res.failure = "unreachable"
+            pose, p = res.extras["initial_pose_index"], res.extras["initial_pose_probability"]
+            res.detail = f"no graspable pivots to upright from resting pose {pose} (p = {p:.3f})"
     poses = None
     if eyes is not None:
         poses = [None if b is None else (b.spec, b.X_WO) for b in _look(scene, ctrl, eyes, spans)]
@@ -562,7 +631,7 @@ def run_scene(
     seen: dict[int, list[Any]] = {}
     for attempt in range(1 + RETRY_ROUNDS):
         if attempt == 0:
-            todo = [i for i in order if results[i].failure != "already_upright"]
+            todo = [i for i in order if results[i].failure not in EXCLUDED_LABELS]
             if progress is not None:
                 progress.start(len(todo), float(data.time))
         else:  # standing up a neighbour can free a grasp or a path: plan the failures again
@@ -652,6 +721,7 @@ def _attempt(
     ``res``, never raised (except the caller's own bad ``edge``)."""
     i, data = res.index, ctrl.data
     res.attempts += 1
+    res.plan_s = 0.0
     res.failure, res.detail, res.plan = "", "", None
     res.belief, res.perceived_success = None, None
     t_sim, t_wall = data.time, time.perf_counter()
@@ -689,9 +759,19 @@ def _attempt(
                 res.detail = f"seen upright, but tilted {tilt_now:.0f} deg: not handled"
         else:
             rrt_seed = seed * 100 + i + 30 * attempt
-            _reorient_one(
-                scene, ctrl, ik, res, mode, edge, timing, rrt_seed, spans, pose_noise, eyes
-            )
+            for step in range(MAX_PIVOTS):
+                if step:  # the next pivot of a longer plan, from where the last one left it
+                    ctrl.hold(OBJECT_HOLD)
+                    _wait_for_rest(scene, ctrl, [i])
+                ups = _next_pivot(scene, data, res, step)
+                if ups is _UPRIGHT:
+                    break
+                _reorient_one(
+                    scene, ctrl, ik, res, mode, edge, timing, rrt_seed + 1000 * step, spans,
+                    pose_noise, eyes, up_axes_W=ups,
+                )  # fmt: skip
+                if res.failure or ups is None:
+                    break
             ctrl.hold(OBJECT_HOLD)
             assert res.plan is not None and res.X_WO_goal is not None  # set with the plan
             with spans("judge_s"):
@@ -780,7 +860,7 @@ def _judge_all(scene: Scene, data: Any, results: Sequence[ObjectResult]) -> None
     """The final judgement of every object, at the end of the scene."""
     for res in results:
         X_plan = res.X_WO_goal if res.X_WO_goal is not None else res.X_WO_initial
-        if res.failure == "already_upright":
+        if res.failure in EXCLUDED_LABELS:  # not tried
             res.metrics = judge(scene, data, res.index, X_plan, res.X_WO_initial, res.failure)
             continue
         final = judge(scene, data, res.index, X_plan, res.X_WO_initial)

@@ -58,10 +58,13 @@ FAILURE_DESCRIPTIONS: dict[str, str] = {
     "the end",
     "error": "an unexpected exception in this trial, recorded instead of crashing the evaluation",
     "already_upright": "upright before anything moved: not tried, left out of the success rate",
+    "unreachable": "no graspable pivots lead from its resting pose to upright (the gripper's "
+    "limit, found from its pivot graph before anything moved): not tried, left out of the "
+    "success rate",
 }
 FAILURE_REASONS: tuple[str, ...] = tuple(FAILURE_DESCRIPTIONS)
 #: Labels of trials that are not attempts: counted apart, left out of success rates.
-EXCLUDED_LABELS: tuple[str, ...] = ("already_upright",)
+EXCLUDED_LABELS: tuple[str, ...] = ("already_upright", "unreachable")
 #: The labels of a trial that never moved the object: no plan was found for it. When several
 #: edges and grasps were tried, the label is the last one's; the detail lists every attempt.
 PLANNING_FAILURES: tuple[str, ...] = ("no_edge", "grasp", "ik", "plan")

@@ -43,6 +43,13 @@ class _RequiredRow(TypedDict):
     initial_heading_deg: float  # direction of its first upright axis in the table plane [deg]
     initial_tilt_deg: float  # its tilt from upright then [deg]
     initial_height_m: float  # its height as it lay then (vertical extent of its box) [m]
+    # Its resting pose in its pivot graph (reorient.geometry.stable), for the YCB scans beyond the
+    # bottle (null for the others): index, resting probability, and the pivots its plan needs
+    # (null: unreachable).
+    initial_pose_index: int | None  # the nearest resting pose of the graph
+    initial_pose_probability: float | None  # that pose's resting probability
+    planned_pivots: int | None  # graspable pivots from it to upright (0: upright)
+    pivots: int  # pivots executed
     scene: int  # scene index in the run
     seed: int  # run seed
     scene_wall_s: float  # wall time of the whole scene [s]
@@ -137,6 +144,7 @@ def trial_row(
         "cycle_s": None if res.cycle_s is None else round(res.cycle_s, 4),
         "disturbed_by": res.disturbed_by,
         **{k: _num(v) for k, v in res.extras.items()},
+        "pivots": res.pivots,
         "scene": scene,
         "seed": seed,
         "scene_wall_s": round(scene_wall_s, 4),

@@ -13,6 +13,9 @@ Ranges (every grasp fits the 80 mm opening with a 10 mm margin):
 - cylinder: radius ``CYLINDER_RADIUS`` (15-35 mm), height ``CYLINDER_HEIGHT`` (90-220 mm),
   lying on its side (the report's: radius 30 mm, height 150 mm);
 - bottle: the YCB scan (0.097 x 0.067 x 0.191 m), lying on one of its four sides;
+- the other YCB scans (``sugar_box``, ...): on one of their lying resting poses (up axis within
+  ``LYING_TOL_DEG`` of horizontal), drawn with the poses' resting probabilities
+  (:func:`lying_stable_poses`);
 - yaw uniform in [0, 2 pi);
 - position: the object's centre uniform by area over the annulus ``REGION_RADIUS`` (0.30-0.70 m
   from the robot base) at headings within ``REGION_HEADING_DEG`` (+-135 deg) of straight ahead
@@ -29,7 +32,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from reorient.geometry.footprint import footprint, polygon_gap, rectangle
-from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, resting_pose_on_table
+from reorient.geometry.mesh_object import mesh_object, ycb_object
+from reorient.geometry.objects import ALL_KINDS, YCB_KINDS, ObjectSpec, resting_pose_on_table
+from reorient.geometry.stable import StablePose
 from reorient.sim.scene import BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y, TABLE_Z
 
 #: Object centres: distance from the robot base [m] and largest heading from +x [deg].
@@ -44,6 +49,12 @@ CUBOID_LENGTH = (0.090, 0.260)
 LONG_RATIO = 1.2
 CYLINDER_RADIUS = (0.015, 0.035)
 CYLINDER_HEIGHT = (0.090, 0.220)
+#: A resting pose is lying when its up axis is within this angle of horizontal [deg].
+LYING_TOL_DEG = 30.0
+#: How a random scene's objects lie at the start: ``lying`` (fallen on a side: the up axis
+#: horizontal, one pivot of about 90 deg from upright) or ``stable`` (any resting pose, drawn by
+#: its resting probability: upside down, flat and already upright included).
+INITIAL_POSES = ("lying", "stable")
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,16 +87,42 @@ def sample_object(kind: str, rng: np.random.Generator, size_scale: float = 1.0) 
         return ObjectSpec.cylinder(s * r, s * h)
     if kind == "bottle":
         return ObjectSpec.bottle()
-    raise ValueError(f"Unknown object kind {kind!r}; valid kinds: {OBJECT_KINDS}")
+    if kind in YCB_KINDS:
+        return ObjectSpec.scan(kind)
+    raise ValueError(f"Unknown object kind {kind!r}; valid kinds: {ALL_KINDS}")
+
+
+def lying_stable_poses(kind: str) -> list[StablePose]:
+    """A YCB object's lying resting poses (up axis within ``LYING_TOL_DEG`` of horizontal)."""
+    obj = ycb_object(kind)
+    up = obj.up_axes_O[0]
+    tol = np.sin(np.radians(LYING_TOL_DEG))
+    return [p for p in obj.stable_poses if abs(float((p.R_WO @ up)[2])) <= tol]
+
+
+def stable_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
+    """A random resting orientation ``R_WO``, shape (3, 3): one of the object's resting poses
+    (:mod:`reorient.geometry.stable`), drawn by its resting probability, at a random yaw."""
+    poses = mesh_object(spec).stable_poses
+    weights = np.array([p.probability for p in poses])
+    pose = poses[int(rng.choice(len(poses), p=weights / weights.sum()))]
+    yaw = Rotation.from_euler("z", rng.uniform(0.0, 2.0 * np.pi))
+    return (yaw * Rotation.from_matrix(pose.R_WO)).as_matrix()
 
 
 def lying_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
     """A random fallen orientation ``R_WO``, shape (3, 3): the up axis horizontal, random yaw.
 
     A cuboid lies with its body y (the lying height of :func:`sample_object`) vertical, either
-    way up; a cylinder on its side; the bottle on any of its four sides.
+    way up; a cylinder on its side; the bottle on any of its four sides; another YCB scan on one
+    of its lying resting poses, drawn by their resting probabilities.
     """
     yaw = Rotation.from_euler("z", rng.uniform(0.0, 2.0 * np.pi))
+    if spec.kind in YCB_KINDS:
+        poses = lying_stable_poses(spec.kind)
+        weights = np.array([p.probability for p in poses])
+        pose = poses[int(rng.choice(len(poses), p=weights / weights.sum()))]
+        return (yaw * Rotation.from_matrix(pose.R_WO)).as_matrix()
     if spec.kind == "cuboid":
         tip = Rotation.from_euler("x", rng.choice([-0.5, 0.5]) * np.pi)  # body z horizontal
         return (yaw * tip).as_matrix()
@@ -121,16 +158,20 @@ def sample_scene(
     rng: np.random.Generator,
     max_tries: int = 1000,
     size_scale: float = 1.0,
+    initial: str = "lying",
 ) -> list[PlacedObject]:
     """Draw one fallen scene holding one object of each of ``kinds``, apart from each other and
     from the robot base by ``CLEARANCE``; ``size_scale`` scales the primitives (see
-    :func:`sample_object`).
+    :func:`sample_object`), ``initial`` (``INITIAL_POSES``) says how they lie.
 
     Raises:
-        ValueError: For an unknown kind, or if the objects cannot be placed apart.
+        ValueError: For an unknown kind or ``initial``, or if the objects cannot be placed apart.
     """
+    if initial not in INITIAL_POSES:
+        raise ValueError(f"Unknown initial poses {initial!r}; valid: {INITIAL_POSES}")
     specs = [sample_object(k, rng, size_scale) for k in kinds]
-    rotations = [lying_rotation(spec, rng) for spec in specs]
+    turn = lying_rotation if initial == "lying" else stable_rotation
+    rotations = [turn(spec, rng) for spec in specs]
     for _ in range(max_tries):
         placed: list[PlacedObject] = []
         prints: list[np.ndarray] = [BASE_FOOTPRINT]

@@ -81,6 +81,8 @@ OBJECT_RGBA = {
     "cylinder": (0.25, 0.55, 0.85, 1.0),
     "bottle": (0.95, 0.80, 0.10, 1.0),
 }
+#: Colour of the other YCB scans (their meshes carry no texture here).
+SCAN_RGBA = (0.55, 0.75, 0.35, 1.0)
 
 
 @dataclass
@@ -202,7 +204,7 @@ def _add_object(
         "friction": (physics.object_friction, *OBJECT_FRICTION[1:]),
         "condim": 4,
         "solref": OBJECT_SOLREF,
-        "rgba": OBJECT_RGBA[obj.kind],
+        "rgba": OBJECT_RGBA.get(obj.kind, SCAN_RGBA),
     }
     mass = obj.mass * physics.mass_scale
     if obj.kind == "cuboid":
@@ -222,31 +224,36 @@ def _add_object(
             mass=mass,
             **common,
         )
-    else:
-        parts = assets.bottle_collision_parts()
-        if spec.mesh("bottle_visual") is None:
-            spec.add_mesh(name="bottle_visual", file=str(assets.BOTTLE_MESH))
+    else:  # a scan: convex collision parts, and the visual mesh (no contacts)
+        if obj.kind == "bottle":
+            visual, parts = assets.BOTTLE_MESH, assets.bottle_collision_parts()
+        else:
+            visual = assets.ycb_assets()[obj.kind].mesh
+            parts = list(assets.ycb_assets()[obj.kind].collision_parts)
+        if spec.mesh(f"{obj.kind}_visual") is None:
+            spec.add_mesh(name=f"{obj.kind}_visual", file=str(visual))
             for k, path in enumerate(parts):
-                spec.add_mesh(name=f"bottle_part_{k}", file=str(path))
+                spec.add_mesh(name=f"{obj.kind}_part_{k}", file=str(path))
         volumes = [_mesh_volume(p) for p in parts]
+        rgba = OBJECT_RGBA.get(obj.kind, SCAN_RGBA)
         for k, vol in enumerate(volumes):
             body.add_geom(
                 name=f"object_{i}_part_{k}",
                 type=mujoco.mjtGeom.mjGEOM_MESH,
-                meshname=f"bottle_part_{k}",
+                meshname=f"{obj.kind}_part_{k}",
                 mass=mass * vol / sum(volumes),
                 group=3,
-                **{**common, "rgba": (0.9, 0.75, 0.1, 0.0)},
+                **{**common, "rgba": (0.9, 0.75, 0.1, 0.0)},  # group 3: not drawn
             )
         body.add_geom(
             name=f"object_{i}_visual",
             type=mujoco.mjtGeom.mjGEOM_MESH,
-            meshname="bottle_visual",
+            meshname=f"{obj.kind}_visual",
             contype=0,
             conaffinity=0,
             mass=0.0,
             density=0.0,
-            rgba=OBJECT_RGBA["bottle"],
+            rgba=rgba,
         )
 
 

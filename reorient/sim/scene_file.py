@@ -17,9 +17,10 @@ orientation::
 
 Keys of an object:
 
-- ``kind``: ``cuboid``, ``cylinder`` or ``bottle``;
+- ``kind``: ``cuboid``, ``cylinder``, ``bottle`` or another vendored YCB scan (``sugar_box``,
+  ...: ``reorient.geometry.objects.YCB_KINDS``);
 - ``dimensions`` [m]: a cuboid's full side lengths ``[x, y, z]`` along its body axes, a cylinder's
-  ``[radius, height]`` (axis along body z); the bottle is the vendored scan and takes none;
+  ``[radius, height]`` (axis along body z); the bottle and the other scans take none;
 - ``position`` [m]: the body origin in the world frame (the robot base on the table top, see
   ``docs/conventions.md``), either ``[x, y]``, and the object is lowered until its lowest point
   touches the table, or ``[x, y, z]`` as given;
@@ -58,7 +59,8 @@ from scipy.spatial.transform import Rotation
 
 from reorient.geometry.footprint import footprint, inside, polygon_gap, rectangle
 from reorient.geometry.objects import (
-    OBJECT_KINDS,
+    ALL_KINDS,
+    MESH_KINDS,
     ObjectSpec,
     lowest_point_height,
     resting_pose_on_table,
@@ -66,7 +68,7 @@ from reorient.geometry.objects import (
 from reorient.sim.sampling import PlacedObject
 from reorient.sim.scene import BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y, TABLE_X, TABLE_Y, TABLE_Z
 
-#: Keys an object may have; ``dimensions`` is required except for the bottle.
+#: Keys an object may have; ``dimensions`` is required except for the scans.
 OBJECT_KEYS = ("kind", "dimensions", "position", "orientation")
 #: How far a quaternion's norm may be from 1 before the file is rejected (it is then normalised).
 QUATERNION_NORM_TOL = 1e-3
@@ -112,14 +114,14 @@ def _object(entry: Any, where: str) -> PlacedObject:
     if missing:
         raise SceneFileError(f"{where}: missing key(s) {missing}")
     kind = entry["kind"]
-    if kind not in OBJECT_KINDS:
-        raise SceneFileError(f"{where}.kind: unknown kind {kind!r}; valid kinds: {OBJECT_KINDS}")
-    if kind == "bottle":
+    if kind not in ALL_KINDS:
+        raise SceneFileError(f"{where}.kind: unknown kind {kind!r}; valid kinds: {ALL_KINDS}")
+    if kind in MESH_KINDS:
         if entry.get("dimensions") is not None:
             raise SceneFileError(
-                f"{where}.dimensions: the bottle is the vendored YCB scan and takes no dimensions"
+                f"{where}.dimensions: the {kind} is a vendored YCB scan and takes no dimensions"
             )
-        spec = ObjectSpec.bottle()
+        spec = ObjectSpec.scan(kind)
     else:
         if "dimensions" not in entry:
             raise SceneFileError(f"{where}: a {kind} needs dimensions {_DIMENSIONS[kind]} [m]")
@@ -241,7 +243,7 @@ def scene_to_dict(placed: Sequence[PlacedObject]) -> dict[str, Any]:
     for p in placed:
         quat = Rotation.from_matrix(p.X_WO[:3, :3]).as_quat(scalar_first=True)
         entry: dict[str, Any] = {"kind": p.spec.kind}
-        if p.spec.kind != "bottle":
+        if not p.spec.is_mesh:
             entry["dimensions"] = [round(float(v), 6) for v in p.spec.size]
         entry["position"] = [round(float(v), 6) for v in p.X_WO[:3, 3]]
         entry["orientation"] = [round(float(v), 8) for v in quat]

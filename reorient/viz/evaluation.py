@@ -20,7 +20,7 @@ from matplotlib.patches import Polygon
 
 from reorient.evaluation.compare import is_plannable
 from reorient.evaluation.stats import TARGETS, wilson_interval
-from reorient.geometry.objects import OBJECT_KINDS
+from reorient.geometry.objects import ALL_KINDS, YCB_KINDS
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.judge import EXCLUDED_LABELS, UPRIGHT_TOL_DEG
 from reorient.sim.sampling import REGION_HEADING_DEG, REGION_RADIUS
@@ -29,7 +29,12 @@ from reorient.sim.sampling import REGION_HEADING_DEG, REGION_RADIUS
 #: Colours of the two grasp models in every figure.
 MODE_COLORS = {"rigid": "tab:blue", "slip": "tab:orange"}
 #: One marker per object class.
-KIND_MARKERS = {"cuboid": "s", "cylinder": "o", "bottle": "^"}
+KIND_MARKERS = {
+    "cuboid": "s",
+    "cylinder": "o",
+    "bottle": "^",
+    **dict(zip(YCB_KINDS, "DvP*Xph", strict=False)),
+}
 #: The full study's targets for the median final errors (from :data:`TARGETS`).
 MEDIAN_TARGETS = {
     k: TARGETS[f"{k}_median"] for k in ("tilt_deg", "position_error_m", "yaw_error_deg")
@@ -49,7 +54,7 @@ def _modes(rows: Sequence[Mapping[str, Any]]) -> list[str]:
 
 
 def _kinds(rows: Sequence[Mapping[str, Any]]) -> list[str]:
-    return [k for k in OBJECT_KINDS if any(r["object"] == k for r in rows)]
+    return [k for k in ALL_KINDS if any(r["object"] == k for r in rows)]
 
 
 def plot_success(summary: dict[str, Any], fig: Figure | None = None) -> Figure:
@@ -63,7 +68,7 @@ def plot_success(summary: dict[str, Any], fig: Figure | None = None) -> Figure:
     fig = fig or Figure(figsize=(7.5, 3.8), layout="constrained")
     ax = fig.add_subplot()
     modes = [m for m in PIVOT_MODES if m in summary]
-    kinds = [k for k in OBJECT_KINDS if any(k in summary[m] for m in modes)]
+    kinds = [k for k in ALL_KINDS if any(k in summary[m] for m in modes)]
     width = 0.8 / max(1, len(modes))
     for j, mode in enumerate(modes):
         x = np.arange(len(kinds)) + (j - 0.5 * (len(modes) - 1)) * width
@@ -134,7 +139,7 @@ def plot_errors(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) ->
         ("position_error_m", 1e3, "position error [mm]"),
         ("yaw_error_deg", 1.0, "yaw error [deg]"),
     ]
-    styles = {"cuboid": "-", "cylinder": "--", "bottle": ":"}
+    styles = {"cuboid": "-", "cylinder": "--", "bottle": ":"}  # the scans: dash-dot
     done = executed(rows)
     for ax, (key, scale, label) in zip(axes, panels, strict=True):
         for mode in _modes(done):
@@ -151,7 +156,7 @@ def plot_errors(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) ->
                     v,
                     np.arange(1, len(v) + 1) / len(v),
                     where="post",
-                    ls=styles[kind],
+                    ls=styles.get(kind, "-."),
                     color=MODE_COLORS.get(mode, "0.5"),
                     label=f"{mode} {kind} ({len(v)})",
                 )
@@ -286,7 +291,7 @@ def plot_success_by_radial_angle(
     modes = _modes(rows)
     fig = fig or Figure(figsize=(5.2 * len(modes), 3.6), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(modes), sharey=True))
-    colors = {"cuboid": "tab:red", "cylinder": "tab:blue", "bottle": "goldenrod"}
+    colors = KIND_COLORS
     for ax, mode in zip(axes, modes, strict=True):
         for kind in _kinds(rows):
             sel = [r for r in rows if r["mode"] == mode and r["object"] == kind
@@ -341,7 +346,21 @@ def _binned(
 
 
 #: Colours of the object classes in the success-by figures.
-KIND_COLORS = {"cuboid": "tab:red", "cylinder": "tab:blue", "bottle": "goldenrod"}
+SCAN_COLORS = (
+    "tab:green",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:gray",
+    "tab:olive",
+    "tab:cyan",
+)
+KIND_COLORS = {
+    "cuboid": "tab:red",
+    "cylinder": "tab:blue",
+    "bottle": "goldenrod",
+    **dict(zip(YCB_KINDS, SCAN_COLORS, strict=False)),
+}
 
 
 def distance_m(row: Mapping[str, Any]) -> float:

@@ -22,7 +22,7 @@ from scipy.spatial.transform import Rotation
 
 from reorient.evaluation.compare import pose_key
 from reorient.evaluation.stats import wilson_interval
-from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, object_box
+from reorient.geometry.objects import ALL_KINDS, ObjectSpec, object_box
 from reorient.planning.pivot import PivotPlan
 from reorient.sim.clearance import HAND_BODIES, body_collision_geoms
 from reorient.viz.edges import COLORS
@@ -461,7 +461,7 @@ def plot_paired_scatter(
     modes = _pair_modes(pairs)
     both = [(a, b) for a, b in pairs if a.get(key) is not None and b.get(key) is not None]
     vals = []
-    for kind in [k for k in OBJECT_KINDS if any(a["object"] == k for a, _ in both)]:
+    for kind in [k for k in ALL_KINDS if any(a["object"] == k for a, _ in both)]:
         xy = np.array([(scale * a[key], scale * b[key]) for a, b in both if a["object"] == kind])
         color, marker = KIND_STYLES.get(kind, ("k", "o"))
         ax.scatter(*xy.T, marker=marker, color=color, s=18, alpha=0.7, label=kind)

@@ -15,12 +15,11 @@ from reorient.evaluation.stats import TARGETS, wilson_interval
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.judge import EXCLUDED_LABELS
 from reorient.sim.physics import FACTOR_UNITS
-from reorient.viz.evaluation import KIND_MARKERS, MODE_COLORS
+from reorient.viz.evaluation import KIND_COLORS, KIND_MARKERS, MODE_COLORS
 
 #: Line style per grasp model where both share a panel.
 MODE_LINES = {"rigid": "--", "slip": "-"}
 #: Colour per object class.
-KIND_COLORS = {"cuboid": "tab:red", "cylinder": "tab:blue", "bottle": "goldenrod"}
 
 
 def _curves(result: dict[str, Any], mode: str, kind: str) -> dict[str, np.ndarray] | None:

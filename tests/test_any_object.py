@@ -1,0 +1,109 @@
+"""The YCB scans as object kinds: specs, scenes, initial poses from their resting poses, and
+rollouts planned through their pivot graphs (one pivot, two, none when unreachable)."""
+
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from reorient import assets
+from reorient.evaluation.stats import summarize
+from reorient.geometry.mesh_object import ycb_object
+from reorient.geometry.objects import (
+    ALL_KINDS,
+    YCB_KINDS,
+    ObjectSpec,
+    lowest_point_height,
+    object_box,
+    resting_pose_on_table,
+)
+from reorient.rollout.episode import run_scene
+from reorient.rollout.rows import trial_row
+from reorient.sim.sampling import (
+    INITIAL_POSES,
+    PlacedObject,
+    lying_stable_poses,
+    sample_scene,
+    scene_rng,
+    stable_rotation,
+)
+from reorient.sim.scene import TABLE_Z, build_scene
+
+
+def test_every_vendored_scan_is_a_kind_with_its_provenance():
+    assert len(YCB_KINDS) >= 6 and set(YCB_KINDS) <= set(ALL_KINDS)
+    for kind in YCB_KINDS:
+        spec = ObjectSpec.scan(kind)
+        info = json.loads((assets.ycb_assets()[kind].mesh.parent / "provenance.json").read_text())
+        np.testing.assert_allclose(spec.extents, info["extents_m"], atol=1e-4)
+        assert spec.mass == pytest.approx(info["mass_kg"])
+        np.testing.assert_allclose(spec.upright_axes_O(), [[0.0, 0.0, 1.0]])
+        assert spec.label() == kind and spec.is_mesh
+    with pytest.raises(ValueError, match="valid: .*sugar_box"):
+        ObjectSpec.scan("cuboid")
+    with pytest.raises(ValueError, match="valid kinds"):
+        ObjectSpec("cracker_box", (0.1, 0.1, 0.1))
+
+
+def test_scans_stand_in_a_scene_on_their_resting_poses():
+    kinds = ["sugar_box", "tomato_soup_can", "bleach_cleanser"]
+    placed = sample_scene(kinds, scene_rng(3, 0))
+    scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed])
+    data = scene.make_data()
+    for k, p in enumerate(placed):
+        assert abs(lowest_point_height(p.spec, p.X_WO, TABLE_Z)) < 1e-9
+        X = scene.object_pose(data, k)
+        np.testing.assert_allclose(X, p.X_WO, atol=1e-9)
+        up = p.spec.upright_axes_W(X)[0]
+        assert abs(up[2]) < np.sin(np.radians(30.0))  # lying: its up axis near horizontal
+        box = object_box(p.spec, X)  # table-aligned: level edges, its bottom on the table
+        assert abs(box.vertices[:, 2].min() - TABLE_Z) < 1e-6
+
+
+def test_lying_poses_are_drawn_by_probability_and_stable_ones_include_upright():
+    assert len(lying_stable_poses("sugar_box")) == 4  # its four sides, not its top or bottom
+    spec, rng = ObjectSpec.scan("sugar_box"), np.random.default_rng(0)
+    ups = np.array([(stable_rotation(spec, rng) @ [0.0, 0.0, 1.0])[2] for _ in range(1000)])
+    # Its resting probabilities: upright 3.0%, upside down 2.6%, on a side the rest.
+    assert 0.015 < (ups > 0.99).mean() < 0.05 and 0.012 < (ups < -0.99).mean() < 0.045
+    assert (np.abs(ups) < 0.1).mean() > 0.9
+    (p,) = sample_scene(["sugar_box"], scene_rng(0, 0), initial="stable")
+    assert abs(lowest_point_height(p.spec, p.X_WO, TABLE_Z)) < 1e-9
+    with pytest.raises(ValueError, match="valid: "):
+        sample_scene(["sugar_box"], scene_rng(0, 0), initial="upside_down")
+    assert INITIAL_POSES == ("lying", "stable")
+
+
+def _placed(kind: str, pose: int, yaw_deg: float, xy) -> PlacedObject:
+    spec = ObjectSpec.scan(kind)
+    R = Rotation.from_euler("z", yaw_deg, degrees=True).as_matrix()
+    X = resting_pose_on_table(spec, R @ ycb_object(kind).graph.poses[pose].R_WO, xy, TABLE_Z)
+    return PlacedObject(spec, X)
+
+
+def test_a_pose_too_wide_to_grasp_is_unreachable_before_anything_moves():
+    # The sugar box flat on its 94 x 176 mm face: every pivot about its ground edges closes the
+    # fingers across 94 mm or more.
+    graph = ycb_object("sugar_box").graph
+    assert graph.plan(0) is None
+    res = run_scene([_placed("sugar_box", 0, 30.0, [0.5, 0.1])], mode="slip", seed=1)
+    row = trial_row(res.objects[0], 0, 1, res.wall_s)
+    assert row["failure"] == "unreachable" and not row["success"]
+    assert row["pivots"] == 0 and row["planned_pivots"] is None and row["attempts"] == 0
+    assert row["initial_pose_index"] == 0
+    assert row["initial_pose_probability"] == pytest.approx(graph.poses[0].probability, abs=1e-6)
+    summary = summarize([row])
+    assert summary["slip"]["sugar_box"]["trials"] == 0  # excluded, counted apart
+    assert summary["slip"]["sugar_box"]["excluded"] == {"unreachable": 1}
+
+
+def test_an_upside_down_box_is_stood_up_in_two_pivots():
+    # Standing on its top: over one side (90 deg), then up (90 deg), each planned from where the
+    # last left it.
+    assert [(p.source, p.target) for p in ycb_object("sugar_box").graph.plan(5)] == [(5, 3), (3, 4)]
+    res = run_scene([_placed("sugar_box", 5, 30.0, [0.5, 0.1])], mode="rigid", seed=1)
+    row = trial_row(res.objects[0], 0, 1, res.wall_s)
+    assert row["success"], row["detail"]
+    assert row["planned_pivots"] == 2 and row["pivots"] == 2
+    assert row["tilt_deg"] < 5.0 and row["cycle_s"] > 0.0
