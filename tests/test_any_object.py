@@ -40,7 +40,7 @@ def test_every_vendored_scan_is_a_kind_with_its_provenance():
         assert spec.mass == pytest.approx(info["mass_kg"])
         np.testing.assert_allclose(spec.upright_axes_O(), [[0.0, 0.0, 1.0]])
         assert spec.label() == kind and spec.is_mesh
-    with pytest.raises(ValueError, match="valid: .*sugar_box"):
+    with pytest.raises(ValueError, match=r"valid: .*sugar_box"):
         ObjectSpec.scan("cuboid")
     with pytest.raises(ValueError, match="valid kinds"):
         ObjectSpec("cracker_box", (0.1, 0.1, 0.1))
