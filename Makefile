@@ -46,7 +46,9 @@ install-check:
 	$(CHECK_VENV)/bin/python -m pip install --quiet -c constraints.txt .
 	cd $$(mktemp -d) && MPLBACKEND=Agg $(CHECK_VENV)/bin/python -m reorient demo \
 		--objects cuboid,cylinder,bottle --rrd demo.rrd && test -s demo_slip.rrd \
-		&& test -s demo_rigid.rrd
+		&& test -s demo_rigid.rrd && $(CHECK_VENV)/bin/python -c \
+		"from reorient.geometry import YCB_KINDS, ObjectSpec; assert len(YCB_KINDS) == 6; \
+		[ObjectSpec.scan(k).mass for k in YCB_KINDS]"
 	rm -rf $(CHECK_VENV)
 
 # Newest versions pyproject.toml allows, installed into a scratch venv and frozen.

@@ -491,8 +491,8 @@ def _next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.nda
     """What the next pivot of object ``res.index`` brings vertical: None, one of its upright axes
     (the last pivot of its plan, the only one but for a YCB scan); else, for a YCB scan whose plan
     through its pivot graph (:mod:`reorient.geometry.stable`) from where it rests now has more
-    pivots, the inward normal of the first pivot's target face in world, (1, 3); ``_UPRIGHT`` if
-    a pivot already stood it up.
+    pivots, the inward normal of the first pivot's target face in world (squared to the planning
+    box's edges), (1, 3); ``_UPRIGHT`` if a pivot already stood it up.
 
     Raises:
         PlanningFailure: ``no_edge`` if a pivot left it on a face from which no graspable pivots
@@ -515,7 +515,16 @@ def _next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.nda
         return _UPRIGHT if step else None  # tilted within its upright face: the planner's call
     if len(plan) == 1:
         return None
-    return (-(R @ scan.graph.poses[plan[0].target].normal_O))[None]
+    # The target face's inward normal, made perpendicular to the planning box's axis nearest in
+    # direction to the graph's pivot axis: the box's edges are the planner's pivot axes, and a
+    # pivot about one of them then brings it exactly vertical. The face itself may end a few
+    # degrees off (a can's hull facets turn by 20 deg about its axis, and one of them is rarely
+    # square to the box): the object settles onto it, and the next pivot is planned from there.
+    up = -(R @ scan.graph.poses[plan[0].target].normal_O)
+    axes = object_box(obj, scene.object_pose(data, res.index)).R_WB
+    u = axes[:, int(np.argmax(np.abs(axes.T @ (R @ plan[0].axis_O))))]
+    up -= (up @ u) * u
+    return (up / np.linalg.norm(up))[None]
 
 
 def run_scene(
