@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
+from scipy.spatial import ConvexHull, QhullError
 
 from reorient.geometry.edges import (
     PivotScrew,
@@ -30,7 +31,7 @@ from reorient.geometry.edges import (
     edge_report,
 )
 from reorient.geometry.obb import OrientedBox
-from reorient.geometry.objects import ObjectSpec, object_box
+from reorient.geometry.objects import YCB_KINDS, ObjectSpec, object_box
 from reorient.geometry.screw import (
     dual_quaternions_to_poses,
     pose_to_dual_quaternion,
@@ -74,6 +75,10 @@ SLIP_PRESS_DEPTH = 0.002
 GRASP_PAD_DEPTH = 0.011
 #: Largest raise of a slip grasp above the axis of a round object [m].
 ROUND_GRASP_RAISE = 0.003
+#: A scan's top is flat when its points within this band of the top [m] ...
+FLAT_TOP_BAND = 0.003
+#: ... cover at least this share of its box's top face.
+FLAT_TOP_SHARE = 0.5
 
 
 class PlanningFailure(Exception):
@@ -205,11 +210,30 @@ def max_grasp_raise(obj: ObjectSpec, box: OrientedBox) -> float:
     """How far above mid-thickness a slip grasp may sit to keep a turning object off the palm
     [m]: a flat-sided cuboid up to ``GRASP_PAD_DEPTH`` below its top face; a round one (cylinder,
     bottle) only ``ROUND_GRASP_RAISE``, since pads above its axis squeeze it down and out of the
-    grasp."""
-    if obj.kind != "cuboid":
+    grasp. A YCB scan beyond the bottle counts as flat-sided as it lies when its top is flat: its
+    points within ``FLAT_TOP_BAND`` of the box's top cover at least ``FLAT_TOP_SHARE`` of the
+    box's top face (a box, a can standing on its lid; not a can on its side)."""
+    if obj.kind in YCB_KINDS and box.points_W is not None:
+        if _top_share(np.asarray(box.points_W), box) < FLAT_TOP_SHARE:
+            return ROUND_GRASP_RAISE
+    elif obj.kind != "cuboid":
         return ROUND_GRASP_RAISE
     thickness = float(np.ptp(box.vertices[:, 2]))  # the grasp comes from above
     return max(0.0, 0.5 * thickness - GRASP_PAD_DEPTH)
+
+
+def _top_share(points: np.ndarray, box: OrientedBox) -> float:
+    """The share of the box's top face (its horizontal extent) that the points within
+    ``FLAT_TOP_BAND`` of its top cover (the area of their convex hull on the table plane)."""
+    top = points[points[:, 2] >= points[:, 2].max() - FLAT_TOP_BAND, :2]
+    if len(top) < 3:
+        return 0.0
+    try:
+        area = float(ConvexHull(top).volume)  # in 2-D, the hull's "volume" is its area
+    except QhullError:  # collinear: a line along a can's side
+        return 0.0
+    level = np.abs(box.R_WB[2]) < 0.5  # the box's two horizontal axes
+    return area / float(np.prod(box.extents[level]))
 
 
 def pivot_duration(theta: float, mode: str, q: npt.ArrayLike | None = None) -> float:
