@@ -231,29 +231,27 @@ def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | i
     that should end up vertical), ``atan2(y, x)`` in (-180, 180] [deg] (0: pointing away from the
     base along +x); ``initial_tilt_deg``: its tilt from upright [deg]; ``initial_height_m``:
     its height as it lies, the vertical extent of its planning box [m]. For a YCB scan beyond the
-    bottle, its resting pose in its pivot graph: ``initial_pose_index``,
+    bottle also its resting pose in its pivot graph: ``initial_pose_index``,
     ``initial_pose_probability``, and ``planned_pivots``, the graspable pivots from it to upright
-    (None: unreachable); None for the others.
+    (None: unreachable); the row has them null for the other kinds.
     """
     up = obj.upright_axes_W(X_WO)[0]
     z = object_box(obj, X_WO).vertices[:, 2]
-    index = probability = planned = None
-    if obj.kind in YCB_KINDS:
-        scan = ycb_object(obj.kind)
-        pose = scan.resting_pose(X_WO[:3, :3])
-        plan = scan.graph.plan(pose.index)
-        index, probability = pose.index, pose.probability
-        planned = None if plan is None else len(plan)
-    return {
+    stats: dict[str, float | int | None] = {
         "initial_x_m": float(X_WO[0, 3]),
         "initial_y_m": float(X_WO[1, 3]),
         "initial_heading_deg": float(np.degrees(np.arctan2(up[1], up[0]))),
         "initial_tilt_deg": tilt_deg(obj, X_WO),
         "initial_height_m": float(z.max() - z.min()),
-        "initial_pose_index": index,
-        "initial_pose_probability": probability,
-        "planned_pivots": planned,
     }
+    if obj.kind in YCB_KINDS:
+        scan = ycb_object(obj.kind)
+        pose = scan.resting_pose(X_WO[:3, :3])
+        plan = scan.graph.plan(pose.index)
+        stats["initial_pose_index"] = pose.index
+        stats["initial_pose_probability"] = pose.probability
+        stats["planned_pivots"] = None if plan is None else len(plan)
+    return stats
 
 
 def _hand_clearance(plan: PivotPlan, table_z: float) -> dict[str, float]:

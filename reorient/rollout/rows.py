@@ -90,6 +90,8 @@ class TrialRow(_RequiredRow, total=False):
     hand_clearance_end_m: float  # the same at the end of the pivot [m]
 
 
+#: The keys of a scan's resting pose in its pivot graph (null for the other kinds).
+STABLE_KEYS = ("initial_pose_index", "initial_pose_probability", "planned_pivots")
 #: Every key a row can have: those of every row, then those of an executed pivot.
 ROW_KEYS: tuple[str, ...] = tuple(
     dict.fromkeys((*_RequiredRow.__annotations__, *TrialRow.__annotations__))
@@ -143,7 +145,8 @@ def trial_row(
         "grasps_tried": res.grasps_tried,
         "cycle_s": None if res.cycle_s is None else round(res.cycle_s, 4),
         "disturbed_by": res.disturbed_by,
-        **{k: _num(v) for k, v in res.extras.items()},
+        **{k: _num(v) for k, v in res.extras.items() if k not in STABLE_KEYS},
+        **{k: _num(res.extras.get(k)) for k in STABLE_KEYS},
         "pivots": res.pivots,
         "scene": scene,
         "seed": seed,
