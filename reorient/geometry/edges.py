@@ -154,6 +154,7 @@ def pivot_screw(
     table_z: float,
     base_xy: npt.ArrayLike = (0.0, 0.0),
     tol: float = 0.005,
+    dip_points: bool = False,
 ) -> PivotScrew:
     """Screw that pivots the object about an edge until one of its up axes is vertical.
 
@@ -185,6 +186,10 @@ def pivot_screw(
         table_z: Table height [m].
         base_xy: Robot base position in the plane, shape (2,) [m].
         tol: How far a vertex may dip below the table during the pivot [m].
+        dip_points: Test the dip with the box's points (the object's mesh) instead of its
+            corners: for a scan whose resting faces are not square to its box (the bleach
+            cleanser's meet its cap axis at 96 deg), a corner of the box outside the object
+            dips 11 mm while the object itself stays on the table.
 
     Raises:
         ValueError: If no up axis can be brought vertical by lifting about this edge.
@@ -197,7 +202,8 @@ def pivot_screw(
     z_p = _Z - (_Z @ u0) * u0
     best: tuple[float, np.ndarray, float] | None = None
     reasons = []
-    rel_vertices = box.vertices - r  # a property computed at each access: once here
+    # The box's corners (a property computed at each access: once here), or the object's points.
+    rel_vertices = (box.points_W if dip_points and box.points_W is not None else box.vertices) - r
     for a in ups:
         a = a / np.linalg.norm(a)
         a_p = a - (a @ u0) * u0
@@ -256,12 +262,14 @@ def edge_report(
     max_opening: float = GRIPPER_MAX_OPENING,
     margin: float = GRASP_MARGIN,
     base_xy: npt.ArrayLike = (0.0, 0.0),
+    dip_points: bool = False,
 ) -> EdgeReport:
     """For each of the 12 edges, its screw if admissible (else ``None``) and the reason.
 
     An edge is admissible if it lies on the table (:func:`ground_edges`), pivoting about it
     stands the object up (:func:`pivot_screw`) and its grasp width is at most
     ``max_opening - margin`` [m]; the checks run in that order and the first failure is reported.
+    ``dip_points``: see :func:`pivot_screw`.
     """
     report: EdgeReport = []
     for i in range(12):
@@ -270,7 +278,9 @@ def edge_report(
             report.append((None, f"not on the table (end points {z[0]:+.3f}, {z[1]:+.3f} m)"))
             continue
         try:
-            screw = pivot_screw(box, i, up_axes_W, table_z, base_xy=base_xy, tol=tol)
+            screw = pivot_screw(
+                box, i, up_axes_W, table_z, base_xy=base_xy, tol=tol, dip_points=dip_points
+            )
         except ValueError as err:
             report.append((None, str(err).replace(f"edge {i} ", "")))
             continue
@@ -325,11 +335,13 @@ def choose_pivot_edge(
     max_opening: float = GRIPPER_MAX_OPENING,
     margin: float = GRASP_MARGIN,
     report: EdgeReport | None = None,
+    dip_points: bool = False,
 ) -> PivotScrew:
     """The pivot edge: ``edge`` if given and admissible, else the admissible edge farthest from
     the base (horizontal distance of the edge midpoint to ``base_xy`` [m]).
 
-    ``report``, if given, is :func:`edge_report` of the same arguments, computed already.
+    ``report``, if given, is :func:`edge_report` of the same arguments, computed already;
+    ``dip_points``: see :func:`pivot_screw`.
 
     Raises:
         ValueError: If ``edge`` is out of 0..11 or not admissible (the message lists the
@@ -339,7 +351,7 @@ def choose_pivot_edge(
     if edge is not None:
         edge = _check_edge(edge)
     if report is None:
-        report = edge_report(box, ups, table_z, tol, max_opening, margin, base_xy)
+        report = edge_report(box, ups, table_z, tol, max_opening, margin, base_xy, dip_points)
     screws = [s for s, _ in report if s is not None]
     admissible = [s.edge_index for s in screws]
     if edge is not None:

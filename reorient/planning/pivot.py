@@ -487,15 +487,16 @@ def plan_pivot(
     q_now = np.asarray(q_now, dtype=float)
     box = object_box(obj, X_WO)
     ups = obj.upright_axes_W(X_WO) if up_axes_W is None else np.atleast_2d(up_axes_W)
+    dip_points = obj.kind in YCB_KINDS  # the scans' boxes are not their shape: test the mesh
     if edge is not None:
-        first = choose_pivot_edge(box, ups, table_z, edge=edge)
+        first = choose_pivot_edge(box, ups, table_z, edge=edge, dip_points=dip_points)
         screws: Iterable[PivotScrew] = [first]
     else:
         try:
             # One edge report for the choice and the fallbacks, which would each compute the same
             # screws again, after the "already upright" check (see docs/history.md, One edge
             # report per plan).
-            report = edge_report(box, check_tilted(ups), table_z)
+            report = edge_report(box, check_tilted(ups), table_z, dip_points=dip_points)
             first = choose_pivot_edge(box, ups, table_z, report=report)
         except ValueError as err:
             raise PlanningFailure("no_edge", str(err)) from None
