@@ -9,6 +9,7 @@ from scipy.spatial.transform import Rotation
 
 from reorient import assets
 from reorient.evaluation.stats import summarize
+from reorient.geometry.edges import choose_pivot_edge
 from reorient.geometry.mesh_object import ycb_object
 from reorient.geometry.objects import (
     ALL_KINDS,
@@ -107,3 +108,17 @@ def test_an_upside_down_box_is_stood_up_in_two_pivots():
     assert row["success"], row["detail"]
     assert row["planned_pivots"] == 2 and row["pivots"] == 2
     assert row["tilt_deg"] < 5.0 and row["cycle_s"] > 0.0
+
+
+def test_a_scan_pivots_over_a_face_that_is_not_square_to_its_box():
+    # The bleach cleanser on a face that meets its cap axis at 96 deg: a corner of its planning box,
+    # outside the bottle, dips 11 mm into the table on the way; the bottle itself does not.
+    spec = ObjectSpec.scan("bleach_cleanser")
+    pose = ycb_object("bleach_cleanser").graph.poses[3]
+    X = resting_pose_on_table(spec, pose.R_WO, [0.5, 0.1], TABLE_Z)
+    box, ups = object_box(spec, X), spec.upright_axes_W(X)
+    with pytest.raises(ValueError, match="into the table"):
+        choose_pivot_edge(box, ups, TABLE_Z)
+    screw = choose_pivot_edge(box, ups, TABLE_Z, dip_points=True)
+    assert np.degrees(screw.theta) == pytest.approx(96.2, abs=0.5)
+    assert np.degrees(screw.residual_tilt) < 1.0
