@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 from scipy.interpolate import CubicSpline
-from scipy.spatial import ConvexHull, QhullError
 
 from reorient.geometry.edges import (
     PivotScrew,
@@ -75,10 +74,6 @@ SLIP_PRESS_DEPTH = 0.002
 GRASP_PAD_DEPTH = 0.011
 #: Largest raise of a slip grasp above the axis of a round object [m].
 ROUND_GRASP_RAISE = 0.003
-#: A scan's top is flat when its points within this band of the top [m] ...
-FLAT_TOP_BAND = 0.003
-#: ... cover at least this share of its box's top face.
-FLAT_TOP_SHARE = 0.5
 
 
 class PlanningFailure(Exception):
@@ -210,30 +205,14 @@ def max_grasp_raise(obj: ObjectSpec, box: OrientedBox) -> float:
     """How far above mid-thickness a slip grasp may sit to keep a turning object off the palm
     [m]: a flat-sided cuboid up to ``GRASP_PAD_DEPTH`` below its top face; a round one (cylinder,
     bottle) only ``ROUND_GRASP_RAISE``, since pads above its axis squeeze it down and out of the
-    grasp. A YCB scan beyond the bottle counts as flat-sided as it lies when its top is flat: its
-    points within ``FLAT_TOP_BAND`` of the box's top cover at least ``FLAT_TOP_SHARE`` of the
-    box's top face (a box, a can standing on its lid; not a can on its side)."""
-    if obj.kind in YCB_KINDS and box.points_W is not None:
-        if _top_share(np.asarray(box.points_W), box) < FLAT_TOP_SHARE:
-            return ROUND_GRASP_RAISE
-    elif obj.kind != "cuboid":
+    grasp. The YCB scans beyond the bottle take the cuboid's limit whatever their shape: the grasp
+    search raises a grasp only as far as the palm's clearance needs (:func:`grasp_candidates`),
+    and held to the round limit the palm sat inside the standing cans, the sugar box and the
+    potted meat can (docs/history.md, "The scans' grasp raised as far as the palm needs")."""
+    if obj.kind != "cuboid" and obj.kind not in YCB_KINDS:
         return ROUND_GRASP_RAISE
     thickness = float(np.ptp(box.vertices[:, 2]))  # the grasp comes from above
     return max(0.0, 0.5 * thickness - GRASP_PAD_DEPTH)
-
-
-def _top_share(points: np.ndarray, box: OrientedBox) -> float:
-    """The share of the box's top face (its horizontal extent) that the points within
-    ``FLAT_TOP_BAND`` of its top cover (the area of their convex hull on the table plane)."""
-    top = points[points[:, 2] >= points[:, 2].max() - FLAT_TOP_BAND, :2]
-    if len(top) < 3:
-        return 0.0
-    try:
-        area = float(ConvexHull(top).volume)  # in 2-D, the hull's "volume" is its area
-    except QhullError:  # collinear: a line along a can's side
-        return 0.0
-    level = np.abs(box.R_WB[2]) < 0.5  # the box's two horizontal axes
-    return area / float(np.prod(box.extents[level]))
 
 
 def pivot_duration(theta: float, mode: str, q: npt.ArrayLike | None = None) -> float:
