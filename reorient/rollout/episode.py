@@ -500,7 +500,8 @@ def _next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.nda
     if obj.kind not in YCB_KINDS:
         return _UPRIGHT if step else None
     scan = ycb_object(obj.kind)
-    R = scene.object_pose(data, res.index)[:3, :3]
+    X = scene.object_pose(data, res.index)
+    R = X[:3, :3]
     pose = scan.resting_pose(R)
     plan = scan.graph.plan(pose.index)
     if plan is None:
@@ -519,7 +520,7 @@ def _next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.nda
     # degrees off (a can's hull facets turn by 20 deg about its axis, and one of them is rarely
     # square to the box): the object settles onto it, and the next pivot is planned from there.
     up = -(R @ scan.graph.poses[plan[0].target].normal_O)
-    axes = object_box(obj, scene.object_pose(data, res.index)).R_WB
+    axes = object_box(obj, X).R_WB
     u = axes[:, int(np.argmax(np.abs(axes.T @ (R @ plan[0].axis_O))))]
     up -= (up @ u) * u
     return (up / np.linalg.norm(up))[None]

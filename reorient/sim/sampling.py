@@ -100,12 +100,16 @@ def lying_stable_poses(kind: str) -> list[StablePose]:
     return [p for p in obj.stable_poses if abs(float((p.R_WO @ up)[2])) <= tol]
 
 
+def _draw_pose(poses: Sequence[StablePose], rng: np.random.Generator) -> StablePose:
+    """One of ``poses``, drawn by their resting probabilities (renormalised over them)."""
+    weights = np.array([p.probability for p in poses])
+    return poses[int(rng.choice(len(poses), p=weights / weights.sum()))]
+
+
 def stable_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
     """A random resting orientation ``R_WO``, shape (3, 3): one of the object's resting poses
     (:mod:`reorient.geometry.stable`), drawn by its resting probability, at a random yaw."""
-    poses = mesh_object(spec).stable_poses
-    weights = np.array([p.probability for p in poses])
-    pose = poses[int(rng.choice(len(poses), p=weights / weights.sum()))]
+    pose = _draw_pose(mesh_object(spec).stable_poses, rng)
     yaw = Rotation.from_euler("z", rng.uniform(0.0, 2.0 * np.pi))
     return (yaw * Rotation.from_matrix(pose.R_WO)).as_matrix()
 
@@ -119,9 +123,7 @@ def lying_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
     """
     yaw = Rotation.from_euler("z", rng.uniform(0.0, 2.0 * np.pi))
     if spec.kind in YCB_KINDS:
-        poses = lying_stable_poses(spec.kind)
-        weights = np.array([p.probability for p in poses])
-        pose = poses[int(rng.choice(len(poses), p=weights / weights.sum()))]
+        pose = _draw_pose(lying_stable_poses(spec.kind), rng)
         return (yaw * Rotation.from_matrix(pose.R_WO)).as_matrix()
     if spec.kind == "cuboid":
         tip = Rotation.from_euler("x", rng.choice([-0.5, 0.5]) * np.pi)  # body z horizontal
