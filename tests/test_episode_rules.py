@@ -127,7 +127,8 @@ def test_handling_order_puts_a_blocked_grasp_first():
 
 def test_rows_count_the_grasps_tried(ik):
     """A plan that works at once has tried one grasp; a rigid object that fails in planning has
-    tried every grasp of every admissible edge, one failure per grasp in its detail."""
+    tried every grasp of every admissible edge in each attempt, one failure per grasp in the
+    detail of its last attempt."""
     placed = sample_scene(list(OBJECT_KINDS), scene_rng(0, 0))  # the demo's scene
     slip, rigid = (_rows(run_scene(placed, mode=m, ik=ik)) for m in ("slip", "rigid"))
     assert all(r["success"] and r["grasps_tried"] >= 1 for r in slip)
@@ -135,5 +136,6 @@ def test_rows_count_the_grasps_tried(ik):
     assert failed
     for r in failed:
         per_grasp = [d for d in r["detail"].split("; ") if d.startswith("edge ")]
-        assert r["attempts"] == 1  # no neighbour moved: no retry, the detail is the only attempt's
-        assert r["grasps_tried"] == len(per_grasp) > 1
+        # Retried after a neighbour moved, from the same pose: the same family each time.
+        assert r["grasps_tried"] == r["attempts"] * len(per_grasp)
+        assert len(per_grasp) > 1

@@ -148,3 +148,30 @@ def test_seeds_skip_a_start_at_a_joint_limit(ik, monkeypatch):
     np.testing.assert_array_equal(ik.solve_with_seeds(np.eye(4), [HOME_Q, HOME_Q]).q, clear)
     answers = iter([IKResult(at_limit, True, 0.0, 0.0, 1), IKResult(at_limit, True, 0.0, 0.0, 1)])
     np.testing.assert_array_equal(ik.solve_with_seeds(np.eye(4), [HOME_Q, HOME_Q]).q, at_limit)
+
+
+def test_branches_are_distinct_and_lazy(ik, monkeypatch):
+    """One solution per arm branch, in seed order: a repeat of a branch (within the joint-jump
+    limit) and a solution at a joint limit are skipped, and no seed is solved before its branch
+    is asked for; with no clear solution, one result (the least error)."""
+    at_limit = HOME_Q.copy()
+    at_limit[0] = ik.upper[0] - 0.5 * ik.limit_margin
+    near = HOME_Q + 0.5 * ik.max_joint_jump
+    other = HOME_Q.copy()
+    other[3] += 3.0 * ik.max_joint_jump
+    answers = [IKResult(q, True, 0.0, 0.0, 1) for q in (at_limit, HOME_Q, near, other)]
+    solved = []
+
+    def solve(X, seed):
+        solved.append(seed)
+        return answers[len(solved) - 1]
+
+    monkeypatch.setattr(ik, "solve", solve)
+    branches = ik.solve_branches(np.eye(4), [HOME_Q] * 4)
+    np.testing.assert_array_equal(next(branches).q, HOME_Q)
+    assert len(solved) == 2  # lazily: the first clear solution, nothing more
+    assert [r.q.tolist() for r in branches] == [other.tolist()]
+    solved.clear()
+    answers = [IKResult(HOME_Q, False, e, 0.0, 9) for e in (0.03, 0.01, 0.02)]
+    (only,) = ik.solve_branches(np.eye(4), [HOME_Q] * 3)
+    assert not only.success and only.position_error == 0.01

@@ -15,7 +15,17 @@ from reorient.geometry.objects import (
 from reorient.geometry.screw import time_scaling
 from reorient.planning.grasp import GraspError, grasp_candidates
 from reorient.planning.ik import PandaIK
-from reorient.planning.pivot import SLIP_PRESS_DEPTH, PlanningFailure, plan_pivot, slip_press
+from reorient.planning.pivot import (
+    RIGID_MAX_END_PITCH,
+    RIGID_MAX_PITCH,
+    RIGID_PITCH_STEP,
+    SLIP_PRESS_DEPTH,
+    PlanningFailure,
+    plan_pivot,
+    rigid_grasp_family,
+    rigid_pitches,
+    slip_press,
+)
 from reorient.rollout.episode import run_scene
 from reorient.rollout.judge import FAILURE_REASONS, tilt_deg
 from reorient.sim.panda import HOME_Q
@@ -73,7 +83,13 @@ def test_rigid_pivot_turns_object_and_hand_about_the_edge(plan):
 def test_grasp_closes_along_the_edge_on_the_far_side(plan):
     g, s = plan.grasp, plan.screw
     assert abs(abs(g.X_WG[:3, 1] @ s.u) - 1.0) < 1e-9  # closing axis along the edge
-    assert g.X_WG[2, 2] < -0.99  # fingers point down
+    # Fingers down, pitched about the closing axis by one of the rigid family's pitches (the
+    # first when the first grasp worked: toward the edge by half the pivot).
+    pitch = np.arccos(np.clip(-g.X_WG[2, 2], -1.0, 1.0))
+    family = np.abs(rigid_pitches(s.theta))
+    assert np.min(np.abs(family - pitch)) < 1e-6
+    if plan.grasps_tried == 1:
+        assert pitch == pytest.approx(0.5 * s.theta)
     # The grasp is on the side of the centre opposite the edge.
     c = plan.X_WO_start[:3, 3]
     assert (g.X_WG[:3, 3] - c) @ (c - s.point) > 0
@@ -175,3 +191,19 @@ def test_slip_rollout_stands_the_bottle_where_planned(ik):
     assert obj.metrics.position_error_m < 0.003
     assert obj.metrics.yaw_error_deg < 1.0
     assert obj.extras["edge_slide_m"] < 0.005
+
+
+def test_rigid_family_splits_the_wrist_turn_first():
+    """The rigid grasps' pitches: multiples of the step within the limits at both ends of the
+    pivot, the one toward the edge by half the pivot first, then by distance from it."""
+    for deg in (90.0, 60.0, 120.0):
+        theta = np.radians(deg)
+        p = np.array(rigid_pitches(theta))
+        assert p[0] == pytest.approx(-0.5 * theta, abs=np.radians(7.5))
+        assert np.all(np.diff(np.abs(p + 0.5 * theta)) >= -1e-12)
+        steps = p / RIGID_PITCH_STEP
+        np.testing.assert_allclose(steps, np.round(steps), atol=1e-9)
+        assert np.all(np.abs(p) <= RIGID_MAX_PITCH + 1e-9)
+        assert np.all(np.abs(p + theta) <= RIGID_MAX_END_PITCH + 1e-9)
+    assert rigid_grasp_family(np.pi / 2, 0.002)[1] == (0.0,)  # a round object's 3 mm
+    assert rigid_grasp_family(np.pi / 2, 0.02) == (rigid_pitches(np.pi / 2), (0.0, 0.02))

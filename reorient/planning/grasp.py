@@ -22,6 +22,8 @@ follows the arc.
 
 from __future__ import annotations
 
+import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,9 +52,10 @@ SWEEP_MARGIN = 0.003
 SWEEP_INSETS = (GRASP_INSET, 0.010)
 #: Step of the grasp's raise toward the top face while searching for a clear sweep [m].
 SWEEP_RAISE_STEP = 0.002
-#: Pitches of the hand about the closing axis tried, in order [rad]: straight down first, then
-#: tilted either way (the hand's pitch is free; near the base a tilted hand keeps the elbow off
-#: its joint limit).
+#: Pitches of the hand about the closing axis tried by default, in order [rad]: straight down
+#: first, then tilted either way (the hand's pitch is free; near the base a tilted hand keeps the
+#: elbow off its joint limit). The slip grasps' family; a rigid grasp turns with the object and
+#: gets a wider one (``reorient.planning.pivot.rigid_grasp_family``).
 GRASP_PITCHES = tuple(np.deg2rad(a) for a in (0.0, 25.0, -25.0, 50.0, -50.0))
 #: Angle step of the sweep check [rad].
 SWEEP_ANGLE_STEP = np.deg2rad(5.0)
@@ -135,6 +138,8 @@ def grasp_candidates(
     margin: float = GRASP_MARGIN,
     turn_in_hand: float = 0.0,
     max_raise: float = 0.0,
+    pitches: Sequence[float] = GRASP_PITCHES,
+    raises: Sequence[float] = (0.0,),
 ) -> list[Grasp]:
     """Both grasps (closing axis along +u and -u) at the far end of the object from the edge.
 
@@ -153,9 +158,12 @@ def grasp_candidates(
             the grasp with the most clearance is returned, for the planner's collision check
             of the held object to judge.
         max_raise: How far above mid-thickness the tcp may move [m].
+        pitches: Pitches of the hand about the closing axis [rad], in the order tried.
+        raises: Heights of the tcp above mid-thickness to start from [m], in the order tried for
+            each pitch (the sweep's search raises a grasp from there up to ``max_raise``).
 
     Returns:
-        Two grasps (``closing_sign`` +1 first) per pitch of ``GRASP_PITCHES``, in that order.
+        Two grasps (``closing_sign`` +1 first) per pitch and raise, pitch-major, in order.
 
     Raises:
         GraspError: The object is too wide for the gripper at the grasp location.
@@ -169,15 +177,15 @@ def grasp_candidates(
     u = screw.u / np.linalg.norm(screw.u)
     pts = profile_points(box)
     grasps = []
-    for pitch in GRASP_PITCHES:
+    for pitch, lift in itertools.product(pitches, raises):
         # Fingers down through the thickness axis, pitched about the closing axis.
         z_G = Rotation.from_rotvec(pitch * u).apply(-t)
         frame = np.eye(4)
         frame[:3, :3] = np.column_stack([np.cross(u, z_G), u, z_G])  # x_G, y_G, z_G (sign +1)
         best: tuple[float, np.ndarray] | None = None
-        raises = np.arange(0.0, max(0.0, max_raise) + 1e-9, SWEEP_RAISE_STEP)
+        ups = np.arange(lift, max(lift, max_raise) + 1e-9, SWEEP_RAISE_STEP)
         for inset in SWEEP_INSETS:
-            for up in raises:
+            for up in ups:
                 frame[:3, 3] = _grasp_point(box, a, length, t, u, table_z, inset, float(up))
                 c = sweep_clearance(pts, frame, screw.u, turn_in_hand)
                 if best is None or c > best[0]:

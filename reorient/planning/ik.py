@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import mink
@@ -225,6 +226,36 @@ class PandaIK:
         if good:
             return good[0]
         return min(results, key=lambda r: r.position_error + 0.1 * r.rotation_error)
+
+    def solve_branches(self, X_WG: npt.ArrayLike, seeds: list[np.ndarray]) -> Iterator[IKResult]:
+        """Solutions for ``X_WG`` from ``seeds``, one per arm branch, solved lazily: each success
+        clear of the joint limits that differs from those before it by more than
+        ``max_joint_jump`` in some joint, in seed order (the first is what
+        :meth:`solve_with_seeds` returns). When no seed gives one, a single result: the first
+        success, else the one with least error (``success`` False).
+
+        A path that fails from one branch (a joint limit or the workspace's edge on the way) can
+        succeed from another: the 7-joint arm reaches the same grasp with its elbow elsewhere.
+        """
+        if not seeds:
+            raise ValueError("Expected at least one seed")
+        found: list[IKResult] = []
+        results = []
+        for seed in seeds:
+            res = self.solve(X_WG, seed)
+            results.append(res)
+            if not (res.success and self.clear_of_limits(res.q)):
+                continue
+            if all(np.abs(res.q - o.q).max() > self.max_joint_jump for o in found):
+                found.append(res)
+                yield res
+        if not found:
+            good = [r for r in results if r.success]
+            yield (
+                good[0]
+                if good
+                else min(results, key=lambda r: r.position_error + 0.1 * r.rotation_error)
+            )
 
     def clear_of_limits(self, q: npt.ArrayLike) -> bool:
         """Whether every joint of ``q`` (7,) [rad] is at least ``limit_margin`` from its limits."""

@@ -37,8 +37,8 @@ from reorient.geometry.screw import (
     sclerp_path,
     time_scaling,
 )
-from reorient.planning.grasp import Grasp, GraspError, grasp_candidates
-from reorient.planning.ik import PandaIK, PathIKResult, seeds_toward
+from reorient.planning.grasp import GRASP_PITCHES, Grasp, GraspError, grasp_candidates
+from reorient.planning.ik import IKResult, PandaIK, PathIKResult, seeds_toward
 from reorient.planning.motion import (
     PANDA_ACCELERATION_LIMITS,
     PANDA_VELOCITY_LIMITS,
@@ -74,6 +74,15 @@ SLIP_PRESS_DEPTH = 0.002
 GRASP_PAD_DEPTH = 0.011
 #: Largest raise of a slip grasp above the axis of a round object [m].
 ROUND_GRASP_RAISE = 0.003
+#: Step of the rigid grasp family's pitches about the closing axis [rad] (:func:`rigid_pitches`).
+RIGID_PITCH_STEP = np.deg2rad(15.0)
+#: Largest angle of a rigid grasp's fingers from straight down at the grasp [rad] (beyond it
+#: the hand would come at the object from below its top), and at the end of the pivot (past
+#: horizontal, pointing up; measured: a few such grasps are the only ones the arm reaches) [rad].
+RIGID_MAX_PITCH = np.deg2rad(90.0)
+RIGID_MAX_END_PITCH = np.deg2rad(150.0)
+#: Smallest raise that makes a second grasp height in the rigid family [m].
+RIGID_MIN_RAISE = 0.005
 
 
 class PlanningFailure(Exception):
@@ -213,6 +222,36 @@ def max_grasp_raise(obj: ObjectSpec, box: OrientedBox) -> float:
         return ROUND_GRASP_RAISE
     thickness = float(np.ptp(box.vertices[:, 2]))  # the grasp comes from above
     return max(0.0, 0.5 * thickness - GRASP_PAD_DEPTH)
+
+
+def rigid_pitches(theta: float) -> tuple[float, ...]:
+    """Pitches about the closing axis of the rigid grasps tried for a pivot by ``theta`` [rad],
+    best first [rad].
+
+    A rigid grasp turns with the object: a hand pitched by ``p`` at the grasp ends pitched by
+    ``p + theta``. Straight down at the grasp (``p = 0``), it ends horizontal after 90 deg, its
+    fingers level with the table; pitched toward the edge by half the pivot, ``p = -theta / 2``,
+    it ends as far from vertical the other way, the wrist's turn split about the vertical. The
+    family is every multiple of ``RIGID_PITCH_STEP`` within ``RIGID_MAX_PITCH`` of straight down
+    at the grasp and ``RIGID_MAX_END_PITCH`` at the end, nearest the symmetric pitch first (in a
+    measurement over 75 objects, 32 of 60 rigid plans found took -45 deg, 12 -60 deg: see
+    docs/history.md, A rigid grasp family).
+    """
+    k = np.arange(-12, 13) * RIGID_PITCH_STEP
+    ok = (np.abs(k) <= RIGID_MAX_PITCH + 1e-9) & (np.abs(k + theta) <= RIGID_MAX_END_PITCH + 1e-9)
+    chosen = k[ok]
+    return tuple(float(p) for p in chosen[np.argsort(np.abs(chosen + 0.5 * theta), kind="stable")])
+
+
+def rigid_grasp_family(
+    theta: float, max_raise: float
+) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The rigid grasp family for a pivot by ``theta`` [rad]: its pitches (:func:`rigid_pitches`)
+    and grasp heights on the far face, mid-thickness and, where the object allows a raise of at
+    least ``RIGID_MIN_RAISE``, raised toward the top face by ``max_raise`` [m]
+    (:func:`max_grasp_raise`)."""
+    raises = (0.0, max_raise) if max_raise >= RIGID_MIN_RAISE else (0.0,)
+    return rigid_pitches(theta), raises
 
 
 def pivot_duration(theta: float, mode: str, q: npt.ArrayLike | None = None) -> float:
@@ -401,7 +440,11 @@ def _plan_with_grasp(
     object_index: int,
 ) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3], ik.lower, ik.upper)]
-    start = ik.solve_with_seeds(grasp.X_WG, seeds)
+    if mode == "slip":
+        starts: Iterator[IKResult] = iter([ik.solve_with_seeds(grasp.X_WG, seeds)])
+    else:  # a rigid path that fails from one arm branch is tried from the others
+        starts = ik.solve_branches(grasp.X_WG, seeds)
+    start = next(starts)
     if not start.success:
         raise PlanningFailure("ik", f"grasp pose unreachable ({1e3 * start.position_error:.1f} mm)")
     # The path only once the grasp is reachable (a pure function of its inputs: the same path).
@@ -410,6 +453,10 @@ def _plan_with_grasp(
     # Manipulability only for a pivot that is kept (most paths tried fail, and the descent's
     # and retreat's are not used): computed afterwards from the same configurations.
     pivot = ik.solve_path(X_WG_path, start.q, manipulability=False)
+    for other in starts if not pivot.success else ():
+        pivot, start = ik.solve_path(X_WG_path, other.q, manipulability=False), other
+        if pivot.success:
+            break
     if not pivot.success:
         raise PlanningFailure("ik", f"pivot path: {pivot.reason}")
     line = straight_line(grasp.X_WG, grasp.X_WG_pregrasp, LINE_WAYPOINTS)
@@ -496,13 +543,21 @@ def plan_pivot(
     tried = 0
     for screw in screws:
         try:
+            raise_limit = max_grasp_raise(obj, box)
+            pitches, raises = (
+                (GRASP_PITCHES, (0.0,))
+                if mode == "slip"
+                else rigid_grasp_family(screw.theta, raise_limit)
+            )
             grasps = grasp_candidates(
                 box,
                 screw,
                 X_WO,
                 table_z,
                 turn_in_hand=screw.theta if mode == "slip" else 0.0,
-                max_raise=max_grasp_raise(obj, box),
+                max_raise=raise_limit,
+                pitches=pitches,
+                raises=raises,
             )
         except GraspError as err:
             failures.append(PlanningFailure("grasp", str(err), screw))

@@ -264,6 +264,12 @@ def _mesh_volume(path: Path) -> float:
     return float(trimesh.load_mesh(path).convex_hull.volume)
 
 
+@cache
+def _robot_nq(slip: bool) -> int:
+    """Number of position coordinates of the robot alone (the slip variant has its hinges)."""
+    return int(panda_spec(slip=slip).compile().nq)
+
+
 def build_scene(
     objects: Sequence[ObjectSpec],
     poses: Sequence[npt.ArrayLike],
@@ -302,6 +308,10 @@ def build_scene(
         if X.shape != (4, 4):
             raise ValueError(f"pose {i} must have shape (4, 4), got {X.shape}")
         _add_object(spec, i, obj, X, physics)
+    # One compile: the keyframe is added as a placeholder of the right size (the robot's joints,
+    # then a free joint of 7 numbers per object) and filled in on the compiled model from its own
+    # qpos0, which holds the objects' poses as the compiler wrote them.
+    spec.add_key(name="initial", qpos=[0.0] * (_robot_nq(slip) + 7 * len(objects)))
     model = spec.compile()
     qpos = model.qpos0.copy()
     ctrl = np.zeros(model.nu)
@@ -312,6 +322,6 @@ def build_scene(
         qpos[model.joint(name).qposadr[0]] = FINGER_OPEN
     ctrl[:7] = q_arm
     ctrl[7] = GRIPPER_OPEN
-    spec.add_key(name="initial", qpos=qpos.tolist(), ctrl=ctrl.tolist())
-    model = spec.compile()
+    key = model.key("initial")
+    key.qpos[:], key.ctrl[:] = qpos, ctrl
     return Scene(model=model, objects=tuple(objects))

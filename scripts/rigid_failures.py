@@ -1,0 +1,76 @@
+"""Why the rigid grasp model fails: every grasp of its family, and what stopped each one.
+
+A rigid object that fails in planning (``ik`` or ``plan``) has tried every grasp of the rigid
+family (``reorient.planning.pivot.rigid_grasp_family``: pitches about the closing axis, two
+grasp heights where the object allows, both closing directions) on every admissible edge, and
+its row's ``detail`` holds one entry per grasp of its last attempt. This script reads a study's
+rows and prints, per object class, how many failures tried the whole family (entries equal to
+``grasps_tried`` over ``attempts``) and what stopped their grasps: the grasp pose itself out of
+reach, the path's IK residual (the arm cannot follow the screw there), a joint limit along the
+path, a joint jump (a branch flip), the descent or retreat, or a collision.
+
+Usage::
+
+    .venv/bin/python scripts/rigid_failures.py data/results/study
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from collections import Counter
+from pathlib import Path
+
+from reorient.evaluation.runner import read_rows
+
+#: What stopped one grasp, from its entry in a row's detail (first match wins).
+CAUSES = (
+    ("grasp pose out of reach", r"grasp pose unreachable"),
+    ("path: joint limit", r"pivot path: ik: joint limit"),
+    ("path: IK residual", r"pivot path: ik: waypoint \d+ residual"),
+    ("path: joint jump", r"pivot path: ik: joint jump"),
+    ("descent or retreat", r"descent|retreat"),
+    ("collision", r"collides"),
+)
+
+
+def cause(entry: str) -> str:
+    """The cause of one grasp's failure (one of ``CAUSES``, else ``"other"``)."""
+    return next((name for name, pattern in CAUSES if re.search(pattern, entry)), "other")
+
+
+def main() -> int:
+    p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
+    p.add_argument("folder", type=Path, help="a study's folder (holding trials.jsonl)")
+    args = p.parse_args()
+    rows = [
+        r
+        for r in read_rows(args.folder / "trials.jsonl")
+        if r["mode"] == "rigid" and r["failure"] in ("ik", "plan")
+    ]
+    kinds = sorted({r["object"] for r in rows})
+    print(f"rigid planning failures in {args.folder}: {len(rows)}")
+    head = ["class", "failures", "whole family tried", "grasps per failure (median)"]
+    head += [name for name, _ in CAUSES] + ["other"]
+    print("| " + " | ".join(head) + " |")
+    print("|" + "---|" * len(head))
+    for kind in kinds:
+        mine = [r for r in rows if r["object"] == kind]
+        counts: Counter[str] = Counter()
+        whole, per = 0, []
+        for r in mine:
+            entries = [e for e in r["detail"].split("; ") if e.startswith("edge ")]
+            counts.update(cause(e) for e in entries)
+            whole += len(entries) * r["attempts"] == r["grasps_tried"]
+            per.append(len(entries))
+        total = sum(counts.values())
+        share = [f"{100 * counts[n] / total:.0f}%" for n, _ in CAUSES] + [
+            f"{100 * counts['other'] / total:.0f}%"
+        ]
+        median = sorted(per)[len(per) // 2]
+        print(f"| {kind} | {len(mine)} | {whole} | {median} | " + " | ".join(share) + " |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
