@@ -15,6 +15,7 @@ from reorient.geometry.objects import (
 from reorient.geometry.screw import time_scaling
 from reorient.planning.grasp import GraspError, grasp_candidates
 from reorient.planning.ik import PandaIK
+import reorient.planning.pivot as pivot_module
 from reorient.planning.pivot import (
     RIGID_MAX_END_PITCH,
     RIGID_MAX_PITCH,
@@ -207,3 +208,16 @@ def test_rigid_family_splits_the_wrist_turn_first():
         assert np.all(np.abs(p + theta) <= RIGID_MAX_END_PITCH + 1e-9)
     assert rigid_grasp_family(np.pi / 2, 0.002)[1] == (0.0,)  # a round object's 3 mm
     assert rigid_grasp_family(np.pi / 2, 0.02) == (rigid_pitches(np.pi / 2), (0.0, 0.02))
+
+
+def test_a_slow_rigid_plan_starts_a_search_for_a_faster_one(ik, monkeypatch):
+    """A rigid plan stretched by its joints' speed limits is kept only after the next
+    ``RIGID_SLOW_SEARCH`` grasps were tried for a faster one; the fastest is kept. Counting no
+    plan slow gives the first feasible grasp, counting every plan slow the search from it."""
+    X = lying_pose(CUBOID, 30, [0.5, 0.1])
+    monkeypatch.setattr(pivot_module, "RIGID_SLOW_PIVOT", np.inf)
+    first = plan_pivot(CUBOID, X, 0, ik, HOME_Q, TABLE_Z)
+    monkeypatch.setattr(pivot_module, "RIGID_SLOW_PIVOT", 0.0)
+    searched = plan_pivot(CUBOID, X, 0, ik, HOME_Q, TABLE_Z)
+    assert searched.grasps_tried == first.grasps_tried + pivot_module.RIGID_SLOW_SEARCH
+    assert searched.duration <= first.duration

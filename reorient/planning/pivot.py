@@ -15,6 +15,7 @@ A failure is raised as :class:`PlanningFailure` with a reason from
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
@@ -83,6 +84,12 @@ RIGID_MAX_PITCH = np.deg2rad(90.0)
 RIGID_MAX_END_PITCH = np.deg2rad(150.0)
 #: Smallest raise that makes a second grasp height in the rigid family [m].
 RIGID_MIN_RAISE = 0.005
+#: A rigid plan whose pivot takes longer than this many times the nominal (``theta`` at
+#: ``PIVOT_SPEEDS``), stretched by its joints' speed limits, is kept only if no other grasp of the
+#: family plans a faster one (see docs/history.md, A rigid grasp family).
+RIGID_SLOW_PIVOT = 1.25
+#: How many more grasps are tried for a faster rigid plan once a slow one is found.
+RIGID_SLOW_SEARCH = 12
 
 
 class PlanningFailure(Exception):
@@ -503,6 +510,11 @@ def plan_pivot(
     of distance (``tried_edges`` records the ones that failed). With a ``checker``, the pivot,
     descent and retreat must not touch the table, another object or the robot itself.
 
+    Grasps are tried in order (slip: ``GRASP_PITCHES``; rigid: :func:`rigid_grasp_family`) and
+    the first feasible one is kept, except that a rigid plan whose pivot the joints' speed limits
+    stretch beyond ``RIGID_SLOW_PIVOT`` times the nominal duration starts a search of the next
+    ``RIGID_SLOW_SEARCH`` grasps, and the fastest plan found is kept.
+
     Raises:
         PlanningFailure: ``no_edge``, ``grasp`` or ``ik`` with the detail of the last attempt.
         ValueError: For an unknown mode, or an ``edge`` that is out of range or not admissible.
@@ -541,6 +553,8 @@ def plan_pivot(
         screws = fallbacks()
     failures: list[PlanningFailure] = []
     tried = 0
+    slowest: PivotPlan | None = None  # the fastest of the slow rigid plans found so far
+    slow_since = 0  # grasps tried when the first slow plan was found
     for screw in screws:
         try:
             raise_limit = max_grasp_raise(obj, box)
@@ -573,7 +587,7 @@ def plan_pivot(
                     PlanningFailure(err.reason, f"edge {screw.edge_index}: {err.detail}", screw)
                 )
                 continue
-            return PivotPlan(
+            plan = PivotPlan(
                 object_index=object_index,
                 mode=mode,
                 screw=screw,
@@ -593,6 +607,23 @@ def plan_pivot(
                 tried_edges=tuple(sorted({f.screw.edge_index for f in failures if f.screw})),
                 grasps_tried=tried,
             )
+            if mode == "slip" or plan.duration <= RIGID_SLOW_PIVOT * pivot_duration(
+                screw.theta, mode
+            ):
+                return plan
+            # A rigid path through a near-singular stretch is feasible but slow (its joints'
+            # speed limits stretch the pivot): the next RIGID_SLOW_SEARCH grasps are tried for
+            # a faster one.
+            if slowest is None:
+                slow_since = tried
+            if slowest is None or plan.duration < slowest.duration:
+                slowest = plan
+            if tried >= slow_since + RIGID_SLOW_SEARCH:
+                break
+        if slowest is not None and tried >= slow_since + RIGID_SLOW_SEARCH:
+            break
+    if slowest is not None:
+        return dataclasses.replace(slowest, grasps_tried=tried)
     last = failures[-1]
     detail = "; ".join(f.detail for f in failures)
     raise PlanningFailure(last.reason, detail, first, grasps_tried=tried)
