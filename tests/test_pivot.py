@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+import reorient.planning.pivot as pivot_module
 from reorient.geometry.edges import GRIPPER_MAX_OPENING
 from reorient.geometry.objects import (
     ObjectSpec,
@@ -15,7 +16,6 @@ from reorient.geometry.objects import (
 from reorient.geometry.screw import time_scaling
 from reorient.planning.grasp import GraspError, grasp_candidates
 from reorient.planning.ik import PandaIK
-import reorient.planning.pivot as pivot_module
 from reorient.planning.pivot import (
     RIGID_MAX_END_PITCH,
     RIGID_MAX_PITCH,
