@@ -2,6 +2,9 @@
 ``disturbed`` with the index of the object being handled then, planning failures are retried
 after the neighbours, and the handling order lets a blocked grasp go first."""
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -125,10 +128,19 @@ def test_handling_order_puts_a_blocked_grasp_first():
     assert handling_order(alone, alone.make_data()) == [0]
 
 
+def _rigid_failures_script():
+    path = Path(__file__).parents[1] / "scripts" / "rigid_failures.py"
+    spec = importlib.util.spec_from_file_location("rigid_failures", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_rows_count_the_grasps_tried(ik):
     """A plan that works at once has tried one grasp; a rigid object that fails in planning has
     tried every grasp of every admissible edge in each attempt, one failure per grasp in the
-    detail of its last attempt."""
+    detail of its last attempt, each of which ``scripts/rigid_failures.py`` can name."""
     placed = sample_scene(list(OBJECT_KINDS), scene_rng(0, 0))  # the demo's scene
     slip, rigid = (_rows(run_scene(placed, mode=m, ik=ik)) for m in ("slip", "rigid"))
     assert all(r["success"] and r["grasps_tried"] >= 1 for r in slip)
@@ -139,3 +151,4 @@ def test_rows_count_the_grasps_tried(ik):
         # Retried after a neighbour moved, from the same pose: the same family each time.
         assert r["grasps_tried"] == r["attempts"] * len(per_grasp)
         assert len(per_grasp) > 1
+        assert "other" not in {_rigid_failures_script().cause(d) for d in per_grasp}

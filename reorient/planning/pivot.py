@@ -460,10 +460,11 @@ def _plan_with_grasp(
     # Manipulability only for a pivot that is kept (most paths tried fail, and the descent's
     # and retreat's are not used): computed afterwards from the same configurations.
     pivot = ik.solve_path(X_WG_path, start.q, manipulability=False)
-    for other in starts if not pivot.success else ():
-        pivot, start = ik.solve_path(X_WG_path, other.q, manipulability=False), other
-        if pivot.success:
-            break
+    if not pivot.success:
+        for other in starts:  # rigid: the other arm branches at the grasp (slip has none)
+            pivot, start = ik.solve_path(X_WG_path, other.q, manipulability=False), other
+            if pivot.success:
+                break
     if not pivot.success:
         raise PlanningFailure("ik", f"pivot path: {pivot.reason}")
     line = straight_line(grasp.X_WG, grasp.X_WG_pregrasp, LINE_WAYPOINTS)
