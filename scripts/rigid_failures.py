@@ -1,17 +1,23 @@
 """Why the rigid grasp model fails: every grasp of its family, and what stopped each one.
 
-A rigid object that fails in planning (``ik`` or ``plan``) has tried every grasp of the rigid
+A rigid object whose pivot planning fails (``ik`` or ``plan``) has tried every grasp of the rigid
 family (``reorient.planning.pivot.rigid_grasp_family``: pitches about the closing axis, two
-grasp heights where the object allows, both closing directions) on every admissible edge, and
-its row's ``detail`` holds one entry per grasp of its last attempt. This script reads a study's
-rows and prints, per object class, how many failures tried the whole family (entries equal to
-``grasps_tried`` over ``attempts``) and what stopped their grasps: the grasp pose itself out of
-reach, the path's IK residual (the arm cannot follow the screw there), a joint limit along the
-path, a joint jump (a branch flip), the descent or retreat, or a collision.
+grasp heights where the object allows, both closing directions) on every admissible edge:
+``plan_pivot`` raises only then, and the row's ``detail`` holds one entry per grasp of that last
+attempt. (A ``plan`` failure of the approach, RRTConnect to the pregrasp, comes after a pivot plan
+was found; its detail has no grasp entries, and it is counted apart.) This script reads a study's
+rows and prints, per object class, the failures of each kind, the grasps of the last attempt, and
+what stopped them: the grasp pose itself out of reach, the path's IK residual (the arm cannot
+follow the screw there), a joint limit along the path, a joint jump (a branch flip), the descent
+or retreat, or a collision.
+
+With ``--each``, one line per failure follows the table: its scene and object, attempts, grasps
+tried and how many of its last attempt's grasps each cause stopped.
 
 Usage::
 
     .venv/bin/python scripts/rigid_failures.py data/results/study
+    .venv/bin/python scripts/rigid_failures.py data/results/study --each
 """
 
 from __future__ import annotations
@@ -42,6 +48,7 @@ def cause(entry: str) -> str:
 def main() -> int:
     p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("folder", type=Path, help="a study's folder (holding trials.jsonl)")
+    p.add_argument("--each", action="store_true", help="also one line per failure")
     args = p.parse_args()
     rows = [
         r
@@ -50,25 +57,35 @@ def main() -> int:
     ]
     kinds = sorted({r["object"] for r in rows})
     print(f"rigid planning failures in {args.folder}: {len(rows)}")
-    head = ["class", "failures", "whole family tried", "grasps per failure (median)"]
+    head = ["class", "failures", "approach only", "grasps per failure (median)"]
     head += [name for name, _ in CAUSES] + ["other"]
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
     for kind in kinds:
         mine = [r for r in rows if r["object"] == kind]
         counts: Counter[str] = Counter()
-        whole, per = 0, []
+        approach, per = 0, []
         for r in mine:
             entries = [e for e in r["detail"].split("; ") if e.startswith("edge ")]
             counts.update(cause(e) for e in entries)
-            whole += len(entries) * r["attempts"] == r["grasps_tried"]
-            per.append(len(entries))
-        total = sum(counts.values())
+            if entries:
+                per.append(len(entries))
+            else:
+                approach += 1
+        total = max(1, sum(counts.values()))
         share = [f"{100 * counts[n] / total:.0f}%" for n, _ in CAUSES] + [
             f"{100 * counts['other'] / total:.0f}%"
         ]
-        median = sorted(per)[len(per) // 2]
-        print(f"| {kind} | {len(mine)} | {whole} | {median} | " + " | ".join(share) + " |")
+        median = sorted(per)[len(per) // 2] if per else "-"
+        print(f"| {kind} | {len(mine)} | {approach} | {median} | " + " | ".join(share) + " |")
+    if args.each:
+        print("\nscene/object  class     attempts  grasps  causes of the last attempt's grasps")
+        for r in sorted(rows, key=lambda r: (r["scene"], r["object_index"])):
+            entries = [e for e in r["detail"].split("; ") if e.startswith("edge ")]
+            counts = Counter(cause(e) for e in entries)
+            what = ", ".join(f"{n} {k}" for k, n in counts.most_common())
+            where = f"{r['scene']}/{r['object_index']}"
+            print(f"{where:13} {r['object']:9} {r['attempts']:8} {r['grasps_tried']:7}  {what}")
     return 0
 
 
