@@ -146,9 +146,10 @@ def test_rows_count_the_grasps_tried(ik):
     assert all(r["success"] and r["grasps_tried"] >= 1 for r in slip)
     failed = [r for r in rigid if r["failure"] == "ik"]
     assert failed
+    cause = _rigid_failures_script().cause
     for r in failed:
         per_grasp = [d for d in r["detail"].split("; ") if d.startswith("edge ")]
         # Retried after a neighbour moved, from the same pose: the same family each time.
         assert r["grasps_tried"] == r["attempts"] * len(per_grasp)
         assert len(per_grasp) > 1
-        assert "other" not in {_rigid_failures_script().cause(d) for d in per_grasp}
+        assert "other" not in {cause(d) for d in per_grasp}

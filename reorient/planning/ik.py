@@ -212,20 +212,10 @@ class PandaIK:
 
         A start within the margin is a certain failure of the path that begins there, and a seed
         can converge to one where another seed finds a solution far from every limit (see
-        docs/history.md, Seeds clear of joint limits).
+        docs/history.md, Seeds clear of joint limits). The first of :meth:`solve_branches`,
+        which solves no seed beyond it.
         """
-        if not seeds:
-            raise ValueError("Expected at least one seed")
-        results = []
-        for seed in seeds:
-            res = self.solve(X_WG, seed)
-            if res.success and self.clear_of_limits(res.q):
-                return res
-            results.append(res)
-        good = [r for r in results if r.success]
-        if good:
-            return good[0]
-        return min(results, key=lambda r: r.position_error + 0.1 * r.rotation_error)
+        return next(self.solve_branches(X_WG, seeds))
 
     def solve_branches(self, X_WG: npt.ArrayLike, seeds: list[np.ndarray]) -> Iterator[IKResult]:
         """Solutions for ``X_WG`` from ``seeds``, one per arm branch, solved lazily: each success
