@@ -19,6 +19,7 @@ from reorient.geometry.objects import (
     object_box,
     resting_pose_on_table,
 )
+from reorient.planning.pivot import ROUND_GRASP_RAISE, max_grasp_raise
 from reorient.rollout.episode import run_scene
 from reorient.rollout.rows import trial_row
 from reorient.sim.sampling import (
@@ -108,6 +109,24 @@ def test_an_upside_down_box_is_stood_up_in_two_pivots():
     assert row["success"], row["detail"]
     assert row["planned_pivots"] == 2 and row["pivots"] == 2
     assert row["tilt_deg"] < 5.0 and row["cycle_s"] > 0.0
+
+
+def test_an_upside_down_bottle_rolls_onto_a_side_then_stands_up():
+    # Standing on its cap: rolled over its shoulder onto a side (it falls the last part of the
+    # way under its own weight, so that pivot is judged by where it lands), then stood up.
+    spec, graph = ObjectSpec.bottle(), ycb_object("bottle").graph
+    (cap,) = [p.index for p in graph.poses if p.normal_O[2] > 0.99]
+    R = Rotation.from_euler("z", 100.0, degrees=True).as_matrix()
+    X = resting_pose_on_table(spec, R @ graph.poses[cap].R_WO, [0.45, -0.15], TABLE_Z)
+    box = object_box(spec, X)  # table-aligned, so that its ground edges are level
+    low = np.abs(box.edges[:, :, 2] - box.vertices[:, 2].min()) < 1e-9
+    assert np.all(low, axis=1).sum() == 4
+    assert max_grasp_raise(spec, box) > ROUND_GRASP_RAISE  # the palm clears its base
+    res = run_scene([PlacedObject(spec, X)], mode="slip", seed=1)
+    row = trial_row(res.objects[0], 0, 1, res.wall_s)
+    assert row["success"], row["detail"]
+    assert row["planned_pivots"] == 2 and row["pivots"] == 2
+    assert row["initial_pose_index"] == cap and row["tilt_deg"] < 5.0
 
 
 def test_a_scan_pivots_over_a_face_that_is_not_square_to_its_box():

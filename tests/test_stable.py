@@ -92,10 +92,35 @@ def test_the_bottle_stands_up_from_every_side_in_one_pivot():
         assert plan is not None and len(plan) == 1
         # Grasped at the cap, so the fingers close across its narrow end.
         assert plan[0].angle == pytest.approx(np.pi / 2, abs=0.05) and plan[0].width < 0.05
-    # Standing on its cap, it would have to roll over its shoulder: no pivot edge lies near
-    # enough to the object (lift above LIFT_TOL), so that pose is reported unreachable.
-    cap = [p.index for p in graph.poses if p.normal_O[2] > 0.99]
-    assert graph.unreachable() == cap
+    assert graph.unreachable() == []
+
+
+def test_the_upside_down_bottle_rolls_over_its_shoulder_then_stands_up():
+    graph = ycb_object("bottle").graph
+    (cap,) = [p.index for p in graph.poses if p.normal_O[2] > 0.99]  # standing on its cap
+    plan = graph.plan(cap)
+    assert plan is not None and len(plan) == 2
+    first, second = plan
+    # Cap and side meet in a line 34 mm outside the bottle's shoulder: it rolls over the hull
+    # between them, grasped across its base (narrower than the gripper); then a plain pivot up.
+    assert first.rolls and first.graspable and first.width < 0.07
+    assert abs(graph.poses[first.target].normal_O[2]) < 0.1  # onto a side
+    assert not second.rolls and second.target in graph.upright
+    assert sum(p.angle for p in plan) == pytest.approx(np.pi, abs=0.02)
+
+
+def test_a_roll_stops_on_a_resting_face_on_the_way():
+    # A hexagonal prism on a side face: the faces 120 deg apart meet across the one between,
+    # which it would come to rest on; so only neighbours (60 deg) and its end faces are joined.
+    prism = trimesh.creation.cylinder(radius=0.03, height=0.06, sections=6)
+    graph = pivot_graph(prism, upright_axes("cylinder", [0.06, 0.06, 0.06]))
+    sides = [p.index for p in graph.poses if abs(p.normal_O[2]) < 0.1]
+    assert len(sides) == 6
+    for p in graph.pivots:
+        a, b = graph.poses[p.source].normal_O, graph.poses[p.target].normal_O
+        if p.source in sides and p.target in sides:
+            assert a @ b == pytest.approx(0.5)  # neighbours only
+        assert not p.rolls  # every pair it joins meets at an edge of the prism
 
 
 def test_every_object_kind_has_resting_poses_and_a_pivot_graph():

@@ -19,7 +19,14 @@ import numpy as np
 import trimesh
 
 from reorient import assets
-from reorient.geometry.objects import YCB_KINDS, ObjectSpec, bottle_mesh, object_mesh, upright_axes
+from reorient.geometry.objects import (
+    MESH_KINDS,
+    YCB_KINDS,
+    ObjectSpec,
+    bottle_mesh,
+    object_mesh,
+    upright_axes,
+)
 from reorient.geometry.stable import PivotGraph, StablePose, pivot_graph, stable_poses
 
 #: Segments around a primitive cylinder's mesh (its hull then has that many side facets).
@@ -82,13 +89,16 @@ def ycb_objects() -> dict[str, Path]:
 
 @cache
 def ycb_object(kind: str) -> MeshObject:
-    """A vendored YCB object by kind, loaded once per process.
+    """A vendored YCB object by kind (the scans beyond the bottle, and the bottle itself: the YCB
+    mustard bottle), loaded once per process.
 
     Raises:
         ValueError: For a kind that is not vendored (the valid ones are listed).
     """
+    if kind == "bottle":
+        return primitive_object(ObjectSpec.bottle())
     if kind not in YCB_KINDS:
-        raise ValueError(f"Unknown YCB object {kind!r}; vendored: {', '.join(YCB_KINDS)}")
+        raise ValueError(f"Unknown YCB object {kind!r}; vendored: {', '.join(MESH_KINDS)}")
     spec = ObjectSpec.scan(kind)
     parts = assets.ycb_assets()[kind].collision_parts
     return MeshObject(kind, object_mesh(kind), spec.mass, spec.upright_axes_O(), parts)

@@ -232,7 +232,8 @@ def object_box(obj: ObjectSpec, X_WO: npt.ArrayLike) -> OrientedBox:
     The other scans take the same table-aligned box about their up axis (for a box-shaped one
     lying on a face it is its plain box; for a can, the bottle's case), and standing or upside
     down a box with one axis vertical too, so that its edges on the table are level (the
-    roll over them needs a horizontal axis).
+    roll over them needs a horizontal axis); the bottle too upside down, standing upright it
+    keeps its plain box (it is not pivoted from there).
     """
     X = np.asarray(X_WO, dtype=float)
     if obj.kind == "cuboid":
@@ -244,7 +245,7 @@ def object_box(obj: ObjectSpec, X_WO: npt.ArrayLike) -> OrientedBox:
     a = X[:3, 2].copy()
     a[2] = 0.0
     z = np.array([0.0, 0.0, 1.0])
-    if np.linalg.norm(a) < 0.3 and obj.kind == "bottle":  # standing: the plain box does
+    if np.linalg.norm(a) < 0.3 and obj.kind == "bottle" and X[2, 2] > 0.0:  # standing upright
         return OrientedBox.from_mesh(mesh, X)
     if np.linalg.norm(a) < 0.3:  # standing or upside down: vertical, and body x made level
         x = X[:3, 0] - (X[:3, 0] @ z) * z

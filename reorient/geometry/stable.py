@@ -111,6 +111,9 @@ class Pivot:
         width: The object's width along the axis at its far end, what the fingers close
             across [m].
         graspable: Whether that width fits the gripper with ``GRASP_MARGIN`` to spare.
+        rolls: Whether the two faces' planes meet away from the object (a turn about that line
+            would lift it more than ``LIFT_TOL``), so that it rolls over the hull between them
+            (:mod:`reorient.geometry.rolling`): the bottle from its cap over its shoulder.
     """
 
     source: int
@@ -120,6 +123,7 @@ class Pivot:
     angle: float
     width: float
     graspable: bool
+    rolls: bool = False
 
 
 @dataclass
@@ -272,11 +276,13 @@ def pivot_graph(
         # The edge line: n_a.x = d_a, n_b.x = d_b, at the point nearest the centre of mass.
         A = np.stack([pa.normal_O, pb.normal_O, axis])
         point = np.linalg.solve(A, [pa.offset, pb.offset, axis @ com])
-        if _lift(verts, pa.normal_O, pb.normal_O, point) > LIFT_TOL:
-            continue
+        rolls = _lift(verts, pa.normal_O, pb.normal_O, point) > LIFT_TOL
+        if rolls and _faces_between(poses, a, b):
+            continue  # it would come to rest on a face on the way
         width = _grasp_width(verts, axis, pa.normal_O, point, com)
         angle = float(np.arccos(np.clip(pa.normal_O @ pb.normal_O, -1.0, 1.0)))
-        pivots.append(Pivot(a, b, axis, point, angle, width, width <= opening - GRASP_MARGIN))
+        graspable = width <= opening - GRASP_MARGIN
+        pivots.append(Pivot(a, b, axis, point, angle, width, graspable, rolls))
     up = np.asarray(up_axes_O, dtype=float).reshape(-1, 3)
     cos_up = np.cos(np.radians(upright_tol_deg))
     upright = frozenset(p.index for p in poses if np.any(-up @ p.normal_O >= cos_up))
@@ -296,6 +302,24 @@ def _grasp_width(
     depth = (verts - point) @ away
     far = depth >= depth.max() - GRASP_SLAB_DEPTH
     return float(np.ptp(verts[far] @ axis))
+
+
+def _faces_between(poses: Sequence[StablePose], a: int, b: int) -> list[int]:
+    """The resting poses other than ``a`` and ``b`` whose normals lie on the arc between theirs
+    (within ``ANGLE_TOL_DEG``): the faces an object turning from ``a`` to ``b`` about the line
+    where their planes meet would come to rest on first."""
+    na, nb = poses[a].normal_O, poses[b].normal_O
+    span = np.arccos(np.clip(na @ nb, -1.0, 1.0))
+    tol = np.radians(ANGLE_TOL_DEG)
+    between = []
+    for p in poses:
+        if p.index in (a, b):
+            continue
+        via = np.arccos(np.clip(na @ p.normal_O, -1.0, 1.0))
+        via += np.arccos(np.clip(p.normal_O @ nb, -1.0, 1.0))
+        if via - span < tol:
+            between.append(p.index)
+    return between
 
 
 def _lift(verts: np.ndarray, na: np.ndarray, nb: np.ndarray, point: np.ndarray) -> float:

@@ -224,8 +224,11 @@ def max_grasp_raise(obj: ObjectSpec, box: OrientedBox) -> float:
     grasp. The YCB scans beyond the bottle take the cuboid's limit whatever their shape: the grasp
     search raises a grasp only as far as the palm's clearance needs (:func:`grasp_candidates`),
     and held to the round limit the palm sat inside the standing cans, the sugar box and the
-    potted meat can (docs/history.md, "The scans' grasp raised as far as the palm needs")."""
-    if obj.kind != "cuboid" and obj.kind not in YCB_KINDS:
+    potted meat can (docs/history.md, "The scans' grasp raised as far as the palm needs"); so
+    does the bottle standing on its cap (its box's cap axis vertical), whose pads close across
+    its body, not above a round axis."""
+    upended = obj.kind == "bottle" and abs(box.R_WB[2, 2]) > 0.9
+    if obj.kind != "cuboid" and obj.kind not in YCB_KINDS and not upended:
         return ROUND_GRASP_RAISE
     thickness = float(np.ptp(box.vertices[:, 2]))  # the grasp comes from above
     return max(0.0, 0.5 * thickness - GRASP_PAD_DEPTH)

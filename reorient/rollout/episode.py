@@ -34,7 +34,13 @@ import numpy as np
 from reorient.geometry.edges import GRIPPER_MAX_OPENING, choose_pivot_edge
 from reorient.geometry.footprint import footprint, polygon_gap, rectangle
 from reorient.geometry.mesh_object import ycb_object
-from reorient.geometry.objects import UPRIGHT_TOL_DEG, YCB_KINDS, ObjectSpec, object_box
+from reorient.geometry.objects import (
+    MESH_KINDS,
+    UPRIGHT_TOL_DEG,
+    YCB_KINDS,
+    ObjectSpec,
+    object_box,
+)
 from reorient.perception.perceive import (
     PERCEIVED_KINDS,
     Belief,
@@ -233,7 +239,8 @@ def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | i
     its height as it lies, the vertical extent of its planning box [m]. For a YCB scan beyond the
     bottle also its resting pose in its pivot graph: ``initial_pose_index``,
     ``initial_pose_probability``, and ``planned_pivots``, the graspable pivots from it to upright
-    (None: unreachable); the row has them null for the other kinds.
+    (None: unreachable); for the bottle too where its plan has more than one pivot (standing on
+    its cap: :func:`_follows_graph`). The row has them null for the other kinds and poses.
     """
     up = obj.upright_axes_W(X_WO)[0]
     z = object_box(obj, X_WO).vertices[:, 2]
@@ -244,10 +251,12 @@ def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | i
         "initial_tilt_deg": tilt_deg(obj, X_WO),
         "initial_height_m": float(z.max() - z.min()),
     }
-    if obj.kind in YCB_KINDS:
+    if obj.kind in MESH_KINDS:
         scan = ycb_object(obj.kind)
         pose = scan.resting_pose(X_WO[:3, :3])
         plan = scan.graph.plan(pose.index)
+        if obj.kind not in YCB_KINDS and (plan is None or len(plan) < 2):
+            return stats  # the bottle one pivot from upright: its single-pivot path
         stats["initial_pose_index"] = pose.index
         stats["initial_pose_probability"] = pose.probability
         stats["planned_pivots"] = None if plan is None else len(plan)
@@ -408,7 +417,15 @@ def _reorient_one(
     up_axes_W: np.ndarray | None = None,
 ) -> None:
     """Plan and execute one pivot of object ``res.index``: to upright, or with ``up_axes_W`` to
-    bring one of those world directions vertical (a pivot of a longer plan)."""
+    bring one of those world directions vertical (a pivot of a longer plan).
+
+    A pivot of a longer plan is judged by where it leaves the object, since the next pivot is
+    planned from there (:func:`_next_pivot`: a pose from which no plan leads upright is
+    ``no_edge``): its grasp may drift or its edge slide without a ``slip`` or ``edge_slide``
+    label. Such a pivot lowers the object onto a side, and where its centre of mass passes over
+    the contact it falls the rest of the way under its own weight, faster than the hand (the
+    bottle from its cap: its grasp drifts about 20 mm as it lands).
+    """
     i = res.index
     data = ctrl.data
     X_true = scene.object_pose(data, i)
@@ -475,8 +492,21 @@ def _reorient_one(
     ctrl.gripper(close=False)
     ctrl.follow(dense_trajectory(plan.retreat, plan.retreat_duration, ctrl.dt))
     res.cycle_s = (res.cycle_s or 0.0) + float(data.time - t_cycle)
-    if failure:
+    if failure and up_axes_W is None:
         res.failure, res.detail = failure, detail
+
+
+def _follows_graph(obj: ObjectSpec, res: ObjectResult) -> bool:
+    """Whether the object's pivots follow its pivot graph (:func:`_next_pivot`): a YCB scan's
+    always; the bottle's where its plan from the pose it started in has more than one pivot
+    (standing on its cap, it rolls over its shoulder onto a side first). Every other object, and
+    the bottle lying on a side, takes the one pivot that brings an upright axis vertical: the
+    path of every study with ``--initial lying``, which the graph would not change but for a
+    second pivot after a first that left the object lying."""
+    if obj.kind in YCB_KINDS:
+        return True
+    planned = res.extras.get("planned_pivots")
+    return obj.kind in MESH_KINDS and planned is not None and planned > 1
 
 
 #: The most pivots of one object's plan through its pivot graph.
@@ -497,7 +527,7 @@ def _next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.nda
             lead upright.
     """
     obj = scene.objects[res.index]
-    if obj.kind not in YCB_KINDS:
+    if not _follows_graph(obj, res):
         return _UPRIGHT if step else None
     scan = ycb_object(obj.kind)
     X = scene.object_pose(data, res.index)
