@@ -4,8 +4,9 @@
 #                                    per scene, each resting on one of its resting poses drawn by
 #                                    probability (--initial stable: upside down, flat and upright
 #                                    included), planned through its pivot graph
-#   sets: boxes (sugar_box, tomato_soup_can, potted_meat_can) and flat (pudding_box, gelatin_box,
-#   bleach_cleanser)
+#   sets: boxes (sugar_box, tomato_soup_can, potted_meat_can), flat (pudding_box, gelatin_box,
+#   bleach_cleanser) and primitives (cuboid, cylinder, bottle: the three kinds of the other
+#   studies, from any resting pose)
 # Then: python scripts/any_object_table.py data/results/any_object   (the README's table)
 # Usage: bash scripts/any_object_study.sh [OUT]   (OUT defaults to data/results; WORKERS=2)
 set -euo pipefail
@@ -19,3 +20,5 @@ common=(--mode both --initial stable --trials 100 --seed 0 --workers "$WORKERS" 
     --out "$OUT/any_object/boxes"
 "$PY" -m reorient evaluate "${common[@]}" --objects pudding_box,gelatin_box,bleach_cleanser \
     --out "$OUT/any_object/flat"
+"$PY" -m reorient evaluate "${common[@]}" --objects cuboid,cylinder,bottle \
+    --out "$OUT/any_object/primitives"

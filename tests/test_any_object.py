@@ -122,11 +122,27 @@ def test_an_upside_down_bottle_rolls_onto_a_side_then_stands_up():
     low = np.abs(box.edges[:, :, 2] - box.vertices[:, 2].min()) < 1e-9
     assert np.all(low, axis=1).sum() == 4
     assert max_grasp_raise(spec, box) > ROUND_GRASP_RAISE  # the palm clears its base
-    res = run_scene([PlacedObject(spec, X)], mode="slip", seed=1)
+    res = run_scene([PlacedObject(spec, X, resting=True)], mode="slip", seed=1)
     row = trial_row(res.objects[0], 0, 1, res.wall_s)
     assert row["success"], row["detail"]
     assert row["planned_pivots"] == 2 and row["pivots"] == 2
     assert row["initial_pose_index"] == cap and row["tilt_deg"] < 5.0
+
+
+def test_a_primitive_on_a_resting_pose_too_wide_to_grasp_is_unreachable():
+    # A cuboid flat on its 75 x 160 mm face, put there as --initial stable does: every pivot
+    # closes the fingers across 75 mm or more. Lying as the other studies place it, it is
+    # planned (and fails, no_edge) as before.
+    box = ObjectSpec.cuboid(0.045, 0.075, 0.16)
+    R = Rotation.from_euler("y", 90, degrees=True).as_matrix()  # body x vertical: on 75 x 160
+    X = resting_pose_on_table(box, R, [0.5, 0.1], TABLE_Z)
+    res = run_scene([PlacedObject(box, X, resting=True)], mode="slip", seed=1)
+    row = trial_row(res.objects[0], 0, 1, res.wall_s)
+    assert row["failure"] == "unreachable" and row["attempts"] == 0
+    assert row["planned_pivots"] is None and row["initial_pose_index"] is not None
+    res = run_scene([PlacedObject(box, X)], mode="slip", seed=1)
+    row = trial_row(res.objects[0], 0, 1, res.wall_s)
+    assert row["failure"] == "no_edge" and row["initial_pose_index"] is None
 
 
 def test_a_scan_pivots_over_a_face_that_is_not_square_to_its_box():

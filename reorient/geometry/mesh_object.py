@@ -12,7 +12,7 @@ pivot graph of any object come from one code path.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cache, cached_property
+from functools import cache, cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -104,7 +104,9 @@ def ycb_object(kind: str) -> MeshObject:
     return MeshObject(kind, object_mesh(kind), spec.mass, spec.upright_axes_O(), parts)
 
 
+@lru_cache(maxsize=64)
 def mesh_object(spec: ObjectSpec) -> MeshObject:
-    """The :class:`MeshObject` of any object: a YCB scan's (cached), or a primitive's or the
-    bottle's (:func:`primitive_object`)."""
-    return ycb_object(spec.kind) if spec.kind in YCB_KINDS else primitive_object(spec)
+    """The :class:`MeshObject` of any object: a scan's (:func:`ycb_object`, the bottle's
+    included), or a primitive's (:func:`primitive_object`); the last few primitives are kept, so
+    that a scene's pivots do not compute an object's resting poses again."""
+    return ycb_object(spec.kind) if spec.kind in MESH_KINDS else primitive_object(spec)

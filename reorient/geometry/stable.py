@@ -23,6 +23,11 @@ edge rather than meeting at one hull edge. Planning needs the few real faces:
    box edge does: :mod:`reorient.geometry.rolling` rolls the real object over its rim), its angle
    the angle between the two normals; its grasp closes along the axis, so it is *graspable*
    when the object's width along the axis fits the gripper with ``GRASP_MARGIN`` to spare.
+   Where the line lies farther from the object than that (a turn about it would lift the object
+   more than ``LIFT_TOL``: the mustard bottle's cap and sides, whose planes meet 34 mm outside its
+   shoulder), the object rolls over the hull between the two faces instead, and the pivot
+   ``rolls``; it is kept unless a resting face lies on the way (:func:`_faces_between`), where
+   the object would come to rest first.
 4. **Plans** (:meth:`PivotGraph.plan`): the fewest graspable pivots from a pose to an upright one,
    then the smallest total angle (Dijkstra, ``scipy.sparse.csgraph``); a pose with no such plan is
    *unreachable*: the gripper's limit, reported before anything moves.

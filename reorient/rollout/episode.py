@@ -33,9 +33,8 @@ import numpy as np
 
 from reorient.geometry.edges import GRIPPER_MAX_OPENING, choose_pivot_edge
 from reorient.geometry.footprint import footprint, polygon_gap, rectangle
-from reorient.geometry.mesh_object import ycb_object
+from reorient.geometry.mesh_object import mesh_object
 from reorient.geometry.objects import (
-    MESH_KINDS,
     UPRIGHT_TOL_DEG,
     YCB_KINDS,
     ObjectSpec,
@@ -229,7 +228,9 @@ class SceneResult:
     steps: int = 0
 
 
-def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | int | None]:
+def initial_pose_stats(
+    obj: ObjectSpec, X_WO: np.ndarray, resting: bool = False
+) -> dict[str, float | int | None]:
     """Where and how an object lies before it is moved, for failure maps.
 
     ``initial_x_m``, ``initial_y_m``: its origin on the table [m] (world, robot base at 0);
@@ -237,10 +238,11 @@ def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | i
     that should end up vertical), ``atan2(y, x)`` in (-180, 180] [deg] (0: pointing away from the
     base along +x); ``initial_tilt_deg``: its tilt from upright [deg]; ``initial_height_m``:
     its height as it lies, the vertical extent of its planning box [m]. For a YCB scan beyond the
-    bottle also its resting pose in its pivot graph: ``initial_pose_index``,
-    ``initial_pose_probability``, and ``planned_pivots``, the graspable pivots from it to upright
-    (None: unreachable); for the bottle too where its plan has more than one pivot (standing on
-    its cap: :func:`_follows_graph`). The row has them null for the other kinds and poses.
+    bottle, and for any object put on one of its resting poses (``resting``:
+    :attr:`reorient.sim.sampling.PlacedObject.resting`), also its resting pose in its pivot graph:
+    ``initial_pose_index``, ``initial_pose_probability``, and ``planned_pivots``, the graspable
+    pivots from it to upright (None: unreachable). The row has them null for the others, which
+    take the single pivot of every ``--initial lying`` study.
     """
     up = obj.upright_axes_W(X_WO)[0]
     z = object_box(obj, X_WO).vertices[:, 2]
@@ -251,12 +253,10 @@ def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | i
         "initial_tilt_deg": tilt_deg(obj, X_WO),
         "initial_height_m": float(z.max() - z.min()),
     }
-    if obj.kind in MESH_KINDS:
-        scan = ycb_object(obj.kind)
-        pose = scan.resting_pose(X_WO[:3, :3])
-        plan = scan.graph.plan(pose.index)
-        if obj.kind not in YCB_KINDS and (plan is None or len(plan) < 2):
-            return stats  # the bottle one pivot from upright: its single-pivot path
+    if obj.kind in YCB_KINDS or resting:
+        shape = mesh_object(obj)
+        pose = shape.resting_pose(X_WO[:3, :3])
+        plan = shape.graph.plan(pose.index)
         stats["initial_pose_index"] = pose.index
         stats["initial_pose_probability"] = pose.probability
         stats["planned_pivots"] = None if plan is None else len(plan)
@@ -498,15 +498,13 @@ def _reorient_one(
 
 def _follows_graph(obj: ObjectSpec, res: ObjectResult) -> bool:
     """Whether the object's pivots follow its pivot graph (:func:`_next_pivot`): a YCB scan's
-    always; the bottle's where its plan from the pose it started in has more than one pivot
-    (standing on its cap, it rolls over its shoulder onto a side first). Every other object, and
-    the bottle lying on a side, takes the one pivot that brings an upright axis vertical: the
-    path of every study with ``--initial lying``, which the graph would not change but for a
-    second pivot after a first that left the object lying."""
-    if obj.kind in YCB_KINDS:
-        return True
+    always; another object's where it was put on a resting pose from which its plan has more
+    than one pivot (the bottle standing on its cap rolls over its shoulder onto a side first).
+    Every other object takes the one pivot that brings an upright axis vertical: the path of
+    every study with ``--initial lying``, which the graph would change only by a second pivot
+    after a first that left the object lying."""
     planned = res.extras.get("planned_pivots")
-    return obj.kind in MESH_KINDS and planned is not None and planned > 1
+    return obj.kind in YCB_KINDS or (planned is not None and planned > 1)
 
 
 #: The most pivots of one object's plan through its pivot graph.
@@ -529,11 +527,11 @@ def _next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.nda
     obj = scene.objects[res.index]
     if not _follows_graph(obj, res):
         return _UPRIGHT if step else None
-    scan = ycb_object(obj.kind)
+    shape = mesh_object(obj)
     X = scene.object_pose(data, res.index)
     R = X[:3, :3]
-    pose = scan.resting_pose(R)
-    plan = scan.graph.plan(pose.index)
+    pose = shape.resting_pose(R)
+    plan = shape.graph.plan(pose.index)
     if plan is None:
         raise PlanningFailure(
             "no_edge",
@@ -549,7 +547,7 @@ def _next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.nda
     # pivot about one of them then brings it exactly vertical. The face itself may end a few
     # degrees off (a can's hull facets turn by 20 deg about its axis, and one of them is rarely
     # square to the box): the object settles onto it, and the next pivot is planned from there.
-    up = -(R @ scan.graph.poses[plan[0].target].normal_O)
+    up = -(R @ shape.graph.poses[plan[0].target].normal_O)
     axes = object_box(obj, X).R_WB
     u = axes[:, int(np.argmax(np.abs(axes.T @ (R @ plan[0].axis_O))))]
     up -= (up @ u) * u
@@ -654,10 +652,11 @@ def run_scene(
         for i, p in enumerate(placed)
     ]
     for res in results:
-        res.extras.update(initial_pose_stats(scene.objects[res.index], res.X_WO_initial))
+        resting = placed[res.index].resting
+        res.extras.update(initial_pose_stats(scene.objects[res.index], res.X_WO_initial, resting))
         if res.extras["initial_tilt_deg"] <= UPRIGHT_TOL_DEG:
             res.failure, res.detail = "already_upright", "upright before anything moved"
-        elif res.kind in YCB_KINDS and res.extras["planned_pivots"] is None:
+        elif "initial_pose_index" in res.extras and res.extras["planned_pivots"] is None:
             res.failure = "unreachable"
             pose, p = res.extras["initial_pose_index"], res.extras["initial_pose_probability"]
             res.detail = f"no graspable pivots to upright from resting pose {pose} (p = {p:.3f})"

@@ -59,10 +59,17 @@ INITIAL_POSES = ("lying", "stable")
 
 @dataclass(frozen=True, eq=False)
 class PlacedObject:
-    """An object and its initial pose ``X_WO`` (before settling), shape (4, 4)."""
+    """An object and its initial pose ``X_WO`` (before settling), shape (4, 4).
+
+    ``resting``: it was put on one of its resting poses (``--initial stable``), so its rollout
+    plans through its pivot graph and reports its pose there, and a pose with no graspable plan
+    is ``unreachable`` (:func:`reorient.rollout.episode.initial_pose_stats`); a YCB scan beyond
+    the bottle does so whatever the flag says.
+    """
 
     spec: ObjectSpec
     X_WO: np.ndarray
+    resting: bool = False
 
 
 def scene_rng(seed: int, index: int) -> np.random.Generator:
@@ -182,7 +189,7 @@ def sample_scene(
             fp = footprint(spec, X)
             if any(polygon_gap(fp, other) < CLEARANCE for other in prints):
                 break
-            placed.append(PlacedObject(spec, X))
+            placed.append(PlacedObject(spec, X, resting=initial == "stable"))
             prints.append(fp)
         if len(placed) == len(specs):
             return placed
