@@ -34,12 +34,7 @@ import numpy as np
 from reorient.geometry.edges import GRIPPER_MAX_OPENING, choose_pivot_edge
 from reorient.geometry.footprint import footprint, polygon_gap, rectangle
 from reorient.geometry.mesh_object import mesh_object
-from reorient.geometry.objects import (
-    UPRIGHT_TOL_DEG,
-    YCB_KINDS,
-    ObjectSpec,
-    object_box,
-)
+from reorient.geometry.objects import UPRIGHT_TOL_DEG, YCB_KINDS, ObjectSpec, object_box
 from reorient.perception.perceive import (
     PERCEIVED_KINDS,
     Belief,
