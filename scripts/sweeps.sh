@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate the committed robustness results (about 100 minutes on 2 cores):
+# Regenerate the committed robustness results (about 2 hours on 2 cores):
 #   data/results/sweeps/<factor>/  one-factor sweeps, 100 scenes per value, both grasp models
 #   data/results/randomized/       300 scenes, both models, every factor drawn per scene from
 #                                  data/randomize/isaaclab_like.toml
