@@ -112,8 +112,8 @@ def test_an_upside_down_box_is_stood_up_in_two_pivots():
 
 
 def test_an_upside_down_bottle_rolls_onto_a_side_then_stands_up():
-    # Standing on its cap: rolled over its shoulder onto a side (it falls the last part of the
-    # way under its own weight, so that pivot is judged by where it lands), then stood up.
+    # Standing on its cap: rolled over its shoulder onto a side (a pivot of a longer plan, judged
+    # by where it lands), then stood up.
     spec, graph = ObjectSpec.bottle(), ycb_object("bottle").graph
     (cap,) = [p.index for p in graph.poses if p.normal_O[2] > 0.99]
     R = Rotation.from_euler("z", 100.0, degrees=True).as_matrix()
@@ -127,6 +127,9 @@ def test_an_upside_down_bottle_rolls_onto_a_side_then_stands_up():
     assert row["success"], row["detail"]
     assert row["planned_pivots"] == 2 and row["pivots"] == 2
     assert row["initial_pose_index"] == cap and row["tilt_deg"] < 5.0
+    # The roll's contact travels over the shoulder, carrying the material point on the screw's
+    # axis away and back by about 28 mm: the edge-slide check's 20 mm, noted but not a failure.
+    assert row["detail"].startswith("pivot 1 of its plan would have been edge_slide")
 
 
 def test_a_primitive_on_a_resting_pose_too_wide_to_grasp_is_unreachable():

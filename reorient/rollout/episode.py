@@ -417,9 +417,11 @@ def _reorient_one(
     A pivot of a longer plan is judged by where it leaves the object, since the next pivot is
     planned from there (:func:`_next_pivot`: a pose from which no plan leads upright is
     ``no_edge``): its grasp may drift or its edge slide without a ``slip`` or ``edge_slide``
-    label. Such a pivot lowers the object onto a side, and where its centre of mass passes over
-    the contact it falls the rest of the way under its own weight, faster than the hand (the
-    bottle from its cap: its grasp drifts about 20 mm as it lands).
+    label (the row's ``detail`` says so). Such a pivot often rolls the object over a rounded strip
+    of its hull, and the edge-slide check follows the material point on the screw's axis, which a
+    roll carries away and back (by about 28 mm over the bottle's shoulder); and an object lowered
+    onto a side can fall the last part of the way under its own weight, ahead of the hand (the
+    bottle grasped lower, in a trial before its grasp was raised: 21 mm in the grasp).
     """
     i = res.index
     data = ctrl.data
@@ -489,6 +491,8 @@ def _reorient_one(
     res.cycle_s = (res.cycle_s or 0.0) + float(data.time - t_cycle)
     if failure and up_axes_W is None:
         res.failure, res.detail = failure, detail
+    elif failure:  # not a failure of the plan, but kept in words with the row
+        res.detail = f"pivot {res.pivots} of its plan would have been {failure}: {detail}"
 
 
 def _follows_graph(obj: ObjectSpec, res: ObjectResult) -> bool:
