@@ -20,18 +20,14 @@ from pathlib import Path
 import numpy as np
 
 from reorient.evaluation.runner import read_rows
-from reorient.evaluation.stats import wilson_interval
+from reorient.evaluation.stats import rate_text
 from reorient.geometry.mesh_object import ycb_object
 from reorient.geometry.objects import ALL_KINDS, MESH_KINDS
 from reorient.rollout.judge import EXCLUDED_LABELS
 
 
 def _rate(rows: list[dict]) -> str:
-    if not rows:
-        return "-"
-    k, n = sum(bool(r["success"]) for r in rows), len(rows)
-    lo, hi = wilson_interval(k, n)
-    return f"{k}/{n} ({100 * k / n:.0f}%, {100 * lo:.0f}-{100 * hi:.0f})"
+    return rate_text(sum(bool(r["success"]) for r in rows), len(rows))
 
 
 def main() -> int:

@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from reorient.evaluation.stats import wilson_interval
+from reorient.evaluation.stats import rate_text
 from reorient.geometry.mesh_object import ycb_object
 from reorient.geometry.objects import MESH_KINDS, ObjectSpec, resting_pose_on_table
 from reorient.rollout.episode import run_scene
@@ -86,12 +86,10 @@ def table_line(entry: dict) -> str:
              str(entry["planned_pivots"] or "-"), entry["mode"]]  # fmt: skip
     if not rows:
         return "| " + " | ".join([*cells, "unreachable", "-", "-", "-"]) + " |"
-    k, n = sum(r["success"] for r in rows), len(rows)
-    lo, hi = wilson_interval(k, n)
     cycles = [r["cycle_s"] for r in rows if r["success"] and r["cycle_s"]]
     fails = Counter(r["failure"] for r in rows if not r["success"])
     cells += [
-        f"{k}/{n} ({100 * k / n:.0f}%, {100 * lo:.0f}-{100 * hi:.0f})",
+        rate_text(sum(r["success"] for r in rows), len(rows)),
         f"{np.median([r['pivots'] for r in rows]):.0f}",
         f"{np.median(cycles):.1f}" if cycles else "-",
         ", ".join(f"{f} {c}" for f, c in sorted(fails.items())) or "-",

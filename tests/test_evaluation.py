@@ -10,7 +10,7 @@ from reorient.cli import main
 from reorient.evaluation import runner
 from reorient.evaluation.report import format_summary
 from reorient.evaluation.runner import TrialsFileWarning, evaluate, read_rows
-from reorient.evaluation.stats import summarize, wilson_interval
+from reorient.evaluation.stats import rate_text, summarize, wilson_interval
 from reorient.rollout.recording import verify_recording
 from reorient.rollout.rows import PIVOT_KEYS, ROW_KEYS
 from reorient.sim.sampling import sample_scene, scene_rng
@@ -23,6 +23,12 @@ def test_wilson_interval_known_values():
     assert lo == pytest.approx(0.7225, abs=1e-4) and hi == pytest.approx(1.0)
     lo, hi = wilson_interval(50, 100)
     assert lo == pytest.approx(0.4038, abs=1e-4) and hi == pytest.approx(0.5962, abs=1e-4)
+
+
+def test_rate_text_prints_the_rate_and_its_wilson_interval_in_whole_percent():
+    assert rate_text(30, 30) == "30/30 (100%, 89-100)"
+    assert rate_text(27, 30) == "27/30 (90%, 74-97)"
+    assert rate_text(0, 0) == "-"
 
 
 def test_scene_draw_depends_only_on_seed_and_index():

@@ -44,6 +44,15 @@ def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[f
     return (max(0.0, centre - half), min(1.0, centre + half))
 
 
+def rate_text(successes: int, trials: int) -> str:
+    """A success rate for a table: ``k/n (p%, lo-hi)`` with its 95% Wilson interval in whole
+    percent, ``-`` for no trials."""
+    if trials == 0:
+        return "-"
+    lo, hi = wilson_interval(successes, trials)
+    return f"{successes}/{trials} ({100 * successes / trials:.0f}%, {100 * lo:.0f}-{100 * hi:.0f})"
+
+
 def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str, Any]:
     """``{mode: {object: {trials, successes, success_rate, ci95, ...}}, wall_s, sim_s}``.
 
