@@ -4,12 +4,15 @@
 #   make lint            ruff, mypy (zero errors) and the import-layer contract (lint-imports)
 #   make install-check   pip install . (not editable) into a fresh venv, run the demo elsewhere
 #   make lock            refresh constraints.txt, the tested versions setup and CI install
+#   make studies         regenerate every committed result under data/results, each with its
+#                        manifest.json, printing each one's wall time (about 4 hours on 2 cores;
+#                        scripts/studies.py --list shows what runs)
 PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 CHECK_VENV ?= $(or $(TMPDIR),/tmp)/reorient-install-check
 
-.PHONY: setup demo test lint notebooks install-check lock clean
+.PHONY: setup demo test lint notebooks install-check lock studies clean
 
 setup: $(VENV)/.installed
 
@@ -32,6 +35,11 @@ lint: setup
 
 test: lint
 	REORIENT_SMOKE=1 MPLBACKEND=Agg $(BIN)/python -m pytest
+
+# Every committed study, benchmark and sweep, one after another (scripts/studies.py: the table of
+# names, outputs and commands); each lands in place only once it has finished.
+studies: setup
+	$(BIN)/python scripts/studies.py
 
 # JupyterLab refuses to run as root unless told (containers often run as root).
 notebooks: setup

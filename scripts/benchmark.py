@@ -49,6 +49,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from reorient.evaluation.manifest import cpu_model, usable_cores  # noqa: E402
 from reorient.evaluation.runner import evaluate, read_rows  # noqa: E402
 from reorient.geometry.objects import OBJECT_KINDS  # noqa: E402
 from reorient.planning.ik import PandaIK  # noqa: E402
@@ -70,15 +71,7 @@ def _version(name: str) -> str:
 
 def machine_report() -> str:
     """One paragraph on the machine and the library versions."""
-    try:
-        usable: int | None = len(os.sched_getaffinity(0))
-    except AttributeError:  # not Linux
-        usable = os.cpu_count()
-    cpu = platform.processor() or platform.machine()
-    cpuinfo = Path("/proc/cpuinfo")
-    if cpuinfo.exists():
-        names = [ln for ln in cpuinfo.read_text().splitlines() if ln.startswith("model name")]
-        cpu = names[0].split(":", 1)[1].strip() if names else cpu
+    cpu, usable = cpu_model(), usable_cores()
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     versions = ", ".join(
         f"{n} {_version(n)}" for n in ("mujoco", "numpy", "ompl", "ruckig", "mink")

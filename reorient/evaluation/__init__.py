@@ -1,6 +1,6 @@
 """Evaluation over many scenes: statistics (Wilson intervals, summaries, targets), the resumable
-parallel runner (local processes or Ray), one-factor sweeps, the rigid-vs-slip comparison and the
-report tables. No figures: see
+parallel runner (local processes or Ray), one-factor sweeps, the rigid-vs-slip comparison, the
+report tables and the results' provenance (``manifest.json``). No figures: see
 :mod:`reorient.viz`.
 """
 
@@ -12,6 +12,12 @@ from reorient.evaluation.compare import (
     paired_rows,
     pose_key,
     scene_objects,
+)
+from reorient.evaluation.manifest import (
+    code_commit,
+    cpu_model,
+    package_versions,
+    write_manifest,
 )
 from reorient.evaluation.report import (
     format_comparison,
@@ -47,13 +53,16 @@ __all__ = [
     "ModeStats",
     "TrialsFileWarning",
     "check_targets",
+    "code_commit",
     "compare_modes",
+    "cpu_model",
     "evaluate",
     "format_comparison",
     "format_summary",
     "format_sweep",
     "format_targets",
     "is_plannable",
+    "package_versions",
     "paired_rows",
     "pose_key",
     "read_rows",
@@ -64,4 +73,5 @@ __all__ = [
     "sweep",
     "value_folder",
     "wilson_interval",
+    "write_manifest",
 ]
