@@ -17,7 +17,11 @@ Prints, in one run:
 With ``--json FILE`` the headline numbers of the same run are also written as JSON:
 ``{"wall_over_mj_step": {"rigid": x, "slip": y}, "trials_per_min": {"1": a, "2": b},
 "cycle_s_median": {"rigid": c, "slip": d}}`` (parts 3, 4 and 2: the median robot time per
-object over the part-2 scenes), and ``"trials_per_min_ray": {"2": e}`` with the Ray backend.
+object over the part-2 scenes), ``"trials_per_min_ray": {"2": e}`` with the Ray backend, and
+``"plan_pivot_s_per_object"`` (part 2: pivot planning wall time per object). With
+``--json-key KEY`` they go under that key of the file, its other keys kept
+(``data/results/benchmark.json`` holds ``before``, measured on main before the batched
+planning, and ``after``, rewritten by ``make studies``).
 
 Nothing is patched: the package measures its own spans. For a finer split of one span, profile
 it, e.g. ``python -m cProfile -s cumtime -m reorient demo --rrd runs/p.rrd | head -40``.
@@ -242,6 +246,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--sections", default=",".join(SECTIONS), help=f"subset of {SECTIONS}")
     p.add_argument("--json", type=Path, default=None, metavar="FILE",
                    help="also write the headline numbers to FILE as JSON")  # fmt: skip
+    p.add_argument("--json-key", default=None, metavar="KEY",
+                   help="write them under KEY of FILE, keeping its other keys (e.g. 'after', "
+                        "beside a 'before' measured on the same machine)")  # fmt: skip
     args = p.parse_args(argv)
     args.modes = list(PIVOT_MODES) if args.mode == "both" else [args.mode]
     args.objects = [k.strip() for k in args.objects.split(",") if k.strip()]
@@ -280,6 +287,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("\n== 3. Wall time over physics time ==")
         print("\n".join(ratio_lines(runs)))
         report["wall_over_mj_step"] = {m: wall_over_mj_step(runs[m]) for m in args.modes}
+        report["plan_pivot_s_per_object"] = {
+            m: float(np.mean([r.timings["plan_pivot_s"] / len(r.objects) for r in runs[m]]))
+            for m in args.modes
+        }
         report["cycle_s_median"] = {m: cycle_median(runs[m]) for m in args.modes}
     if "eval" in args.sections:
         print(f"\n== 4. Evaluation throughput ({args.eval_scenes} scene(s) per mode, "
@@ -303,7 +314,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(f"\nbenchmark wall time {time.perf_counter() - t_start:.0f} s")
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(report, indent=2) + "\n")
+        out: dict = report
+        if args.json_key is not None:
+            out = json.loads(args.json.read_text()) if args.json.exists() else {}
+            out[args.json_key] = {"machine": cpu_model(), **report}
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
         print(f"wrote {args.json}")
     return 0
 

@@ -32,12 +32,17 @@ from reorient.evaluation.runner import read_rows
 #: What stopped one grasp, from its entry in a row's detail (first match wins).
 CAUSES = (
     ("grasp pose out of reach", r"grasp pose unreachable"),
+    ("grid: no solution", r"no solution within the joint limits at waypoint"),
+    ("grid: no connection", r"no \(q7, branch\) node at waypoint"),
     ("path: joint limit", r"pivot path: ik: joint limit"),
     ("path: IK residual", r"pivot path: ik: waypoint \d+ residual"),
     ("path: joint jump", r"pivot path: ik: joint jump"),
-    ("descent or retreat", r"descent|retreat"),
+    ("descent or retreat", r"descent:|retreat"),
     ("collision", r"collides"),
 )
+#: Causes that the analytic IK grid shows infeasible: no (q7, branch) path exists for the grasp
+#: (its pregrasp or a pivot waypoint has no solution within the limits, or no path connects).
+INFEASIBLE = ("grasp pose out of reach", "grid: no solution", "grid: no connection")
 
 
 def cause(entry: str) -> str:
@@ -66,7 +71,7 @@ def main() -> int:
         counts: Counter[str] = Counter()
         approach, per = 0, []
         for r in mine:
-            entries = [e for e in r["detail"].split("; ") if e.startswith("edge ")]
+            entries = _entries(r)
             counts.update(cause(e) for e in entries)
             if entries:
                 per.append(len(entries))
@@ -78,15 +83,33 @@ def main() -> int:
         ]
         median = sorted(per)[len(per) // 2] if per else "-"
         print(f"| {kind} | {len(mine)} | {approach} | {median} | " + " | ".join(share) + " |")
+    shown = [r for r in rows if _entries(r) and all(cause(e) in INFEASIBLE for e in _entries(r))]
+    print(
+        f"\nshown infeasible over the whole (q7, branch) grid for every grasp of the family: "
+        f"{len(shown)} of {len(rows)} (the rest: a grasp's path collides, the approach, or an "
+        "older row's local solver)"
+    )
     if args.each:
-        print("\nscene/object  class     attempts  grasps  causes of the last attempt's grasps")
+        print("\nscene/object  class     attempts  grasps  causes of the last attempt's grasps; "
+              "first waypoint no grid path reaches (median over its grasps)")  # fmt: skip
         for r in sorted(rows, key=lambda r: (r["scene"], r["object_index"])):
-            entries = [e for e in r["detail"].split("; ") if e.startswith("edge ")]
+            entries = _entries(r)
             counts = Counter(cause(e) for e in entries)
             what = ", ".join(f"{n} {k}" for k, n in counts.most_common())
             where = f"{r['scene']}/{r['object_index']}"
-            print(f"{where:13} {r['object']:9} {r['attempts']:8} {r['grasps_tried']:7}  {what}")
+            first = [
+                int(m)
+                for e in entries
+                for m in re.findall(r"\((?:pivot|descent) waypoint (\d+)\)", e)
+            ]
+            at = f"; waypoint {sorted(first)[len(first) // 2]}" if first else ""
+            print(f"{where:13} {r['object']:9} {r['attempts']:8} {r['grasps_tried']:7}  {what}{at}")
     return 0
+
+
+def _entries(row: dict) -> list[str]:
+    """One entry per grasp of the row's last attempt (its detail, split)."""
+    return [e for e in row["detail"].split("; ") if e.startswith("edge ")]
 
 
 if __name__ == "__main__":

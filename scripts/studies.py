@@ -120,7 +120,7 @@ STUDIES: tuple[Study, ...] = (
         "benchmark",
         ("benchmark.json",),
         "{py} scripts/benchmark.py --workers {one_and_workers} --ray-workers {workers} "
-        "--json {root}/benchmark.json",
+        "--json {root}/benchmark.json --json-key after",
         "step rate, where a scene's time goes, throughput with 1 and K workers (README: Speed)",
     ),
     Study(
@@ -203,6 +203,11 @@ def run_study(study: Study, root: Path, workers: int) -> float:
     code, started = code_commit(REPO), utc_now()
     stage = Path(tempfile.mkdtemp(prefix=f"{STAGE_PREFIX}{study.name}-", dir=root))
     try:
+        copied = {}
+        for o in study.outputs:  # a single-file result may keep keys of its own (the
+            if (root / o).is_file():  # benchmark's "before"): its command starts from a copy
+                shutil.copy2(root / o, stage / o)
+                copied[o] = (stage / o).stat().st_mtime_ns
         argv = study.argv(py, shown(stage), workers)
         print(f"== {study.name}: {shlex.join(argv)}", flush=True)
         t0 = time.perf_counter()
@@ -213,7 +218,11 @@ def run_study(study: Study, root: Path, workers: int) -> float:
                 f"{study.name}: exit status {status} after {hms(wall)}",
                 status if status > 0 else 128 - status,  # killed by signal -status
             )
-        missing = [o for o in study.outputs if not (stage / o).exists()]
+        missing = [
+            o
+            for o in study.outputs
+            if not (stage / o).exists() or copied.get(o) == (stage / o).stat().st_mtime_ns
+        ]
         if missing:
             raise StudyFailed(f"{study.name}: its command did not write {', '.join(missing)}")
         command = study.argv(py, shown(root), workers)

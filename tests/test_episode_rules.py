@@ -139,8 +139,9 @@ def _rigid_failures_script():
 
 def test_rows_count_the_grasps_tried(ik):
     """A plan that works at once has tried one grasp; a rigid object that fails in planning has
-    tried every grasp of every admissible edge in each attempt, one failure per grasp in the
-    detail of its last attempt, each of which ``scripts/rigid_failures.py`` can name."""
+    considered every grasp of every admissible edge in each attempt, one failure per grasp in
+    the detail of its last attempt, each of which ``scripts/rigid_failures.py`` can name, and
+    has tried (solved the path of) those the batched screen let through."""
     placed = sample_scene(list(OBJECT_KINDS), scene_rng(0, 0))  # the demo's scene
     slip, rigid = (_rows(run_scene(placed, mode=m, ik=ik)) for m in ("slip", "rigid"))
     assert all(r["success"] and r["grasps_tried"] >= 1 for r in slip)
@@ -149,7 +150,10 @@ def test_rows_count_the_grasps_tried(ik):
     cause = _rigid_failures_script().cause
     for r in failed:
         per_grasp = [d for d in r["detail"].split("; ") if d.startswith("edge ")]
-        # Retried after a neighbour moved, from the same pose: the same family each time.
-        assert r["grasps_tried"] == r["attempts"] * len(per_grasp)
+        # Retried after a neighbour moved, from the same pose: the same family each time; a
+        # grasp screened out in the batched reachability check (no IK solution at its pregrasp
+        # or along its pivot) has no path solved and is not counted as tried.
+        solved = [d for d in per_grasp if "grasp pose unreachable" not in d]
+        assert r["grasps_tried"] == r["attempts"] * len(solved)
         assert len(per_grasp) > 1
         assert "other" not in {cause(d) for d in per_grasp}

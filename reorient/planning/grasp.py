@@ -115,18 +115,28 @@ def sweep_clearance(
     highest point over it below the palm, minimised over ``phi`` in ``[0, theta]``. Negative: the
     object would hit the palm.
     """
+    return float(sweep_clearances(points_W, X_WG[:3, :3], X_WG[None, :3, 3], axis_W, theta)[0])
+
+
+def sweep_clearances(
+    points_W: np.ndarray, R_WG: np.ndarray, p_WG: np.ndarray, axis_W: np.ndarray, theta: float
+) -> np.ndarray:
+    """:func:`sweep_clearance` for the tcp at each of the positions ``p_WG`` (k, 3) with one
+    orientation ``R_WG`` (3, 3), all at once (the grasp search's heights), shape (k,) [m]."""
     gap, half = palm_extent()
-    R_WG = X_WG[:3, :3]
-    p_G = (points_W - X_WG[:3, 3]) @ R_WG
+    p_G = points_W @ R_WG  # the points in G's axes, before the tcp's offset
+    o_G = p_WG @ R_WG  # (k, 3): the tcp in the same axes
     a_G = R_WG.T @ (axis_W / np.linalg.norm(axis_W))
-    near = np.linalg.norm(p_G, axis=1) < gap + half + 0.02  # farther points cannot reach it
-    best = np.inf
-    for phi in np.linspace(0.0, theta, 2 + int(theta / SWEEP_ANGLE_STEP)):
-        q = p_G[near] @ Rotation.from_rotvec(phi * a_G).as_matrix().T
-        over = q[np.abs(q[:, 0]) <= half]
-        if len(over):
-            best = min(best, float(over[:, 2].min() + gap))  # z_G of the palm is -gap
-    return best
+    reach = gap + half + 0.02  # farther points cannot reach the palm
+    d = np.linalg.norm(p_G[None, :, :] - o_G[:, None, :], axis=2)  # (k, P)
+    near = (d < reach).any(axis=0)
+    phi = np.linspace(0.0, theta, 2 + int(theta / SWEEP_ANGLE_STEP))
+    R = Rotation.from_rotvec(phi[:, None] * a_G).as_matrix()  # every angle at once, (A, 3, 3)
+    rel = p_G[None, near, :] - o_G[:, None, :]  # (k, P', 3)
+    q = np.einsum("aij,kpj->kapi", R, rel)  # (k, A, P', 3)
+    mask = (np.abs(q[..., 0]) <= half) & (d[:, None, near] < reach)
+    z = np.where(mask, q[..., 2], np.inf)  # points over the palm
+    return z.reshape(len(p_WG), -1).min(axis=1, initial=np.inf) + gap  # z_G of the palm: -gap
 
 
 def grasp_candidates(
@@ -184,15 +194,13 @@ def grasp_candidates(
         frame[:3, :3] = np.column_stack([np.cross(u, z_G), u, z_G])  # x_G, y_G, z_G (sign +1)
         best: tuple[float, np.ndarray] | None = None
         ups = np.arange(lift, max(lift, max_raise) + 1e-9, SWEEP_RAISE_STEP)
-        for inset in SWEEP_INSETS:
-            for up in ups:
-                frame[:3, 3] = _grasp_point(box, a, length, t, u, table_z, inset, float(up))
-                c = sweep_clearance(pts, frame, screw.u, turn_in_hand)
-                if best is None or c > best[0]:
-                    best = (c, frame[:3, 3].copy())
-                if c >= SWEEP_MARGIN:
-                    break
-            if best is not None and best[0] >= SWEEP_MARGIN:
+        for inset in SWEEP_INSETS:  # the lowest height that clears, else the clearest of all
+            at = _grasp_points(box, a, length, t, u, table_z, inset, ups)
+            c = sweep_clearances(pts, frame[:3, :3], at, screw.u, turn_in_hand)
+            k = int(np.argmax(c >= SWEEP_MARGIN)) if (c >= SWEEP_MARGIN).any() else int(c.argmax())
+            if best is None or c[k] > best[0]:
+                best = (float(c[k]), at[k])
+            if best[0] >= SWEEP_MARGIN:
                 break
         assert best is not None
         p = best[1]
@@ -208,7 +216,7 @@ def grasp_candidates(
     return grasps
 
 
-def _grasp_point(
+def _grasp_points(
     box: OrientedBox,
     a: np.ndarray,
     length: float,
@@ -216,11 +224,12 @@ def _grasp_point(
     u: np.ndarray,
     table_z: float,
     inset: float,
-    raise_by: float,
+    raises: np.ndarray,
 ) -> np.ndarray:
-    """The tcp position: ``inset`` in from the far end, centred across and through the object
-    (on the scan's points near the end, when the box has them), raised by ``raise_by`` along the
-    thickness axis ``t``, and high enough for the fingertips to clear the table [m]."""
+    """The tcp positions (k, 3) [m]: ``inset`` in from the far end, centred across and through
+    the object (on the scan's points near the end, when the box has them), raised by each of
+    ``raises`` (k,) along the thickness axis ``t``, and high enough for the fingertips to clear
+    the table."""
     p = box.center + a * (0.5 * length - inset)
     if box.points_W is not None:
         # Centre the grasp on the object's points near the far end (the bottle's cap is off-centre).
@@ -231,7 +240,7 @@ def _grasp_point(
             for axis in (u, t):
                 proj = pts[near] @ axis
                 p = p + axis * (0.5 * (proj.min() + proj.max()) - p @ axis)
-    p = p + raise_by * t
-    if p[2] - table_z < MIN_TCP_HEIGHT:
-        p = p + t * (MIN_TCP_HEIGHT - (p[2] - table_z)) / max(t[2], 1e-6)
-    return p
+    P = p + np.asarray(raises, dtype=float)[:, None] * t
+    low = P[:, 2] - table_z < MIN_TCP_HEIGHT
+    P[low] += t * ((MIN_TCP_HEIGHT - (P[low, 2] - table_z)) / max(t[2], 1e-6))[:, None]
+    return P

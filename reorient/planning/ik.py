@@ -28,6 +28,8 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from reorient.planning.analytic_ik import q7_grid, solve_tcp, tcp_fk
+from reorient.planning.path_ik import Q7_VALUES, solve_path_grid
 from reorient.sim.panda import ARM_JOINTS, FINGER_OPEN, HOME_Q, arm_joint_limits, panda_spec
 
 #: Largest distance from the shoulder (joint 2 axis, 0.333 m above the base) to the tcp [m]: the
@@ -305,6 +307,58 @@ class PandaIK:
                 return PathIKResult(q, pe, re, mu, False, i, reason)
             q_prev = res.q
         return PathIKResult(q, pe, re, mu, True, None, "")
+
+    def solve_path_grid(
+        self,
+        X_WG_path: npt.ArrayLike,
+        q_start: npt.ArrayLike | None = None,
+        q_ref: npt.ArrayLike | None = None,
+        refine: bool = True,
+    ) -> PathIKResult:
+        """Solve a path of tcp poses globally: the shortest path over every waypoint's analytic
+        IK solutions (a grid of ``q7`` values, the four arm branches), with this solver's
+        ``limit_margin`` and ``max_joint_jump`` (:func:`reorient.planning.path_ik.solve_path_grid`).
+
+        Unlike :meth:`solve_path`, which follows one branch from one seed and gives up where it
+        cannot track the path, it finds a path whenever the grid holds one, and otherwise names
+        the first waypoint that no path reaches. The residuals are those of the closed form
+        (about 1e-15 m); ``manipulability`` is left NaN (:meth:`path_manipulability`).
+
+        Args:
+            X_WG_path: Tcp poses in world, shape (n, 4, 4).
+            q_start: If given, the path starts at this configuration, shape (7,) [rad].
+            q_ref: Where the arm is before the path (its travel there is a cost), (7,) [rad].
+            refine: Smooth the grid's path (:func:`reorient.planning.path_ik.solve_path_grid`).
+        """
+        Xs = np.asarray(X_WG_path, dtype=float)
+        path = solve_path_grid(
+            Xs,
+            self.lower,
+            self.upper,
+            self.limit_margin,
+            self.max_joint_jump,
+            q_start,
+            q_ref,
+            refine=refine,
+        )
+        n = len(Xs)
+        pe, re = np.full(n, np.nan), np.full(n, np.nan)
+        if path.success:
+            X = tcp_fk(path.q)
+            pe = np.linalg.norm(X[:, :3, 3] - Xs[:, :3, 3], axis=1)
+            R = np.einsum("nji,njk->nik", Xs[:, :3, :3], X[:, :3, :3])
+            re = np.arccos(np.clip(0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0), -1.0, 1.0))
+        return PathIKResult(
+            path.q, pe, re, np.full(n, np.nan), path.success, path.failure_index, path.reason
+        )
+
+    def reachable(self, X_WG: npt.ArrayLike) -> np.ndarray:
+        """Whether each tcp pose of ``X_WG`` (n, 4, 4) has an analytic IK solution clear of the
+        joint limits by ``limit_margin`` for some ``q7`` of the grid and some branch, shape (n,)."""
+        Xs = np.asarray(X_WG, dtype=float).reshape(-1, 4, 4)
+        grid = q7_grid(Q7_VALUES, self.lower, self.upper, self.limit_margin)
+        sol = solve_tcp(Xs, grid, self.lower, self.upper, self.limit_margin)
+        return np.asarray(sol.valid.reshape(len(Xs), -1).any(axis=1))
 
     def _kinematics(self, q: npt.ArrayLike) -> mujoco.MjData:
         d = self._data

@@ -226,24 +226,18 @@ class CollisionChecker:
         self._place(index, X)
         try:
             self._collide(_arm_q(q, "q"), gripper_opening)
-            out = []
-            for c in d.contact[: d.ncon]:
-                g1, g2 = int(c.geom1), int(c.geom2)
-                if self._object[g1] != index:
-                    g1, g2 = g2, g1
-                if self._object[g1] != index or self._object[g2] == index:
-                    continue
-                if self._robot[g2]:
-                    bad = not self._pads[g2]
-                elif self._table[g2]:
-                    bad = c.dist < -table_tol
-                elif self._object[g2] >= 0:
-                    bad = c.dist < -object_tol
-                else:  # the floor, far below
-                    bad = False
-                if bad:
-                    out.append((self._label(g1), self._label(g2)))
-            return out
+            g = d.contact.geom[: d.ncon]
+            dist = d.contact.dist[: d.ncon]
+            swap = self._object[g[:, 0]] != index  # the held object's geom first
+            g1 = np.where(swap, g[:, 1], g[:, 0])
+            g2 = np.where(swap, g[:, 0], g[:, 1])
+            mine = (self._object[g1] == index) & (self._object[g2] != index)
+            bad = mine & (
+                (self._robot[g2] & ~self._pads[g2])
+                | (self._table[g2] & (dist < -table_tol))
+                | (~self._robot[g2] & (self._object[g2] >= 0) & (dist < -object_tol))
+            )  # the floor, far below, never
+            return [(self._label(a), self._label(b)) for a, b in zip(g1[bad], g2[bad], strict=True)]
         finally:
             d.qpos[a : a + 7] = saved
 

@@ -39,7 +39,7 @@ from reorient.geometry.screw import (
     time_scaling,
 )
 from reorient.planning.grasp import GRASP_PITCHES, Grasp, GraspError, grasp_candidates
-from reorient.planning.ik import IKResult, PandaIK, PathIKResult, seeds_toward
+from reorient.planning.ik import PandaIK, PathIKResult
 from reorient.planning.motion import (
     PANDA_ACCELERATION_LIMITS,
     PANDA_VELOCITY_LIMITS,
@@ -291,6 +291,45 @@ def joint_limited_duration(q: npt.ArrayLike, speed_scale: float = SPEED_SCALE) -
     return float(max(vel.max(), np.sqrt(acc.max())))
 
 
+def pivot_displacements(mode: str, screw: PivotScrew, n: int, timing: str) -> np.ndarray:
+    """World displacements ``D(s_k)`` of the pivot at ``n`` waypoints evenly spaced in time,
+    shape (n, 4, 4): rigid, the constant screw, ScLERP from the identity to ``D(1)`` (the hand
+    and the object turn with it); slip, the object's path as it really moves
+    (:meth:`PivotScrew.path_displacement`: its arc about the edge, or the roll on a rounded rim).
+
+    They are the same for every grasp of the pivot: ScLERP is invariant under a common right
+    factor, ``ScLERP(X_0, D X_0, s) = ScLERP(I, D, s) X_0``, so a grasp's tcp path is
+    ``D(s) X_WG(0)`` (:func:`rigid_tcp_path`), computed once per screw for the whole family.
+    """
+    if mode == "slip":
+        s = time_scaling(np.linspace(0.0, 1.0, n), timing)
+        return np.array([screw.path_displacement(sk) for sk in s])
+    dq = sclerp_path(
+        pose_to_dual_quaternion(np.eye(4)),
+        pose_to_dual_quaternion(screw.displacement(1.0)),
+        n,
+        timing,
+    )
+    return dual_quaternions_to_poses(dq)
+
+
+def tcp_path(
+    mode: str, screw: PivotScrew, X_WG0: np.ndarray, D: np.ndarray, timing: str
+) -> np.ndarray:
+    """Tcp poses of a pivot from the grasp ``X_WG0`` given the pivot's displacements ``D``
+    (n, 4, 4) from :func:`pivot_displacements`, shape (n, 4, 4): rigid, ``D(s) X_WG0``; slip,
+    the grasp point moved by ``D(s)`` and pressed down by :func:`slip_press`, the hand keeping
+    its orientation (:func:`slip_tcp_path`)."""
+    if mode != "slip":
+        return D @ X_WG0
+    n = len(D)
+    s = time_scaling(np.linspace(0.0, 1.0, n), timing)
+    Xs = np.repeat(X_WG0[None], n, axis=0)
+    Xs[:, :3, 3] = D[:, :3, :3] @ X_WG0[:3, 3] + D[:, :3, 3]
+    Xs[:, 2, 3] -= slip_press(s, screw.theta)
+    return Xs
+
+
 def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> np.ndarray:
     """Tcp poses of a rigid pivot: ScLERP from ``X_WG0`` to ``D(1) X_WG0``, shape (n, 4, 4).
 
@@ -298,13 +337,7 @@ def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) ->
     would not: the bottle is lifted a little off the table half way, and lands where it rolls
     (see docs/history.md, The slip path follows the roll).
     """
-    dq = sclerp_path(
-        pose_to_dual_quaternion(X_WG0),
-        pose_to_dual_quaternion(screw.displacement(1.0) @ X_WG0),
-        n,
-        timing,
-    )
-    return dual_quaternions_to_poses(dq)
+    return tcp_path("rigid", screw, X_WG0, pivot_displacements("rigid", screw, n, timing), timing)
 
 
 def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> np.ndarray:
@@ -321,13 +354,7 @@ def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> 
     height), which neither the arc about the box edge nor the constant screw does for the bottle
     (see docs/history.md, The slip path follows the roll).
     """
-    s = time_scaling(np.linspace(0.0, 1.0, n), timing)
-    Xs = np.repeat(X_WG0[None], n, axis=0)
-    for k, sk in enumerate(s):
-        D = screw.path_displacement(sk)
-        Xs[k, :3, 3] = D[:3, :3] @ X_WG0[:3, 3] + D[:3, 3]
-        Xs[k, 2, 3] -= slip_press(sk, screw.theta)
-    return Xs
+    return tcp_path("slip", screw, X_WG0, pivot_displacements("slip", screw, n, timing), timing)
 
 
 def slip_press(s: npt.ArrayLike, theta: float) -> np.ndarray:
@@ -372,7 +399,9 @@ def dense_trajectory(q: np.ndarray, duration: float, dt: float) -> JointTrajecto
 def _retreat(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray:
     """IK of a retreat from the released object: back and up, else back, else up, else sideways
     toward the robot base along the hand's x axis (the open fingers straddle the object along the
-    closing axis y, so a move along x slides them off it), with and without the lift.
+    closing axis y, so a move along x slides them off it), with and without the lift. Each is
+    followed by the local solver from the configuration at the end of the pivot, or where it
+    loses the line, by the shortest path over the analytic IK grid from there.
 
     The sideways moves are for a tcp at the edge of the workspace, where the nearly straight arm
     cannot rise as far as any of the first three retreats asks (see docs/history.md, Sideways
@@ -400,7 +429,10 @@ def _retreat(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray
     ):
         X_to = X_WG_end.copy()
         X_to[:3, 3] += offset
-        res = ik.solve_path(straight_line(X_WG_end, X_to, LINE_WAYPOINTS), q_end, False)
+        line = straight_line(X_WG_end, X_to, LINE_WAYPOINTS)
+        res = ik.solve_path(line, q_end, manipulability=False)
+        if not res.success:  # the local solver lost it: the grid, from the same configuration
+            res = ik.solve_path_grid(line, q_start=q_end)
         if res.success:
             return res.q
         reasons.append(res.reason)
@@ -448,46 +480,72 @@ def _plan_with_grasp(
     timing: str,
     checker: CollisionChecker | None,
     object_index: int,
+    D: np.ndarray,
 ) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3], ik.lower, ik.upper)]
-    if mode == "slip":
-        starts: Iterator[IKResult] = iter([ik.solve_with_seeds(grasp.X_WG, seeds)])
-    else:  # a rigid path that fails from one arm branch is tried from the others
-        starts = ik.solve_branches(grasp.X_WG, seeds)
-    start = next(starts)
-    if not start.success:
-        raise PlanningFailure("ik", f"grasp pose unreachable ({1e3 * start.position_error:.1f} mm)")
-    # The path only once the grasp is reachable (a pure function of its inputs: the same path).
-    tcp_path = slip_tcp_path if mode == "slip" else rigid_tcp_path
-    X_WG_path = tcp_path(screw, grasp.X_WG, PIVOT_WAYPOINTS, timing)
-    # Manipulability only for a pivot that is kept (most paths tried fail, and the descent's
-    # and retreat's are not used): computed afterwards from the same configurations.
-    pivot = ik.solve_path(X_WG_path, start.q, manipulability=False)
-    if not pivot.success:
-        for other in starts:  # rigid: the other arm branches at the grasp (slip has none)
-            pivot, start = ik.solve_path(X_WG_path, other.q, manipulability=False), other
-            if pivot.success:
-                break
-    if not pivot.success:
-        raise PlanningFailure("ik", f"pivot path: {pivot.reason}")
-    line = straight_line(grasp.X_WG, grasp.X_WG_pregrasp, LINE_WAYPOINTS)
-    down = ik.solve_path(line, start.q, manipulability=False)
+    """The descent and the pivot as one path through the analytic IK grid, which decides
+    whether the grasp can be planned at all and from which grasp configuration (one from which
+    both are feasible, near ``q_now``); then each followed from there by the local solver, whose
+    least-norm steps make a smooth, fast path, or where it loses the path, the grid's own path
+    (refined); then the retreat from the pivot's end and the collision checks. ``D`` is the
+    pivot's displacements (:func:`pivot_displacements`)."""
+    X_WG_path = tcp_path(mode, screw, grasp.X_WG, D, timing)
+    line = straight_line(grasp.X_WG_pregrasp, grasp.X_WG, LINE_WAYPOINTS)
+    grid = ik.solve_path_grid(np.concatenate([line, X_WG_path[1:]]), q_ref=q_now, refine=False)
+    if not grid.success:
+        assert grid.failure_index is not None
+        k = grid.failure_index
+        where = (
+            f"descent waypoint {k}"
+            if k < LINE_WAYPOINTS
+            else f"pivot waypoint {k - LINE_WAYPOINTS + 1}"
+        )
+        raise PlanningFailure("ik", f"descent and pivot path: {grid.reason} ({where})")
+    q_grasp = grid.q[LINE_WAYPOINTS - 1]
+    pivot = ik.solve_path(X_WG_path, q_grasp, manipulability=False)
+    if not pivot.success:  # the local solver lost the path: the grid's, smoothed
+        pivot = ik.solve_path_grid(X_WG_path, q_start=q_grasp)
+    down = ik.solve_path(line[::-1], q_grasp, manipulability=False)
     if not down.success:
-        raise PlanningFailure("ik", f"descent: {down.reason}")
+        down = ik.solve_path_grid(line[::-1], q_start=q_grasp)
+    if not (pivot.success and down.success):  # rare: the refined grid path left the limits
+        bad = pivot if not pivot.success else down
+        raise PlanningFailure("ik", f"descent and pivot path: {bad.reason}")
+    descent = down.q[::-1].copy()
     retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1])
     closed = max(0.0, 0.5 * grasp.width - 0.002)
     _check_free(checker, pivot.q, closed, object_index, "pivot path")
-    _check_free(checker, down.q, FINGER_OPEN, object_index, "descent")
+    _check_free(checker, descent, FINGER_OPEN, object_index, "descent")
     _check_free(checker, retreat, FINGER_OPEN, object_index, "retreat")
     # The rigid grasp carries the object along the screw; in the slip grasp it rolls.
-    X_WO_path = (
-        object_path(screw, X_WO, PIVOT_WAYPOINTS, timing)
-        if mode == "slip"
-        else X_WG_path @ np.linalg.inv(grasp.X_OG)
-    )
+    X_WO_path = D @ X_WO if mode == "slip" else X_WG_path @ np.linalg.inv(grasp.X_OG)
     _check_held(checker, pivot.q, 0.5 * grasp.width, object_index, X_WO_path)
     pivot = ik.path_manipulability(pivot)
-    return pivot, down.q[::-1].copy(), down.q[-1].copy(), retreat, X_WG_path, X_WO_path
+    return pivot, descent, descent[0].copy(), retreat, X_WG_path, X_WO_path
+
+
+#: Every how many waypoints a grasp's path is screened for IK solutions before it is solved.
+SCREEN_EVERY = 6
+
+
+def reachable_grasps(
+    ik: PandaIK, mode: str, screw: PivotScrew, grasps: list[Grasp], D: np.ndarray, timing: str
+) -> list[bool]:
+    """Which ``grasps`` have analytic IK solutions within the joint limits at the pregrasp and
+    at every ``SCREEN_EVERY``-th waypoint of the pivot (its first and last included), all grasps
+    screened in one call; ``D`` the pivot's displacements (:func:`pivot_displacements`). A grasp
+    failing there cannot plan, and its path is not solved."""
+    if not grasps:
+        return []
+    n = len(D)
+    idx = np.unique(np.r_[np.arange(0, n, SCREEN_EVERY), n - 1])
+    X = np.stack(
+        [
+            np.concatenate([g.X_WG_pregrasp[None], tcp_path(mode, screw, g.X_WG, D, timing)[idx]])
+            for g in grasps
+        ]
+    )
+    ok = np.all(ik.reachable(X.reshape(-1, 4, 4)).reshape(len(grasps), -1), axis=1)
+    return [bool(ok[k]) for k in range(len(grasps))]
 
 
 def plan_pivot(
@@ -580,11 +638,24 @@ def plan_pivot(
         except GraspError as err:
             failures.append(PlanningFailure("grasp", str(err), screw))
             continue
-        for grasp in grasps:
+        D = pivot_displacements(mode, screw, PIVOT_WAYPOINTS, timing)
+        for grasp, ok in zip(
+            grasps, reachable_grasps(ik, mode, screw, grasps, D, timing), strict=True
+        ):
+            if not ok:
+                failures.append(
+                    PlanningFailure(
+                        "ik",
+                        f"edge {screw.edge_index}: grasp pose unreachable (no IK solution within "
+                        "the joint limits at the pregrasp or along the pivot)",
+                        screw,
+                    )
+                )
+                continue
             tried += 1
             try:
                 pivot, descent, q_pre, retreat, X_WG_path, X_WO_path = _plan_with_grasp(
-                    mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index
+                    mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index, D
                 )
             except PlanningFailure as err:
                 failures.append(

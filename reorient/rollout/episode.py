@@ -45,7 +45,7 @@ from reorient.perception.perceive import (
     perceived_success,
     perceived_tilt_ok,
 )
-from reorient.planning.grasp import grasp_candidates
+from reorient.planning.grasp import GRASP_PITCHES, grasp_candidates
 from reorient.planning.ik import PandaIK
 from reorient.planning.motion import CollisionChecker, plan_rrtconnect, time_parameterize
 from reorient.planning.pivot import (
@@ -868,7 +868,9 @@ def handling_order(
         box = object_box(obj, X)
         try:
             screw = choose_pivot_edge(box, obj.upright_axes_W(X), scene.table_z, edge=edges[i])
-            g = grasp_candidates(box, screw, X, scene.table_z)[0].X_WG[:2, 3]
+            # the first grasp only: straight down (the first pitch), closing along +u
+            first = grasp_candidates(box, screw, X, scene.table_z, pitches=GRASP_PITCHES[:1])[0]
+            g = first.X_WG[:2, 3]
         except ValueError:  # no admissible edge or grasp, already upright: no constraint
             continue
         goals[i] = footprint(obj, screw.displacement(1.0) @ X)
