@@ -23,6 +23,7 @@ from reorient.evaluation.sweep import format_sweep, sweep
 from reorient.geometry.objects import ALL_KINDS, OBJECT_KINDS, YCB_KINDS
 from reorient.perception.estimate import SEGMENTERS
 from reorient.perception.perceive import PERCEPTION_SOURCES, PerceptionConfig
+from reorient.planning.ik import PATH_SEARCHES, PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
 from reorient.rollout.progress import ProgressBar
@@ -119,10 +120,11 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     print(head)
     print("-" * len(head))
     outputs, totals, details = [], [], []
+    ik = PandaIK(path_search=args.path_search)
     for mode in modes:
         rrd, video = _per_mode(args.rrd, mode, modes), _per_mode(args.video, mode, modes)
         result = run_scene(
-            placed, mode=mode, seed=args.seed, rrd_path=rrd, video_path=video,
+            placed, mode=mode, ik=ik, seed=args.seed, rrd_path=rrd, video_path=video,
             progress=ProgressBar(f"{mode:5}"), perception=perception,
         )  # fmt: skip
         for obj in result.objects:
@@ -223,7 +225,7 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             _modes(args.mode), objects, trials, args.seed, args.out, workers=args.workers,
             progress=not args.no_progress, scene_file=args.scene, randomization=randomization,
             backend=args.backend, address=args.address, perception=_perception(args, parser),
-            initial=args.initial,
+            initial=args.initial, path_search=args.path_search,
         )  # fmt: skip
     except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
         parser.error(str(err))
@@ -262,6 +264,7 @@ def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             args.trials, args.seed, args.out, workers=args.workers,
             progress=not args.no_progress, randomization=randomization, backend=args.backend,
             address=args.address, perception=_perception(args, parser), initial=args.initial,
+            path_search=args.path_search,
         )  # fmt: skip
     except ValueError as err:  # a value out of range, a folder of another run or sweep
         parser.error(str(err))
@@ -327,6 +330,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="how the random scenes' objects lie: lying (fallen on a side, one pivot from "
         "upright) or stable (any resting pose by its probability: upside down and flat too, "
         "planned through the object's pivot graph)",
+    )  # fmt: skip
+    common.add_argument(
+        "--path-search", choices=PATH_SEARCHES, default="local",
+        help="how a grasp's path is searched: local (a warm-started IK from a few seeds, the "
+        "committed studies' planner) or grid (every grasp screened in closed form, the shortest "
+        "path over the analytic IK grid of q7 values and arm branches, the local IK from there)",
     )  # fmt: skip
     common.add_argument(
         "--perception", choices=PERCEPTION_SOURCES, default="truth",

@@ -1,18 +1,24 @@
 """Why the rigid grasp model fails: every grasp of its family, and what stopped each one.
 
-A rigid object whose pivot planning fails (``ik`` or ``plan``) has tried every grasp of the rigid
-family (``reorient.planning.pivot.rigid_grasp_family``: pitches about the closing axis, two
+A rigid object whose pivot planning fails (``ik`` or ``plan``) has considered every grasp of the
+rigid family (``reorient.planning.pivot.rigid_grasp_family``: pitches about the closing axis, two
 grasp heights where the object allows, both closing directions) on every admissible edge:
 ``plan_pivot`` raises only then, and the row's ``detail`` holds one entry per grasp of that last
 attempt. (A ``plan`` failure of the approach, RRTConnect to the pregrasp, comes after a pivot plan
 was found; its detail has no grasp entries, and it is counted apart.) This script reads a study's
 rows and prints, per object class, the failures of each kind, the grasps of the last attempt, and
-what stopped them: the grasp pose itself out of reach, the path's IK residual (the arm cannot
-follow the screw there), a joint limit along the path, a joint jump (a branch flip), the descent
-or retreat, or a collision.
+what stopped them. Since the batched planner (``reorient.planning.path_ik``) a grasp is infeasible
+when the analytic IK grid (36 values of q7, the eight arm branches, every waypoint of the descent
+and the pivot) holds no path for it: its pregrasp or a pivot waypoint has no solution within the
+joint limits (``grasp pose out of reach`` from the batched screen, ``grid: no solution``), or no
+chain of solutions connects within the joint-jump limit (``grid: no connection``); else its path
+collides, or its descent or retreat fails. Older rows (the warm-started local solver) name a joint
+limit along the path, an IK residual or a joint jump instead. A failure all of whose grasps are
+grid-infeasible is shown infeasible for the whole family (the count is printed).
 
 With ``--each``, one line per failure follows the table: its scene and object, attempts, grasps
-tried and how many of its last attempt's grasps each cause stopped.
+tried and how many of its last attempt's grasps each cause stopped, and the median over its
+grasps of the first waypoint that no grid path reaches.
 
 Usage::
 

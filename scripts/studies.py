@@ -93,6 +93,14 @@ STUDIES: tuple[Study, ...] = (
         "the full study: 300 random scenes of three objects, both grasp models (README: Results)",
     ),
     Study(
+        "study_grid",
+        ("study_grid",),
+        "{py} -m reorient evaluate --mode both --objects cuboid,cylinder,bottle --trials 300 "
+        "--seed 0 --workers {workers} --no-progress --no-plots --path-search grid "
+        "--out {root}/study_grid",
+        "the same scenes planned with the batched grid search (README: Speed)",
+    ),
+    Study(
         "perception",
         ("perception", "perception_noise"),
         _SHELL + "perception_studies.sh {root}",

@@ -42,7 +42,7 @@ from tqdm import tqdm
 from reorient.evaluation.stats import summarize
 from reorient.geometry.objects import ALL_KINDS
 from reorient.perception.perceive import PERCEIVED_KINDS, PerceptionConfig
-from reorient.planning.ik import PandaIK
+from reorient.planning.ik import PATH_SEARCHES, PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
 from reorient.rollout.rows import TrialRow, trial_row
@@ -52,9 +52,9 @@ from reorient.sim.scene_file import file_digest, load_scene_file
 
 
 @cache
-def _ik() -> PandaIK:
-    """One IK solver per process (building it compiles the robot model)."""
-    return PandaIK()
+def _ik(path_search: str = "local") -> PandaIK:
+    """One IK solver per process and path search (building it compiles the robot model)."""
+    return PandaIK(path_search=path_search)
 
 
 #: Least time between two rewrites of ``summary.json`` during a run [s]; a rewrite also waits ten
@@ -74,6 +74,7 @@ def run_one_scene(
     randomization: Randomization | None = None,
     perception: PerceptionConfig | None = None,
     initial: str = "lying",
+    path_search: str = "local",
 ) -> list[TrialRow]:
     """Run scene ``index`` of a run with ``seed`` and return its rows (one per object).
 
@@ -87,6 +88,8 @@ def run_one_scene(
             ``(seed, index)`` (:mod:`reorient.sim.randomize`); None: the nominal scene.
         perception: Where the planner's poses come from (None: the simulator's).
         initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`).
+        path_search: How the planner searches a grasp's path
+            (:data:`reorient.planning.ik.PATH_SEARCHES`).
     """
     t0 = time.perf_counter()
     spec = randomization or Randomization()
@@ -96,7 +99,7 @@ def run_one_scene(
             objects, scene_rng(seed, index), size_scale=physics.size_scale, initial=initial
         )
     result = run_scene(
-        placed, mode=mode, ik=_ik(), seed=seed * 100_003 + index, physics=physics,
+        placed, mode=mode, ik=_ik(path_search), seed=seed * 100_003 + index, physics=physics,
         pose_noise=spec.pose_noise(physics, seed, index), perception=perception,
     )  # fmt: skip
     wall = time.perf_counter() - t0
@@ -309,6 +312,7 @@ def evaluate(
     address: str | None = None,
     perception: PerceptionConfig | None = None,
     initial: str = "lying",
+    path_search: str = "local",
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
@@ -353,6 +357,10 @@ def evaluate(
         initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`);
             ``stable`` is stored in ``run.json`` (``initial``), ``lying`` (the default, as before
             the option existed) is not.
+        path_search: How the planner searches a grasp's path
+            (:data:`reorient.planning.ik.PATH_SEARCHES`): ``local`` (the default, the committed
+            studies' planner; not stored in ``run.json``) or ``grid`` (stored as
+            ``path_search``).
 
     Returns:
         The summary (also written to ``out/summary.json``): that of :func:`summarize` over this
@@ -401,6 +409,10 @@ def evaluate(
         if scene_file is not None:
             raise ValueError("initial poses are for random scenes; a scene file gives its own")
         run["initial"] = initial
+    if path_search not in PATH_SEARCHES:
+        raise ValueError(f"Unknown path search {path_search!r}; valid: {PATH_SEARCHES}")
+    if path_search != "local":  # stored when not the default, as the committed runs were made
+        run["path_search"] = path_search
     if perception is not None and perception.uses_cameras:
         unseen = [k for k in objects or () if k not in PERCEIVED_KINDS]
         if unseen:
@@ -431,6 +443,7 @@ def evaluate(
             randomization,
             perception,
             initial,
+            path_search,
         )
         for m, i in _pending(done, modes, trials)
     ]

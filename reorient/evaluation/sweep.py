@@ -64,15 +64,15 @@ def sweep(
     address: str | None = None,
     perception: PerceptionConfig | None = None,
     initial: str = "lying",
+    path_search: str = "local",
 ) -> dict[str, Any]:
     """Evaluate every value of ``factor`` and write ``out/sweep.json``.
 
     Args:
         factor: One of :data:`reorient.sim.physics.FACTORS`.
         values: Its values, each within its range; their order is kept.
-        modes, objects, trials, seed, workers, progress, backend, address, perception, initial: As
-            for
-            :func:`reorient.evaluation.runner.evaluate`, for each value.
+        modes, objects, trials, seed, workers, progress, backend, address, perception, initial,
+            path_search: As for :func:`reorient.evaluation.runner.evaluate`, for each value.
         out: The sweep's folder.
         randomization: The base spec of the other factors (None: nominal).
 
@@ -111,6 +111,7 @@ def sweep(
                 modes, objects, trials, seed, folder / name, workers=workers, progress=progress,
                 randomization=spec, backend=backend, address=address, perception=perception,
                 initial=initial,
+                path_search=path_search,
             )  # fmt: skip
             results = {
                 mode: {kind: {k: s[k] for k in POINT_KEYS} for kind, s in summary[mode].items()}

@@ -36,6 +36,8 @@ from reorient.sim.panda import ARM_JOINTS, FINGER_OPEN, HOME_Q, arm_joint_limits
 #: largest reach over random configurations, plus a margin (see docs/history.md, Reach limit).
 MAX_REACH = 0.96
 SHOULDER_W = np.array([0.0, 0.0, 0.333])
+#: How a pivot's path is searched (:class:`PandaIK`'s ``path_search``).
+PATH_SEARCHES = ("local", "grid")
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,6 +111,12 @@ class PandaIK:
         stall_iters: Give up when the error has not halved within this many iterations.
         limit_margin: A path waypoint closer than this to a joint limit fails [rad].
         max_joint_jump: A path fails when consecutive waypoints differ by more in a joint [rad].
+        path_search: How the pivot planner (:func:`reorient.planning.pivot.plan_pivot`) solves a
+            grasp's path, one of :data:`PATH_SEARCHES`: ``"local"``, this solver warm-started
+            from a few seeds at the grasp (and the other arm branches there, rigid), the
+            committed studies' planner; ``"grid"``, the batched search: every grasp screened in
+            closed form, feasibility and the grasp configuration from the shortest path over the
+            analytic IK grid (:meth:`solve_path_grid`), this solver following from there.
     """
 
     def __init__(
@@ -121,9 +129,13 @@ class PandaIK:
         stall_iters: int = 10,
         limit_margin: float = 0.01,
         max_joint_jump: float = 0.3,
+        path_search: str = "local",
     ) -> None:
         if pos_tol <= 0 or rot_tol <= 0 or max_iters < 1:
             raise ValueError("pos_tol and rot_tol must be positive and max_iters at least 1")
+        if path_search not in PATH_SEARCHES:
+            raise ValueError(f"Unknown path_search {path_search!r}; valid: {PATH_SEARCHES}")
+        self.path_search = path_search
         self.pos_tol, self.rot_tol, self.max_iters = pos_tol, rot_tol, max_iters
         self.stall_iters, self.limit_margin = stall_iters, limit_margin
         self.max_joint_jump = max_joint_jump

@@ -39,7 +39,7 @@ from reorient.geometry.screw import (
     time_scaling,
 )
 from reorient.planning.grasp import GRASP_PITCHES, Grasp, GraspError, grasp_candidates
-from reorient.planning.ik import PandaIK, PathIKResult
+from reorient.planning.ik import IKResult, PandaIK, PathIKResult, seeds_toward
 from reorient.planning.motion import (
     PANDA_ACCELERATION_LIMITS,
     PANDA_VELOCITY_LIMITS,
@@ -337,7 +337,13 @@ def rigid_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) ->
     would not: the bottle is lifted a little off the table half way, and lands where it rolls
     (see docs/history.md, The slip path follows the roll).
     """
-    return tcp_path("rigid", screw, X_WG0, pivot_displacements("rigid", screw, n, timing), timing)
+    dq = sclerp_path(
+        pose_to_dual_quaternion(X_WG0),
+        pose_to_dual_quaternion(screw.displacement(1.0) @ X_WG0),
+        n,
+        timing,
+    )
+    return dual_quaternions_to_poses(dq)
 
 
 def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> np.ndarray:
@@ -354,7 +360,13 @@ def slip_tcp_path(screw: PivotScrew, X_WG0: np.ndarray, n: int, timing: str) -> 
     height), which neither the arc about the box edge nor the constant screw does for the bottle
     (see docs/history.md, The slip path follows the roll).
     """
-    return tcp_path("slip", screw, X_WG0, pivot_displacements("slip", screw, n, timing), timing)
+    s = time_scaling(np.linspace(0.0, 1.0, n), timing)
+    Xs = np.repeat(X_WG0[None], n, axis=0)
+    for k, sk in enumerate(s):
+        D = screw.path_displacement(sk)
+        Xs[k, :3, 3] = D[:3, :3] @ X_WG0[:3, 3] + D[:3, 3]
+        Xs[k, 2, 3] -= slip_press(sk, screw.theta)
+    return Xs
 
 
 def slip_press(s: npt.ArrayLike, theta: float) -> np.ndarray:
@@ -397,6 +409,44 @@ def dense_trajectory(q: np.ndarray, duration: float, dt: float) -> JointTrajecto
 
 
 def _retreat(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray:
+    """IK of a retreat from the released object: back and up, else back, else up, else sideways
+    toward the robot base along the hand's x axis (the open fingers straddle the object along the
+    closing axis y, so a move along x slides them off it), with and without the lift.
+
+    The sideways moves are for a tcp at the edge of the workspace, where the nearly straight arm
+    cannot rise as far as any of the first three retreats asks (see docs/history.md, Sideways
+    retreat).
+    """
+    z = np.array([0.0, 0.0, 1.0])
+    back = -X_WG_end[:3, 2]
+    side = X_WG_end[:3, 0] - (X_WG_end[:3, 0] @ z) * z
+    if np.linalg.norm(side) > 0.5:  # x_G is mostly horizontal: slide off sideways
+        side /= np.linalg.norm(side)
+        if side @ X_WG_end[:3, 3] > 0.0:  # toward the base (at the world origin)
+            side = -side
+        sideways: tuple[np.ndarray, ...] = (
+            RETREAT_DISTANCE * side + RETREAT_LIFT * z,
+            RETREAT_DISTANCE * side,
+        )
+    else:
+        sideways = ()
+    reasons = []
+    for offset in (
+        RETREAT_DISTANCE * back + RETREAT_LIFT * z,
+        RETREAT_DISTANCE * back,
+        RETREAT_LIFT * z,
+        *sideways,
+    ):
+        X_to = X_WG_end.copy()
+        X_to[:3, 3] += offset
+        res = ik.solve_path(straight_line(X_WG_end, X_to, LINE_WAYPOINTS), q_end, False)
+        if res.success:
+            return res.q
+        reasons.append(res.reason)
+    raise PlanningFailure("ik", "retreat: " + "; ".join(reasons))
+
+
+def _retreat_grid(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray:
     """IK of a retreat from the released object: back and up, else back, else up, else sideways
     toward the robot base along the hand's x axis (the open fingers straddle the object along the
     closing axis y, so a move along x slides them off it), with and without the lift. Each is
@@ -470,7 +520,59 @@ def _check_held(
             raise PlanningFailure("plan", f"held object collides at pivot waypoint {k}: {pairs}")
 
 
-def _plan_with_grasp(
+def _plan_local(
+    mode: str,
+    ik: PandaIK,
+    screw: PivotScrew,
+    grasp: Grasp,
+    X_WO: np.ndarray,
+    q_now: np.ndarray,
+    timing: str,
+    checker: CollisionChecker | None,
+    object_index: int,
+) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3], ik.lower, ik.upper)]
+    if mode == "slip":
+        starts: Iterator[IKResult] = iter([ik.solve_with_seeds(grasp.X_WG, seeds)])
+    else:  # a rigid path that fails from one arm branch is tried from the others
+        starts = ik.solve_branches(grasp.X_WG, seeds)
+    start = next(starts)
+    if not start.success:
+        raise PlanningFailure("ik", f"grasp pose unreachable ({1e3 * start.position_error:.1f} mm)")
+    # The path only once the grasp is reachable (a pure function of its inputs: the same path).
+    tcp_path = slip_tcp_path if mode == "slip" else rigid_tcp_path
+    X_WG_path = tcp_path(screw, grasp.X_WG, PIVOT_WAYPOINTS, timing)
+    # Manipulability only for a pivot that is kept (most paths tried fail, and the descent's
+    # and retreat's are not used): computed afterwards from the same configurations.
+    pivot = ik.solve_path(X_WG_path, start.q, manipulability=False)
+    if not pivot.success:
+        for other in starts:  # rigid: the other arm branches at the grasp (slip has none)
+            pivot, start = ik.solve_path(X_WG_path, other.q, manipulability=False), other
+            if pivot.success:
+                break
+    if not pivot.success:
+        raise PlanningFailure("ik", f"pivot path: {pivot.reason}")
+    line = straight_line(grasp.X_WG, grasp.X_WG_pregrasp, LINE_WAYPOINTS)
+    down = ik.solve_path(line, start.q, manipulability=False)
+    if not down.success:
+        raise PlanningFailure("ik", f"descent: {down.reason}")
+    retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1])
+    closed = max(0.0, 0.5 * grasp.width - 0.002)
+    _check_free(checker, pivot.q, closed, object_index, "pivot path")
+    _check_free(checker, down.q, FINGER_OPEN, object_index, "descent")
+    _check_free(checker, retreat, FINGER_OPEN, object_index, "retreat")
+    # The rigid grasp carries the object along the screw; in the slip grasp it rolls.
+    X_WO_path = (
+        object_path(screw, X_WO, PIVOT_WAYPOINTS, timing)
+        if mode == "slip"
+        else X_WG_path @ np.linalg.inv(grasp.X_OG)
+    )
+    _check_held(checker, pivot.q, 0.5 * grasp.width, object_index, X_WO_path)
+    pivot = ik.path_manipulability(pivot)
+    return pivot, down.q[::-1].copy(), down.q[-1].copy(), retreat, X_WG_path, X_WO_path
+
+
+def _plan_grid(
     mode: str,
     ik: PandaIK,
     screw: PivotScrew,
@@ -511,7 +613,7 @@ def _plan_with_grasp(
         bad = pivot if not pivot.success else down
         raise PlanningFailure("ik", f"descent and pivot path: {bad.reason}")
     descent = down.q[::-1].copy()
-    retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1])
+    retreat = _retreat_grid(ik, X_WG_path[-1], pivot.q[-1])
     closed = max(0.0, 0.5 * grasp.width - 0.002)
     _check_free(checker, pivot.q, closed, object_index, "pivot path")
     _check_free(checker, descent, FINGER_OPEN, object_index, "descent")
@@ -638,11 +740,11 @@ def plan_pivot(
         except GraspError as err:
             failures.append(PlanningFailure("grasp", str(err), screw))
             continue
-        D = pivot_displacements(mode, screw, PIVOT_WAYPOINTS, timing)
-        for grasp, ok in zip(
-            grasps, reachable_grasps(ik, mode, screw, grasps, D, timing), strict=True
-        ):
-            if not ok:
+        grid = ik.path_search == "grid"
+        D = pivot_displacements(mode, screw, PIVOT_WAYPOINTS, timing) if grid else np.empty(0)
+        screened = reachable_grasps(ik, mode, screw, grasps, D, timing) if grid else None
+        for k, grasp in enumerate(grasps):
+            if screened is not None and not screened[k]:
                 failures.append(
                     PlanningFailure(
                         "ik",
@@ -654,8 +756,14 @@ def plan_pivot(
                 continue
             tried += 1
             try:
-                pivot, descent, q_pre, retreat, X_WG_path, X_WO_path = _plan_with_grasp(
-                    mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index, D
+                pivot, descent, q_pre, retreat, X_WG_path, X_WO_path = (
+                    _plan_grid(
+                        mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index, D
+                    )
+                    if grid
+                    else _plan_local(
+                        mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index
+                    )
                 )
             except PlanningFailure as err:
                 failures.append(
