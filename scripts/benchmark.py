@@ -56,7 +56,7 @@ import numpy as np  # noqa: E402
 from reorient.evaluation.manifest import cpu_model, usable_cores  # noqa: E402
 from reorient.evaluation.runner import evaluate, read_rows  # noqa: E402
 from reorient.geometry.objects import OBJECT_KINDS  # noqa: E402
-from reorient.planning.ik import PandaIK  # noqa: E402
+from reorient.planning.ik import PATH_SEARCHES, PandaIK  # noqa: E402
 from reorient.planning.pivot import PIVOT_MODES  # noqa: E402
 from reorient.rollout.controller import settle  # noqa: E402
 from reorient.rollout.episode import TIMING_SPANS, SceneResult, run_scene  # noqa: E402
@@ -122,10 +122,15 @@ def step_rates(placed: Sequence[PlacedObject], modes: Sequence[str], steps: int)
 
 
 def run_scenes(
-    modes: Sequence[str], objects: Sequence[str], scenes: int, seed: int, rrd_dir: Path | None
+    modes: Sequence[str],
+    objects: Sequence[str],
+    scenes: int,
+    seed: int,
+    rrd_dir: Path | None,
+    path_search: str = "local",
 ) -> dict[str, list[SceneResult]]:
     """Run ``scenes`` random scenes per mode (and one more with a recording if ``rrd_dir``)."""
-    ik = PandaIK()
+    ik = PandaIK(path_search=path_search)
     out: dict[str, list[SceneResult]] = {}
     for mode in modes:
         for i in range(scenes):
@@ -199,6 +204,7 @@ def throughput_lines(
     workers: Sequence[int],
     rates: dict[str, float] | None = None,
     backend: str = "local",
+    path_search: str = "local",
 ) -> list[str]:
     """Part 4: trials per minute of :func:`reorient.evaluation.runner.evaluate` per worker count.
 
@@ -213,7 +219,7 @@ def throughput_lines(
         with tempfile.TemporaryDirectory(prefix="reorient_bench_") as tmp:
             t0 = time.perf_counter()
             summary = evaluate(modes, objects, scenes, seed, tmp, workers=k, progress=False,
-                               backend=backend)  # fmt: skip
+                               backend=backend, path_search=path_search)  # fmt: skip
             wall = time.perf_counter() - t0
             trials = len(read_rows(Path(tmp) / "trials.jsonl"))
         rate = 60.0 * trials / wall
@@ -246,6 +252,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--sections", default=",".join(SECTIONS), help=f"subset of {SECTIONS}")
     p.add_argument("--json", type=Path, default=None, metavar="FILE",
                    help="also write the headline numbers to FILE as JSON")  # fmt: skip
+    p.add_argument("--path-search", choices=PATH_SEARCHES, default="local",
+                   help="the planner's path search (PandaIK's path_search)")  # fmt: skip
     p.add_argument("--json-key", default=None, metavar="KEY",
                    help="write them under KEY of FILE, keeping its other keys (e.g. 'after', "
                         "beside a 'before' measured on the same machine)")  # fmt: skip
@@ -271,7 +279,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parse_args(argv)
     t_start = time.perf_counter()
     print(machine_report())
-    print(f"modes {args.modes}; objects {args.objects}; seed {args.seed}")
+    print(f"modes {args.modes}; objects {args.objects}; seed {args.seed}; "
+          f"path search {args.path_search}")  # fmt: skip
     report: dict[str, dict[str, float]] = {}
     if "steps" in args.sections:
         print("\n== 1. Raw MuJoCo step rate at rest (scene 0: three objects; dt 2 ms) ==")
@@ -282,7 +291,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"\n== 2. Where a scene's wall time goes ({args.scenes} scene(s) per mode) ==")
         with tempfile.TemporaryDirectory(prefix="reorient_bench_rrd_") as tmp:
             rrd = None if args.no_rrd else Path(tmp)
-            runs = run_scenes(args.modes, args.objects, args.scenes, args.seed, rrd)
+            runs = run_scenes(
+                args.modes, args.objects, args.scenes, args.seed, rrd, args.path_search
+            )
         print("\n".join(span_table(runs)))
         print("\n== 3. Wall time over physics time ==")
         print("\n".join(ratio_lines(runs)))
@@ -298,7 +309,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         report["trials_per_min"] = {}
         lines = throughput_lines(
             args.modes, args.objects, args.eval_scenes, args.seed, args.workers,
-            report["trials_per_min"],
+            report["trials_per_min"], path_search=args.path_search,
         )  # fmt: skip
         if args.ray_workers and find_spec("ray") is None:
             lines.append("ray: not installed (pip install -e '.[ray]'); skipped")
@@ -306,7 +317,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             report["trials_per_min_ray"] = {}
             lines += throughput_lines(
                 args.modes, args.objects, args.eval_scenes, args.seed, args.ray_workers,
-                report["trials_per_min_ray"], backend="ray",
+                report["trials_per_min_ray"], backend="ray", path_search=args.path_search,
             )[1:]  # fmt: skip
         print("\n".join(lines))
         print("(wall includes worker start-up: imports and the IK model compile per process; "

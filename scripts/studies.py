@@ -132,6 +132,13 @@ STUDIES: tuple[Study, ...] = (
         "step rate, where a scene's time goes, throughput with 1 and K workers (README: Speed)",
     ),
     Study(
+        "benchmark_grid",
+        ("benchmark_grid.json",),
+        "{py} scripts/benchmark.py --path-search grid --workers {one_and_workers} --ray-workers "
+        "{workers} --json {root}/benchmark_grid.json",
+        "the same with the batched grid search (README: Speed)",
+    ),
+    Study(
         "throughput",
         ("throughput.json",),
         "{py} scripts/benchmark.py --sections eval --eval-scenes 12 --workers {one_and_workers} "

@@ -342,3 +342,15 @@ def test_the_committed_study_matches_its_rows_and_size():
             assert stored[mode][kind]["trials"] >= 300
     assert json.loads((folder / "run.json").read_text())["seed"] == stored["run"]["seed"] == 0
     assert len({(r["mode"], r["scene"], r["object_index"]) for r in rows}) == len(rows)
+
+
+def test_a_run_folder_refuses_a_run_that_differs_only_by_a_default(tmp_path):
+    """A key that run.json stores only when it is not its default (here ``path_search``) is
+    compared both ways: a default (local) run into a folder of a grid run is refused, naming it."""
+    out = tmp_path / "grid_run"
+    evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False, path_search="grid")
+    assert json.loads((out / "run.json").read_text())["path_search"] == "grid"
+    with pytest.raises(ValueError, match="path_search differ"):
+        evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False)
+    with pytest.raises(ValueError, match="valid: \\('local', 'grid'\\)"):
+        evaluate(["slip"], ["cuboid"], 1, 0, tmp_path / "other", progress=False, path_search="x")

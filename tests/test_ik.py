@@ -175,3 +175,8 @@ def test_branches_are_distinct_and_lazy(ik, monkeypatch):
     answers = [IKResult(HOME_Q, False, e, 0.0, 9) for e in (0.03, 0.01, 0.02)]
     (only,) = ik.solve_branches(np.eye(4), [HOME_Q] * 3)
     assert not only.success and only.position_error == 0.01
+
+
+def test_an_unknown_path_search_is_refused_with_the_choices():
+    with pytest.raises(ValueError, match="valid: \\('local', 'grid'\\)"):
+        PandaIK(path_search="global")

@@ -214,12 +214,15 @@ def _check_run(folder: Path, run: dict[str, Any]) -> None:
     if path.exists():
         old = json.loads(path.read_text())
         old.setdefault("randomize", Randomization().to_json())  # a run from before randomisation
-        diff = sorted(k for k in run if old.get(k) != run[k])
+        # Keys on either side: a key stored only when it is not its default (initial,
+        # path_search, perception) must not let a default run into a folder made without it.
+        diff = sorted(k for k in set(run) | set(old) if old.get(k) != run.get(k))
         if diff:
             raise ValueError(
                 f"{folder} holds results of a different run ({', '.join(diff)} differ: "
-                f"{ {k: old.get(k) for k in diff} } there, { {k: run[k] for k in diff} } now); "
-                "choose another output folder or delete that one"
+                f"{ {k: old.get(k) for k in diff} } there, { {k: run.get(k) for k in diff} } "
+                "now; a key missing is its default); choose another output folder or delete "
+                "that one"
             )
     else:
         path.write_text(json.dumps(run, indent=2) + "\n")
