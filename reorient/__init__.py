@@ -6,8 +6,10 @@ The package is layered; each subpackage imports only from those above it in this
   (numpy, scipy, pytransform3d, trimesh; never MuJoCo);
 - :mod:`reorient.sim`: the Panda and the scene in MuJoCo (``MjSpec``), sampling, scene files,
   the robot's clearance above the table;
-- :mod:`reorient.planning`: grasp, IK (mink), approach paths (OMPL) and timing (ruckig), the
-  pivot plan;
+- :mod:`reorient.perception`: depth images from the scene's cameras, segmentation, object
+  estimates and beliefs;
+- :mod:`reorient.planning`: grasp, IK (the Panda's closed form, its grid's shortest path, and
+  mink), approach paths (OMPL) and timing (ruckig), the pivot plan;
 - :mod:`reorient.rollout`: the controller, the judge (every tolerance and the success test), one
   scene, the ``trials.jsonl`` row, Rerun recordings and video;
 - :mod:`reorient.evaluation`: statistics, the resumable parallel runner, the rigid-vs-slip
@@ -28,7 +30,7 @@ from types import ModuleType
 __version__ = "0.1.0"
 
 #: The layers, from the bottom up.
-SUBPACKAGES = ("geometry", "sim", "planning", "rollout", "evaluation", "viz")
+SUBPACKAGES = ("geometry", "sim", "perception", "planning", "rollout", "evaluation", "viz")
 
 __all__ = ["SUBPACKAGES", "__version__", *SUBPACKAGES]
 

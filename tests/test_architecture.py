@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import reorient
 from reorient.geometry.edges import GRIPPER_MAX_OPENING
 from reorient.geometry.objects import ObjectSpec, upright_axes
 from reorient.geometry.screw import (
@@ -139,3 +140,16 @@ def test_pivot_screw_is_the_dual_quaternion_screw_of_notebook_01():
     q, s_axis, h, theta = screw.pytransform3d_parameters()
     assert h == 0.0 and theta == pytest.approx(screw.theta)
     np.testing.assert_allclose(np.cross(q, s_axis), screw.m, atol=1e-12)
+
+
+def test_every_subpackage_is_reachable_from_the_top_level():
+    """``reorient.<layer>`` works for every layer, perception included, without importing it
+    by name first; the list is the package's folders that hold an ``__init__.py``."""
+    layers = sorted(p.parent.name for p in PACKAGE.glob("*/__init__.py"))
+    code = (
+        "import reorient; "
+        f"print(all(getattr(reorient, n).__name__ == 'reorient.' + n for n in {layers!r}))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True"
+    assert sorted(reorient.SUBPACKAGES) == layers

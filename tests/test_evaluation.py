@@ -9,7 +9,7 @@ import pytest
 from reorient.cli import main
 from reorient.evaluation import runner
 from reorient.evaluation.report import format_summary
-from reorient.evaluation.runner import TrialsFileWarning, evaluate, read_rows
+from reorient.evaluation.runner import TrialsFileWarning, evaluate, folder_lock, read_rows
 from reorient.evaluation.stats import rate_text, summarize, wilson_interval
 from reorient.rollout.recording import verify_recording
 from reorient.rollout.rows import PIVOT_KEYS, ROW_KEYS
@@ -79,6 +79,7 @@ def _fake_scenes(monkeypatch, sleep_s: float = 0.0, stop_at: int = -1) -> list[t
         randomization=None,
         perception=None,
         initial="lying",
+        path_search="local",
     ):
         time.sleep(sleep_s)
         if len(calls) == stop_at:
@@ -354,3 +355,29 @@ def test_a_run_folder_refuses_a_run_that_differs_only_by_a_default(tmp_path):
         evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False)
     with pytest.raises(ValueError, match="valid: \\('local', 'grid'\\)"):
         evaluate(["slip"], ["cuboid"], 1, 0, tmp_path / "other", progress=False, path_search="x")
+
+
+def test_a_run_folder_is_held_by_one_evaluation_at_a_time(tmp_path):
+    """A second evaluate into a folder another one holds is refused, naming the holder; the
+    lock goes with its holder (here released on leaving the block, as on a kill)."""
+    out = tmp_path / "held"
+    out.mkdir()
+    with folder_lock(out), pytest.raises(ValueError, match="in use by another evaluate"):
+        evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False)
+    evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False)  # free again
+    assert len(read_rows(out / "trials.jsonl")) == 1
+
+
+def test_repeated_rows_are_read_once_with_a_warning(tmp_path):
+    """Two runs that appended the same scene to one file (before folders were locked) are
+    counted once: the first row of each (seed, scene, object, mode) is kept."""
+    rows = [
+        {"seed": 0, "scene": 0, "object_index": 0, "mode": "slip", "success": True},
+        {"seed": 0, "scene": 0, "object_index": 1, "mode": "slip", "success": False},
+        {"seed": 0, "scene": 0, "object_index": 0, "mode": "slip", "success": False},
+    ]
+    path = tmp_path / "trials.jsonl"
+    path.write_text("".join(json.dumps(r) + "\n" for r in rows))
+    with pytest.warns(TrialsFileWarning, match="1 repeated rows"):
+        got = read_rows(path)
+    assert [r["success"] for r in got] == [True, False]

@@ -21,6 +21,7 @@ so the rows do not depend on where a scene ran.
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import gzip
 import importlib
 import json
@@ -191,7 +192,28 @@ def read_rows(path: Path, *, warn: bool = True) -> list[TrialRow]:
         good, bad = _scan(path)
     if warn:
         _warn_unreadable(path, bad, stacklevel=3)
-    return [row for _, row in good]
+    return _unique(path, [row for _, row in good], warn)
+
+
+def _unique(path: Path, rows: list[TrialRow], warn: bool) -> list[TrialRow]:
+    """``rows`` with each (seed, scene, object, grasp model) once, the first kept; repeats (two
+    runs appended to one file before folders were locked) are dropped with a
+    :class:`TrialsFileWarning` saying how many."""
+    seen: set[tuple] = set()
+    out = []
+    for row in rows:
+        key = (row.get("seed"), row.get("scene"), row.get("object_index"), row.get("mode"))
+        if key not in seen:
+            seen.add(key)
+            out.append(row)
+    if warn and len(out) < len(rows):
+        warnings.warn(
+            f"{path}: {len(rows) - len(out)} repeated rows (the same seed, scene, object and "
+            "grasp model) dropped, the first of each kept",
+            TrialsFileWarning,
+            stacklevel=3,
+        )
+    return out
 
 
 def select_rows(
@@ -206,6 +228,42 @@ def _pending(done: set[tuple[str, int]], modes: Sequence[str], trials: int) -> I
         for mode in modes:
             if (mode, index) not in done:
                 yield mode, index
+
+
+#: The file an evaluation holds locked (``flock``) while it runs in a folder.
+LOCK_NAME = ".evaluate.lock"
+
+
+@contextlib.contextmanager
+def folder_lock(folder: Path) -> Iterator[None]:
+    """Hold ``folder`` for one run: a second ``evaluate`` into it is refused while this one runs.
+
+    The lock is the operating system's (``fcntl.flock`` on ``LOCK_NAME``), released when the
+    process ends however it ends, so a killed run leaves nothing stuck; the file keeps the
+    holder's process id for the message.
+
+    Raises:
+        ValueError: If another process holds the folder.
+    """
+    path = Path(folder) / LOCK_NAME
+    with path.open("a+") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip() or "?"
+            raise ValueError(
+                f"{folder} is in use by another evaluate (process {holder}); wait for it to end "
+                "or choose another output folder"
+            ) from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(f"{os.getpid()}\n")
+        fh.flush()
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def _check_run(folder: Path, run: dict[str, Any]) -> None:
@@ -425,73 +483,74 @@ def evaluate(
         run["perception"] = perception.to_json()
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
-    _check_run(folder, run)
-    kinds = tuple(objects or ())
+    with folder_lock(folder):  # one run at a time per folder
+        _check_run(folder, run)
+        kinds = tuple(objects or ())
 
-    def size(index: int) -> int | None:
-        """Objects (rows) in scene ``index``."""
-        if explicit is None:
-            return len(kinds)
-        return len(explicit[index]) if 0 <= index < len(explicit) else None
+        def size(index: int) -> int | None:
+            """Objects (rows) in scene ``index``."""
+            if explicit is None:
+                return len(kinds)
+            return len(explicit[index]) if 0 <= index < len(explicit) else None
 
-    path = folder / "trials.jsonl"
-    rows, done = _resume_rows(path, seed, modes, trials, size)
-    jobs = [
-        (
-            m,
-            kinds,
-            seed,
-            i,
-            None if explicit is None else explicit[i],
-            randomization,
-            perception,
-            initial,
-            path_search,
-        )
-        for m, i in _pending(done, modes, trials)
-    ]
-    wall_before, runs_before = _previous_wall(folder)
-    counted = bool(jobs) or runs_before == 0  # a rerun with nothing left to do is not a run
-    runs = runs_before + counted
-    t0 = time.perf_counter()
+        path = folder / "trials.jsonl"
+        rows, done = _resume_rows(path, seed, modes, trials, size)
+        jobs = [
+            (
+                m,
+                kinds,
+                seed,
+                i,
+                None if explicit is None else explicit[i],
+                randomization,
+                perception,
+                initial,
+                path_search,
+            )
+            for m, i in _pending(done, modes, trials)
+        ]
+        wall_before, runs_before = _previous_wall(folder)
+        counted = bool(jobs) or runs_before == 0  # a rerun with nothing left to do is not a run
+        runs = runs_before + counted
+        t0 = time.perf_counter()
 
-    def write_summary() -> dict[str, Any]:
-        wall = wall_before + (time.perf_counter() - t0 if counted else 0.0)
-        summary = summarize(select_rows(rows, seed, trials, modes), wall)
-        summary["runs"] = runs
-        summary["run"] = run
-        _write_atomic(folder / "summary.json", (json.dumps(summary, indent=2) + "\n").encode())
-        return summary
+        def write_summary() -> dict[str, Any]:
+            wall = wall_before + (time.perf_counter() - t0 if counted else 0.0)
+            summary = summarize(select_rows(rows, seed, trials, modes), wall)
+            summary["runs"] = runs
+            summary["run"] = run
+            _write_atomic(folder / "summary.json", (json.dumps(summary, indent=2) + "\n").encode())
+            return summary
 
-    bar = None
-    if progress:
-        bar = tqdm(
-            total=trials * len(modes), initial=trials * len(modes) - len(jobs), unit="scene",
-            file=sys.stderr, desc="evaluate", smoothing=0.1,
-        )  # fmt: skip
-    last_write, write_cost = -np.inf, 0.0
-    with path.open("a") as fh, _scene_results(jobs, workers, backend, address) as results:
-        try:
-            for scene_rows in results:
-                for row in scene_rows:
-                    fh.write(json.dumps(row) + "\n")
-                fh.flush()
-                rows.extend(scene_rows)
-                # So that a killed run's time still counts; not after every scene of a long run,
-                # where summarising all the rows would come to cost more than the scenes.
-                now = time.perf_counter()
-                if now - last_write >= max(SUMMARY_EVERY_S, 10.0 * write_cost):
-                    write_summary()
-                    last_write, write_cost = now, time.perf_counter() - now
+        bar = None
+        if progress:
+            bar = tqdm(
+                total=trials * len(modes), initial=trials * len(modes) - len(jobs), unit="scene",
+                file=sys.stderr, desc="evaluate", smoothing=0.1,
+            )  # fmt: skip
+        last_write, write_cost = -np.inf, 0.0
+        with path.open("a") as fh, _scene_results(jobs, workers, backend, address) as results:
+            try:
+                for scene_rows in results:
+                    for row in scene_rows:
+                        fh.write(json.dumps(row) + "\n")
+                    fh.flush()
+                    rows.extend(scene_rows)
+                    # So that a killed run's time still counts; not after every scene of a long run,
+                    # where summarising all the rows would come to cost more than the scenes.
+                    now = time.perf_counter()
+                    if now - last_write >= max(SUMMARY_EVERY_S, 10.0 * write_cost):
+                        write_summary()
+                        last_write, write_cost = now, time.perf_counter() - now
+                    if bar is not None:
+                        bar.update(1)
+            except BaseException:  # Ctrl-C or an error: the summary of the scenes finished so far
+                write_summary()
+                raise
+            finally:
                 if bar is not None:
-                    bar.update(1)
-        except BaseException:  # Ctrl-C or an error: the summary of the scenes finished so far
-            write_summary()
-            raise
-        finally:
-            if bar is not None:
-                bar.close()
-    return write_summary()
+                    bar.close()
+        return write_summary()
 
 
 def load_ray_backend() -> Any:
