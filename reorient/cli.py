@@ -339,8 +339,9 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument(
         "--path-search", choices=PATH_SEARCHES, default="local",
         help="how a grasp's path is searched: local (a warm-started IK from a few seeds, the "
-        "committed studies' planner) or grid (every grasp screened in closed form, the shortest "
-        "path over the analytic IK grid of q7 values and arm branches, the local IK from there)",
+        "committed studies' planner) or grid (every grasp screened in closed form, then the "
+        "local IK, and where it fails the shortest path over the analytic IK grid of q7 values "
+        "and arm branches, the local IK following from its grasp configuration)",
     )  # fmt: skip
     common.add_argument(
         "--perception", choices=PERCEPTION_SOURCES, default="truth",

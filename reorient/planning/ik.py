@@ -115,8 +115,10 @@ class PandaIK:
             grasp's path, one of :data:`PATH_SEARCHES`: ``"local"``, this solver warm-started
             from a few seeds at the grasp (and the other arm branches there, rigid), the
             committed studies' planner; ``"grid"``, the batched search: every grasp screened in
-            closed form, feasibility and the grasp configuration from the shortest path over the
-            analytic IK grid (:meth:`solve_path_grid`), this solver following from there.
+            closed form (36 q7 values, 8 branches) in one call, the local plan for those that
+            pass, and where it finds no IK path, feasibility and the grasp configuration from
+            the shortest path over the analytic IK grid (:meth:`solve_path_grid`), this solver
+            following from there.
     """
 
     def __init__(

@@ -46,6 +46,8 @@ ACCELERATION_WEIGHTS = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
 #: The grid holds every how many waypoints of a path (the rest are filled in on the chosen
 #: branches, :func:`_filled`).
 GRID_STRIDE = 3
+#: How far (in any entry of the pose matrix) ``q_start`` may put the tcp from the first pose.
+START_TOLERANCE = 2e-3
 #: How many more paths through the grid are refined and timed (:func:`shortest_path`'s
 #: alternatives): the grid's cost counts steps, not the accelerations the timing pays for.
 ALTERNATIVES = 0
@@ -343,7 +345,8 @@ def solve_path_grid(
     grid = q7_grid(Q7_VALUES, lower, upper, limit_margin) if q7 is None else np.asarray(q7)
     start = None if q_start is None else np.asarray(q_start, dtype=float)
     if start is not None:
-        if np.abs(tcp_fk(start) - Xs[0]).max() > 1e-6:
+        # Within the local solver's tolerances (0.1 mm, 1 mrad): a path may start where it ended.
+        if np.abs(tcp_fk(start) - Xs[0]).max() > START_TOLERANCE:
             raise ValueError("q_start does not put the tcp at the first pose of X_WG_path")
         grid = np.unique(np.r_[grid, start[6]])  # the path may keep the start's q7
     ref = None if q_ref is None else np.asarray(q_ref, dtype=float)

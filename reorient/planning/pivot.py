@@ -584,12 +584,21 @@ def _plan_grid(
     object_index: int,
     D: np.ndarray,
 ) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The descent and the pivot as one path through the analytic IK grid, which decides
-    whether the grasp can be planned at all and from which grasp configuration (one from which
-    both are feasible, near ``q_now``); then each followed from there by the local solver, whose
-    least-norm steps make a smooth, fast path, or where it loses the path, the grid's own path
-    (refined); then the retreat from the pivot's end and the collision checks. ``D`` is the
-    pivot's displacements (:func:`pivot_displacements`)."""
+    """The local plan (:func:`_plan_local`: the warm-started solver from a few seeds), and where
+    it finds no IK path, the global search: the descent and the pivot as one path through the
+    analytic IK grid, which decides whether the grasp can be planned at all and from which grasp
+    configuration (one from which both are feasible, near ``q_now``); then each followed from
+    there by the local solver, whose least-norm steps make a smooth, fast path, or where it
+    loses the path, the grid's own path (refined); then the retreat from the pivot's end and the
+    collision checks. ``D`` is the pivot's displacements (:func:`pivot_displacements`).
+
+    The local plan comes first because its paths are the faster ones where it finds one (see
+    docs/history.md, Batched planning); a grasp that fails only there is no longer lost."""
+    try:
+        return _plan_local(mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index)
+    except PlanningFailure as err:
+        if err.reason != "ik":
+            raise
     X_WG_path = tcp_path(mode, screw, grasp.X_WG, D, timing)
     line = straight_line(grasp.X_WG_pregrasp, grasp.X_WG, LINE_WAYPOINTS)
     grid = ik.solve_path_grid(np.concatenate([line, X_WG_path[1:]]), q_ref=q_now, refine=False)
