@@ -25,6 +25,7 @@ from reorient.planning.analytic_ik import (
     q7_grid,
     solve_flange,
     solve_tcp,
+    solve_tcp_paired,
     tcp_fk,
 )
 from reorient.planning.ik import PandaIK
@@ -236,3 +237,16 @@ def test_time_per_pose_against_frankik(ik, rng):
     theirs = (time.perf_counter() - t0) / len(X)
     print(f"{line}; frankik ik_full in a Python loop: {1e6 * theirs:.0f} us/pose (4 branches)")
     assert res.valid.any()
+
+
+def test_paired_solutions_are_the_diagonal_of_every_pose_with_every_q7():
+    rng = np.random.default_rng(11)
+    q = rng.uniform(-1.0, 1.0, (10, 7))
+    q[:, 3], q[:, 5] = -1.5, 1.5
+    X, q7 = tcp_fk(q), rng.uniform(-2.0, 2.0, 10)
+    paired, every = solve_tcp_paired(X, q7), solve_tcp(X, q7)
+    i = np.arange(10)
+    np.testing.assert_allclose(paired.q[:, 0], every.q[i, i], equal_nan=True)
+    assert (paired.valid[:, 0] == every.valid[i, i]).all()
+    with pytest.raises(ValueError, match="one q7 per pose"):
+        solve_tcp_paired(X, q7[:3])

@@ -418,12 +418,25 @@ def solve_flange(
     """
     X = _poses(X_WF, "X_WF")
     q7 = _q7_values(q7)
+    return _solved(X, q7, len(q7), lower, upper, limit_margin)
+
+
+def _solved(
+    X: np.ndarray,
+    q7: np.ndarray,
+    m: int,
+    lower: npt.ArrayLike | None,
+    upper: npt.ArrayLike | None,
+    limit_margin: float,
+) -> AnalyticIKResult:
+    """The branches of flange poses ``X`` (n, 4, 4) at ``q7``, shaped (n, m, 8, ...): ``q7`` is
+    (m,) for every pose with every value, or (n, 1) for one value per pose (m = 1)."""
     lo, hi = joint_limits(lower, upper)
     if not limit_margin >= 0:
         raise ValueError(f"Expected a non-negative limit_margin, got {limit_margin}")
     with np.errstate(invalid="ignore", divide="ignore"):
         q, valid = _wrap_and_check(_branches(X[:, :3, :3], X[:, :3, 3], q7), lo, hi, limit_margin)
-    shape = (len(X), len(q7), N_BRANCHES)
+    shape = (len(X), m, N_BRANCHES)
     return AnalyticIKResult(np.moveaxis(q, 0, -1).reshape(*shape, 7), valid.reshape(shape))
 
 
@@ -481,11 +494,4 @@ def solve_tcp_paired(
     q7 = _q7_values(q7)
     if len(q7) != len(X):
         raise ValueError(f"Expected one q7 per pose, got {len(q7)} for {len(X)} poses")
-    lo, hi = joint_limits(lower, upper)
-    if not limit_margin >= 0:
-        raise ValueError(f"Expected a non-negative limit_margin, got {limit_margin}")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        q = _branches(X[:, :3, :3], X[:, :3, 3], q7[:, None])  # (7, n, 1, 2, 2, 2)
-        q, valid = _wrap_and_check(q, lo, hi, limit_margin)
-    shape = (len(X), 1, N_BRANCHES)
-    return AnalyticIKResult(np.moveaxis(q, 0, -1).reshape(*shape, 7), valid.reshape(shape))
+    return _solved(X, q7[:, None], 1, lower, upper, limit_margin)

@@ -408,54 +408,18 @@ def dense_trajectory(q: np.ndarray, duration: float, dt: float) -> JointTrajecto
     return JointTrajectory(t=t, q=spline(t), qd=spline(t, 1))
 
 
-def _retreat(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray:
+def _retreat(
+    ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray, grid: bool = False
+) -> np.ndarray:
     """IK of a retreat from the released object: back and up, else back, else up, else sideways
     toward the robot base along the hand's x axis (the open fingers straddle the object along the
     closing axis y, so a move along x slides them off it), with and without the lift.
 
     The sideways moves are for a tcp at the edge of the workspace, where the nearly straight arm
     cannot rise as far as any of the first three retreats asks (see docs/history.md, Sideways
-    retreat).
-    """
-    z = np.array([0.0, 0.0, 1.0])
-    back = -X_WG_end[:3, 2]
-    side = X_WG_end[:3, 0] - (X_WG_end[:3, 0] @ z) * z
-    if np.linalg.norm(side) > 0.5:  # x_G is mostly horizontal: slide off sideways
-        side /= np.linalg.norm(side)
-        if side @ X_WG_end[:3, 3] > 0.0:  # toward the base (at the world origin)
-            side = -side
-        sideways: tuple[np.ndarray, ...] = (
-            RETREAT_DISTANCE * side + RETREAT_LIFT * z,
-            RETREAT_DISTANCE * side,
-        )
-    else:
-        sideways = ()
-    reasons = []
-    for offset in (
-        RETREAT_DISTANCE * back + RETREAT_LIFT * z,
-        RETREAT_DISTANCE * back,
-        RETREAT_LIFT * z,
-        *sideways,
-    ):
-        X_to = X_WG_end.copy()
-        X_to[:3, 3] += offset
-        res = ik.solve_path(straight_line(X_WG_end, X_to, LINE_WAYPOINTS), q_end, False)
-        if res.success:
-            return res.q
-        reasons.append(res.reason)
-    raise PlanningFailure("ik", "retreat: " + "; ".join(reasons))
-
-
-def _retreat_grid(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.ndarray:
-    """IK of a retreat from the released object: back and up, else back, else up, else sideways
-    toward the robot base along the hand's x axis (the open fingers straddle the object along the
-    closing axis y, so a move along x slides them off it), with and without the lift. Each is
-    followed by the local solver from the configuration at the end of the pivot, or where it
-    loses the line, by the shortest path over the analytic IK grid from there.
-
-    The sideways moves are for a tcp at the edge of the workspace, where the nearly straight arm
-    cannot rise as far as any of the first three retreats asks (see docs/history.md, Sideways
-    retreat).
+    retreat). Each is followed by the local solver from the configuration at the end of the pivot;
+    with ``grid``, where the local solver loses the line, by the shortest path over the analytic
+    IK grid from there.
     """
     z = np.array([0.0, 0.0, 1.0])
     back = -X_WG_end[:3, 2]
@@ -480,8 +444,8 @@ def _retreat_grid(ik: PandaIK, X_WG_end: np.ndarray, q_end: np.ndarray) -> np.nd
         X_to = X_WG_end.copy()
         X_to[:3, 3] += offset
         line = straight_line(X_WG_end, X_to, LINE_WAYPOINTS)
-        res = ik.solve_path(line, q_end, manipulability=False)
-        if not res.success:  # the local solver lost it: the grid, from the same configuration
+        res = ik.solve_path(line, q_end, False)
+        if not res.success and grid:
             res = ik.solve_path_grid(line, q_start=q_end)
         if res.success:
             return res.q
@@ -622,7 +586,7 @@ def _plan_grid(
         bad = pivot if not pivot.success else down
         raise PlanningFailure("ik", f"descent and pivot path: {bad.reason}")
     descent = down.q[::-1].copy()
-    retreat = _retreat_grid(ik, X_WG_path[-1], pivot.q[-1])
+    retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1], grid=True)
     closed = max(0.0, 0.5 * grasp.width - 0.002)
     _check_free(checker, pivot.q, closed, object_index, "pivot path")
     _check_free(checker, descent, FINGER_OPEN, object_index, "descent")
