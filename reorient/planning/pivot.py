@@ -548,21 +548,16 @@ def _plan_grid(
     object_index: int,
     D: np.ndarray,
 ) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The local plan (:func:`_plan_local`: the warm-started solver from a few seeds), and where
-    it finds no IK path, the global search: the descent and the pivot as one path through the
+    """The global search for one grasp: the descent and the pivot as one path through the
     analytic IK grid, which decides whether the grasp can be planned at all and from which grasp
     configuration (one from which both are feasible, near ``q_now``); then each followed from
     there by the local solver, whose least-norm steps make a smooth, fast path, or where it
     loses the path, the grid's own path (refined); then the retreat from the pivot's end and the
     collision checks. ``D`` is the pivot's displacements (:func:`pivot_displacements`).
 
-    The local plan comes first because its paths are the faster ones where it finds one (see
-    docs/history.md, Batched planning); a grasp that fails only there is no longer lost."""
-    try:
-        return _plan_local(mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index)
-    except PlanningFailure as err:
-        if err.reason != "ik":
-            raise
+    :func:`plan_pivot` runs it only for an object that no grasp plans locally
+    (:func:`_plan_local`), whose paths are the faster ones where it finds one (see
+    docs/history.md, Batched planning)."""
     X_WG_path = tcp_path(mode, screw, grasp.X_WG, D, timing)
     line = straight_line(grasp.X_WG_pregrasp, grasp.X_WG, LINE_WAYPOINTS)
     grid = ik.solve_path_grid(np.concatenate([line, X_WG_path[1:]]), q_ref=q_now, refine=False)
@@ -650,7 +645,11 @@ def plan_pivot(
     Grasps are tried in order (slip: ``GRASP_PITCHES``; rigid: :func:`rigid_grasp_family`) and
     the first feasible one is kept, except that a rigid plan whose pivot the joints' speed limits
     stretch beyond ``RIGID_SLOW_PIVOT`` times the nominal duration starts a search of the next
-    ``RIGID_SLOW_SEARCH`` grasps, and the fastest plan found is kept.
+    ``RIGID_SLOW_SEARCH`` grasps, and the fastest plan found is kept. With
+    ``ik.path_search == "grid"`` every edge's grasps are first screened in closed form in one
+    call (a grasp with no IK solution at its pregrasp or along its pivot is not tried), and an
+    object that no grasp plans with the local solver gets a second pass with the global search
+    over the analytic IK grid (:func:`_plan_grid`); the detail then gives the grid's verdicts.
 
     Raises:
         PlanningFailure: ``no_edge``, ``grasp`` or ``ik`` with the detail of the last attempt.
@@ -665,7 +664,10 @@ def plan_pivot(
     dip_points = obj.kind in YCB_KINDS  # the scans' boxes are not their shape: test the mesh
     if edge is not None:
         first = choose_pivot_edge(box, ups, table_z, edge=edge, dip_points=dip_points)
-        screws: Iterable[PivotScrew] = [first]
+
+        def screws() -> Iterator[PivotScrew]:
+            yield first
+
     else:
         try:
             # One edge report for the choice and the fallbacks, which would each compute the same
@@ -676,7 +678,7 @@ def plan_pivot(
         except ValueError as err:
             raise PlanningFailure("no_edge", str(err)) from None
 
-        def fallbacks() -> Iterator[PivotScrew]:  # listed only if the first edge fails
+        def screws() -> Iterator[PivotScrew]:  # the fallbacks listed only if the first fails
             yield first
             yield from sorted(
                 (
@@ -687,99 +689,143 @@ def plan_pivot(
                 key=lambda s: -s.base_distance,
             )
 
-        screws = fallbacks()
-    failures: list[PlanningFailure] = []
-    tried = 0
-    slowest: PivotPlan | None = None  # the fastest of the slow rigid plans found so far
-    slow_since = 0  # grasps tried when the first slow plan was found
-    for screw in screws:
-        try:
-            raise_limit = max_grasp_raise(obj, box)
+    search = _Search(obj, box, X_WO, object_index, ik, q_now, table_z, mode, timing, checker)
+    passes = ("local", "grid") if ik.path_search == "grid" else ("local",)
+    for kind in passes:
+        # The grid's pass only where the local one found no plan; its verdicts replace the
+        # local pass's in the detail (a grasp infeasible over the whole grid is the stronger).
+        search.failures = []
+        plan = search.run(kind, screws())
+        if plan is not None:
+            return dataclasses.replace(plan, grasps_tried=search.tried)
+    last = search.failures[-1]
+    detail = "; ".join(f.detail for f in search.failures)
+    raise PlanningFailure(last.reason, detail, first, grasps_tried=search.tried)
+
+
+class _Search:
+    """The grasps of every edge tried in order, in one pass of :func:`plan_pivot`: ``"local"``
+    (:func:`_plan_local`) or ``"grid"`` (:func:`_plan_grid`); with ``path_search="grid"`` the
+    grasps are screened in closed form first (:func:`reachable_grasps`), once per edge for both
+    passes. Counts the grasps tried (paths solved) and keeps the failures of the pass."""
+
+    def __init__(
+        self,
+        obj: ObjectSpec,
+        box: OrientedBox,
+        X_WO: np.ndarray,
+        object_index: int,
+        ik: PandaIK,
+        q_now: np.ndarray,
+        table_z: float,
+        mode: str,
+        timing: str,
+        checker: CollisionChecker | None,
+    ) -> None:
+        self.obj, self.box, self.X_WO, self.index = obj, box, X_WO, object_index
+        self.ik, self.q_now, self.table_z = ik, q_now, table_z
+        self.mode, self.timing, self.checker = mode, timing, checker
+        self.failures: list[PlanningFailure] = []
+        self.tried = 0
+        self._edges: dict[int, tuple[list[Grasp], np.ndarray, list[bool] | None]] = {}
+
+    def _grasps(self, screw: PivotScrew) -> tuple[list[Grasp], np.ndarray, list[bool] | None]:
+        """The edge's grasps (:func:`grasp_candidates`), its displacements and, for the grid
+        search, which grasps pass the screen; computed once per edge."""
+        if screw.edge_index not in self._edges:
+            mode, raise_limit = self.mode, max_grasp_raise(self.obj, self.box)
             pitches, raises = (
                 (GRASP_PITCHES, (0.0,))
                 if mode == "slip"
                 else rigid_grasp_family(screw.theta, raise_limit)
             )
             grasps = grasp_candidates(
-                box,
-                screw,
-                X_WO,
-                table_z,
-                turn_in_hand=screw.theta if mode == "slip" else 0.0,
-                max_raise=raise_limit,
-                pitches=pitches,
-                raises=raises,
-            )
-        except GraspError as err:
-            failures.append(PlanningFailure("grasp", str(err), screw))
-            continue
-        grid = ik.path_search == "grid"
-        D = pivot_displacements(mode, screw, PIVOT_WAYPOINTS, timing) if grid else np.empty(0)
-        screened = reachable_grasps(ik, mode, screw, grasps, D, timing) if grid else None
-        for k, grasp in enumerate(grasps):
-            if screened is not None and not screened[k]:
-                failures.append(
-                    PlanningFailure(
-                        "ik",
-                        f"edge {screw.edge_index}: grasp pose unreachable (no IK solution within "
-                        "the joint limits at the pregrasp or along the pivot)",
-                        screw,
-                    )
-                )
-                continue
-            tried += 1
+                self.box, screw, self.X_WO, self.table_z,
+                turn_in_hand=screw.theta if mode == "slip" else 0.0, max_raise=raise_limit,
+                pitches=pitches, raises=raises,
+            )  # fmt: skip
+            screened = None
+            D = np.empty(0)
+            if self.ik.path_search == "grid":
+                D = pivot_displacements(mode, screw, PIVOT_WAYPOINTS, self.timing)
+                screened = reachable_grasps(self.ik, mode, screw, grasps, D, self.timing)
+            self._edges[screw.edge_index] = (grasps, D, screened)
+        return self._edges[screw.edge_index]
+
+    def run(self, kind: str, screws: Iterable[PivotScrew]) -> PivotPlan | None:
+        """The first plan of this pass over ``screws``, or the fastest of the slow rigid ones
+        (``RIGID_SLOW_PIVOT``, ``RIGID_SLOW_SEARCH``); None if none plans."""
+        slowest: PivotPlan | None = None  # the fastest of the slow rigid plans found so far
+        slow_since = 0  # grasps tried when the first slow plan was found
+        for screw in screws:
             try:
-                pivot, descent, q_pre, retreat, X_WG_path, X_WO_path = (
-                    _plan_grid(
-                        mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index, D
-                    )
-                    if grid
-                    else _plan_local(
-                        mode, ik, screw, grasp, X_WO, q_now, timing, checker, object_index
-                    )
-                )
-            except PlanningFailure as err:
-                failures.append(
-                    PlanningFailure(err.reason, f"edge {screw.edge_index}: {err.detail}", screw)
-                )
+                grasps, D, screened = self._grasps(screw)
+            except GraspError as err:
+                self.failures.append(PlanningFailure("grasp", str(err), screw))
                 continue
-            plan = PivotPlan(
-                object_index=object_index,
-                mode=mode,
-                screw=screw,
-                grasp=grasp,
-                X_WO_start=X_WO,
-                X_WO_goal=screw.displacement(1.0) @ X_WO,
-                X_WO_path=X_WO_path,
-                X_WG_path=X_WG_path,
-                pivot_ik=pivot,
-                q_pregrasp=q_pre,
-                descent=descent,
-                retreat=retreat,
-                duration=pivot_duration(screw.theta, mode, pivot.q),
-                descent_duration=max(DESCENT_DURATION, joint_limited_duration(descent)),
-                retreat_duration=max(RETREAT_DURATION, joint_limited_duration(retreat)),
-                timing=timing,
-                tried_edges=tuple(sorted({f.screw.edge_index for f in failures if f.screw})),
-                grasps_tried=tried,
-            )
-            if mode == "slip" or plan.duration <= RIGID_SLOW_PIVOT * pivot_duration(
-                screw.theta, mode
-            ):
-                return plan
-            # A rigid path through a near-singular stretch is feasible but slow (its joints'
-            # speed limits stretch the pivot): the next RIGID_SLOW_SEARCH grasps are tried for
-            # a faster one.
-            if slowest is None:
-                slow_since = tried
-            if slowest is None or plan.duration < slowest.duration:
-                slowest = plan
-            if tried >= slow_since + RIGID_SLOW_SEARCH:
+            for k, grasp in enumerate(grasps):
+                plan = self._plan(kind, screw, grasp, D, screened is None or screened[k])
+                if plan is None:
+                    continue
+                nominal = pivot_duration(screw.theta, self.mode)
+                if self.mode == "slip" or plan.duration <= RIGID_SLOW_PIVOT * nominal:
+                    return plan
+                # A rigid path through a near-singular stretch is feasible but slow (its joints'
+                # speed limits stretch the pivot): the next RIGID_SLOW_SEARCH grasps are tried
+                # for a faster one.
+                if slowest is None:
+                    slow_since = self.tried
+                if slowest is None or plan.duration < slowest.duration:
+                    slowest = plan
+                if self.tried >= slow_since + RIGID_SLOW_SEARCH:
+                    break
+            if slowest is not None and self.tried >= slow_since + RIGID_SLOW_SEARCH:
                 break
-        if slowest is not None and tried >= slow_since + RIGID_SLOW_SEARCH:
-            break
-    if slowest is not None:
-        return dataclasses.replace(slowest, grasps_tried=tried)
-    last = failures[-1]
-    detail = "; ".join(f.detail for f in failures)
-    raise PlanningFailure(last.reason, detail, first, grasps_tried=tried)
+        return slowest
+
+    def _plan(
+        self, kind: str, screw: PivotScrew, grasp: Grasp, D: np.ndarray, screened_in: bool
+    ) -> PivotPlan | None:
+        """One grasp's plan, or None with its failure recorded."""
+        edge = screw.edge_index
+        if not screened_in:
+            self.failures.append(
+                PlanningFailure(
+                    "ik",
+                    f"edge {edge}: grasp pose unreachable (no IK solution within the joint "
+                    "limits at the pregrasp or along the pivot)",
+                    screw,
+                )
+            )
+            return None
+        self.tried += 1
+        args = (self.mode, self.ik, screw, grasp, self.X_WO, self.q_now, self.timing)
+        try:
+            pivot, descent, q_pre, retreat, X_WG_path, X_WO_path = (
+                _plan_grid(*args, self.checker, self.index, D)
+                if kind == "grid"
+                else _plan_local(*args, self.checker, self.index)
+            )
+        except PlanningFailure as err:
+            self.failures.append(PlanningFailure(err.reason, f"edge {edge}: {err.detail}", screw))
+            return None
+        return PivotPlan(
+            object_index=self.index,
+            mode=self.mode,
+            screw=screw,
+            grasp=grasp,
+            X_WO_start=self.X_WO,
+            X_WO_goal=screw.displacement(1.0) @ self.X_WO,
+            X_WO_path=X_WO_path,
+            X_WG_path=X_WG_path,
+            pivot_ik=pivot,
+            q_pregrasp=q_pre,
+            descent=descent,
+            retreat=retreat,
+            duration=pivot_duration(screw.theta, self.mode, pivot.q),
+            descent_duration=max(DESCENT_DURATION, joint_limited_duration(descent)),
+            retreat_duration=max(RETREAT_DURATION, joint_limited_duration(retreat)),
+            timing=self.timing,
+            tried_edges=tuple(sorted({f.screw.edge_index for f in self.failures if f.screw})),
+            grasps_tried=self.tried,
+        )
