@@ -153,7 +153,7 @@ def test_rows_count_the_grasps_tried(ik):
         # Retried after a neighbour moved, from the same pose: the same family each time; a
         # grasp screened out in the batched reachability check (no IK solution at its pregrasp
         # or along its pivot) has no path solved and is not counted as tried.
-        solved = [d for d in per_grasp if "grasp pose unreachable" not in d]
+        solved = [d for d in per_grasp if "at the pregrasp or along the pivot" not in d]
         assert r["grasps_tried"] == r["attempts"] * len(solved)
         assert len(per_grasp) > 1
         assert "other" not in {cause(d) for d in per_grasp}
