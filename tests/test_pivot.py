@@ -16,6 +16,7 @@ from reorient.geometry.objects import (
 from reorient.geometry.screw import time_scaling
 from reorient.planning.grasp import GraspError, grasp_candidates
 from reorient.planning.ik import PandaIK
+from reorient.planning.motion import CollisionChecker
 from reorient.planning.pivot import (
     RIGID_MAX_END_PITCH,
     RIGID_MAX_PITCH,
@@ -27,11 +28,12 @@ from reorient.planning.pivot import (
     rigid_pitches,
     slip_press,
 )
+from reorient.rollout.controller import settle
 from reorient.rollout.episode import run_scene
 from reorient.rollout.judge import FAILURE_REASONS, tilt_deg
 from reorient.sim.panda import HOME_Q
-from reorient.sim.sampling import PlacedObject, lying_pose
-from reorient.sim.scene import TABLE_Z
+from reorient.sim.sampling import PlacedObject, lying_pose, sample_scene, scene_rng
+from reorient.sim.scene import TABLE_Z, build_scene
 
 CUBOID = ObjectSpec.cuboid(0.05, 0.06, 0.16)
 BOTTLE = ObjectSpec.bottle()
@@ -221,3 +223,25 @@ def test_a_slow_rigid_plan_starts_a_search_for_a_faster_one(ik, monkeypatch):
     searched = plan_pivot(CUBOID, X, 0, ik, HOME_Q, TABLE_Z)
     assert searched.grasps_tried == first.grasps_tried + pivot_module.RIGID_SLOW_SEARCH
     assert searched.duration <= first.duration
+
+
+def test_the_grid_search_plans_a_rigid_pivot_the_local_search_misses():
+    """The study's scene 0 cylinder, alone on the table: no grasp of the rigid family plans with
+    the warm-started local solver; the second pass over the analytic IK grid finds one, whose
+    path reproduces its tcp poses and keeps the margin from every joint limit."""
+    placed = sample_scene(["cuboid", "cylinder", "bottle"], scene_rng(0, 0))[1]
+    scene = build_scene([placed.spec], [placed.X_WO], slip=False)
+    data = scene.make_data()
+    settle(scene, data)
+    X_WO, checker = scene.object_pose(data, 0), CollisionChecker(scene, data)
+    args = (scene.objects[0], X_WO, 0)
+    kwargs = {"mode": "rigid", "checker": checker}
+    with pytest.raises(PlanningFailure) as local:
+        plan_pivot(*args, PandaIK(), HOME_Q, scene.table_z, **kwargs)
+    grid_ik = PandaIK(path_search="grid")
+    plan = plan_pivot(*args, grid_ik, HOME_Q, scene.table_z, **kwargs)
+    assert local.value.reason == "ik" and plan.grasps_tried >= 1
+    q = plan.pivot_ik.q
+    X = np.array([grid_ik.fk(qk) for qk in q])
+    np.testing.assert_allclose(X[:, :3, 3], plan.X_WG_path[:, :3, 3], atol=2e-4)
+    assert all(grid_ik.clear_of_limits(qk) for qk in q)

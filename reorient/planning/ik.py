@@ -114,11 +114,11 @@ class PandaIK:
         path_search: How the pivot planner (:func:`reorient.planning.pivot.plan_pivot`) solves a
             grasp's path, one of :data:`PATH_SEARCHES`: ``"local"``, this solver warm-started
             from a few seeds at the grasp (and the other arm branches there, rigid), the
-            committed studies' planner; ``"grid"``, the batched search: every grasp screened in
-            closed form (36 q7 values, 8 branches) in one call, the local plan for those that
-            pass, and where it finds no IK path, feasibility and the grasp configuration from
-            the shortest path over the analytic IK grid (:meth:`solve_path_grid`), this solver
-            following from there.
+            committed studies' planner; ``"grid"``, the batched search: every edge's grasps
+            screened in closed form (36 q7 values, 8 branches) in one call, the local search
+            over those that pass, and for an object that no grasp plans locally a second pass:
+            feasibility and the grasp configuration from the shortest path over the analytic IK
+            grid (:meth:`solve_path_grid`), this solver following from there.
     """
 
     def __init__(
@@ -330,7 +330,7 @@ class PandaIK:
         refine: bool = True,
     ) -> PathIKResult:
         """Solve a path of tcp poses globally: the shortest path over every waypoint's analytic
-        IK solutions (a grid of ``q7`` values, the four arm branches), with this solver's
+        IK solutions (a grid of ``q7`` values, the eight arm branches), with this solver's
         ``limit_margin`` and ``max_joint_jump`` (:func:`reorient.planning.path_ik.solve_path_grid`).
 
         Unlike :meth:`solve_path`, which follows one branch from one seed and gives up where it

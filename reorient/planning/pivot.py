@@ -691,11 +691,11 @@ def plan_pivot(
 
     search = _Search(obj, box, X_WO, object_index, ik, q_now, table_z, mode, timing, checker)
     passes = ("local", "grid") if ik.path_search == "grid" else ("local",)
-    for kind in passes:
+    for how in passes:
         # The grid's pass only where the local one found no plan; its verdicts replace the
         # local pass's in the detail (a grasp infeasible over the whole grid is the stronger).
         search.failures = []
-        plan = search.run(kind, screws())
+        plan = search.run(how, screws())
         if plan is not None:
             return dataclasses.replace(plan, grasps_tried=search.tried)
     last = search.failures[-1]
@@ -752,7 +752,7 @@ class _Search:
             self._edges[screw.edge_index] = (grasps, D, screened)
         return self._edges[screw.edge_index]
 
-    def run(self, kind: str, screws: Iterable[PivotScrew]) -> PivotPlan | None:
+    def run(self, how: str, screws: Iterable[PivotScrew]) -> PivotPlan | None:
         """The first plan of this pass over ``screws``, or the fastest of the slow rigid ones
         (``RIGID_SLOW_PIVOT``, ``RIGID_SLOW_SEARCH``); None if none plans."""
         slowest: PivotPlan | None = None  # the fastest of the slow rigid plans found so far
@@ -764,7 +764,7 @@ class _Search:
                 self.failures.append(PlanningFailure("grasp", str(err), screw))
                 continue
             for k, grasp in enumerate(grasps):
-                plan = self._plan(kind, screw, grasp, D, screened is None or screened[k])
+                plan = self._plan(how, screw, grasp, D, screened is None or screened[k])
                 if plan is None:
                     continue
                 nominal = pivot_duration(screw.theta, self.mode)
@@ -784,7 +784,7 @@ class _Search:
         return slowest
 
     def _plan(
-        self, kind: str, screw: PivotScrew, grasp: Grasp, D: np.ndarray, screened_in: bool
+        self, how: str, screw: PivotScrew, grasp: Grasp, D: np.ndarray, screened_in: bool
     ) -> PivotPlan | None:
         """One grasp's plan, or None with its failure recorded."""
         edge = screw.edge_index
@@ -803,7 +803,7 @@ class _Search:
         try:
             pivot, descent, q_pre, retreat, X_WG_path, X_WO_path = (
                 _plan_grid(*args, self.checker, self.index, D)
-                if kind == "grid"
+                if how == "grid"
                 else _plan_local(*args, self.checker, self.index)
             )
         except PlanningFailure as err:
