@@ -30,5 +30,6 @@ dependencies:
       - daqp>=0.6
       - ompl>=2.0
       - import-linter>=2.1
+      - frankik>=1.0.1  # the test oracle of reorient.planning.analytic_ik (PyPI wheels only)
       - ray>=2.50  # the Ray backend of evaluate and sweep (--backend ray)
       - -e .
