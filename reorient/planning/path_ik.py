@@ -24,7 +24,6 @@ kept where the path stays valid and its cost falls.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -48,9 +47,6 @@ ACCELERATION_WEIGHTS = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
 GRID_STRIDE = 3
 #: How far (in any entry of the pose matrix) ``q_start`` may put the tcp from the first pose.
 START_TOLERANCE = 2e-3
-#: How many more paths through the grid are refined and timed (:func:`shortest_path`'s
-#: alternatives): the grid's cost counts steps, not the accelerations the timing pays for.
-ALTERNATIVES = 0
 #: Weight of the approach's travel to the path's first node against the path's own steps.
 APPROACH_COST = 1.0
 #: Gauss-Newton refinement of the grid path's q7 sequence (:func:`_refined`): iterations, the
@@ -74,7 +70,6 @@ class GridPath:
         reason: "" on success, else why, e.g. ``"ik: no solution within the joint limits at
             waypoint 12 of 60"``.
         cost: The path's cost (inf on failure).
-        alternatives: Other paths through the grid (:func:`shortest_path`), each (n, 7).
     """
 
     q: np.ndarray
@@ -82,7 +77,6 @@ class GridPath:
     failure_index: int | None
     reason: str
     cost: float
-    alternatives: tuple[np.ndarray, ...] = ()
 
 
 def limit_cost(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
@@ -115,7 +109,6 @@ def shortest_path(
     max_joint_jump: float,
     q_start: np.ndarray | None = None,
     q_ref: np.ndarray | None = None,
-    alternatives: int = 0,
 ) -> GridPath:
     """Dynamic programming over the layered graph of ``Q`` (n, N, 7) with ``valid`` (n, N).
 
@@ -130,8 +123,6 @@ def shortest_path(
         q_ref: If given, where the arm is before the path (7,) [rad]: the first node costs
             ``APPROACH_COST`` times its weighted squared distance from there (the approach's
             travel, which the arm makes at full speed, while the pivot's is paced by the object).
-        alternatives: How many more paths to return, the best into each of the next cheapest
-            end nodes (other branches and ``q7`` values at the end: other homotopy classes).
 
     Returns:
         The cheapest path, or the first waypoint no path reaches with the reason.
@@ -173,18 +164,14 @@ def shortest_path(
             )
             return _failed(n, i, reason)
         a = b
-    ends = np.argsort(cost)[: max(1, alternatives + 1)]
-    ends = ends[np.isfinite(cost[ends])]
-    paths = []
-    for j in ends:  # the best path into each of the cheapest end nodes
-        q = np.empty((n, 7))
-        for i in range(n - 1, -1, -1):
-            q[i] = Q[i, layers[i][j]]
-            if i:
-                j = back[i - 1][j]
-        paths.append(q)
-    best = GridPath(paths[0], True, None, "", float(cost[ends[0]]))
-    return dataclasses.replace(best, alternatives=tuple(paths[1:]))
+    j = int(np.argmin(cost))
+    best = float(cost[j])
+    q = np.empty((n, 7))
+    for i in range(n - 1, -1, -1):
+        q[i] = Q[i, layers[i][j]]
+        if i:
+            j = int(back[i - 1][j])
+    return GridPath(q, True, None, "", best)
 
 
 def _failed(n: int, index: int, reason: str) -> GridPath:
@@ -358,42 +345,20 @@ def solve_path_grid(
     else:
         idx, jump = np.arange(n), max_joint_jump
     Q, valid = path_nodes(Xs[idx], grid, lower, upper, limit_margin)
-    coarse = shortest_path(Q, valid, lower, upper, jump, start, ref, ALTERNATIVES)
+    coarse = shortest_path(Q, valid, lower, upper, jump, start, ref)
     if not coarse.success:  # no fine path either (a coarse failure is one on the fine grid)
         return _on_full_path(coarse, idx, Xs, grid, bounds)
-    best: GridPath | None = None
-    for q_coarse in (coarse.q, *coarse.alternatives):
-        q = _filled(Xs, idx, q_coarse, bounds, max_joint_jump, start)
-        if q is None:
-            continue
-        path = (
-            _refined(q, Xs, bounds, max_joint_jump, start is not None)
-            if refine
-            else GridPath(q, True, None, "", path_cost(q, lower, upper))
-        )
-        if best is None or duration_proxy(path.q) < duration_proxy(best.q):
-            best = path
-    if best is not None:
-        return best
-    # Every fill failed: every waypoint in the grid.
+    q = _filled(Xs, idx, coarse.q, bounds, max_joint_jump, start)
+    if q is not None:
+        if refine:
+            return _refined(q, Xs, bounds, max_joint_jump, start is not None)
+        return GridPath(q, True, None, "", path_cost(q, lower, upper))
+    # The fill failed: every waypoint in the grid.
     Q, valid = path_nodes(Xs, grid, lower, upper, limit_margin)
     path = shortest_path(Q, valid, lower, upper, max_joint_jump, start, ref)
     if not path.success or not refine:
         return path
     return _refined(path.q, Xs, bounds, max_joint_jump, start is not None)
-
-
-def duration_proxy(q: np.ndarray) -> float:
-    """The duration [s] a joint path ``q`` (n, 7) [rad] of waypoints evenly spaced in time needs
-    within the joints' velocity and acceleration limits, from its finite differences (the
-    timing's own bound, ``reorient.planning.pivot.joint_limited_duration``, fits a spline)."""
-    n = len(q)
-    if n < 3:
-        return 0.0
-    h = 1.0 / (n - 1)
-    vel = (np.abs(np.diff(q, axis=0)) / h / VELOCITY_WEIGHTS).max()
-    acc = (np.abs(np.diff(q, 2, axis=0)) / h**2 / ACCELERATION_WEIGHTS).max()
-    return float(max(vel, np.sqrt(acc)))
 
 
 def _on_full_path(
@@ -443,56 +408,4 @@ def _filled(
         q[0] = start
     if np.abs(np.diff(q, axis=0)).max() > max_joint_jump:
         return None
-    return q
-
-
-def track(
-    X_WG_path: np.ndarray,
-    q_start: np.ndarray,
-    bounds: tuple[np.ndarray, np.ndarray, float],
-    max_joint_jump: float,
-) -> np.ndarray | None:
-    r"""Follow a tcp path from ``q_start`` with the smallest step at each waypoint, in closed
-    form: (n, 7) [rad], or None where it leaves the limits or jumps.
-
-    At waypoint :math:`k` the configuration on the branch of the previous one is a function of
-    :math:`q_7` alone; one Newton step on :math:`\| W (q_k(q_7) - q_{k-1}) \|^2` from
-    :math:`q_{7,k-1}`, with :math:`J = \partial q_k / \partial q_7` by a finite difference,
-
-    .. math:: q_{7,k} = q_{7,k-1} - \frac{J^T W^2 (q_k(q_{7,k-1}) - q_{k-1})}{J^T W^2 J}
-
-    gives the least-norm step, what a warm-started differential IK with a posture task toward
-    the previous waypoint converges to, at the cost of three closed-form solves per waypoint
-    instead of a few quadratic programs. The grid's path (:func:`shortest_path`) gives the
-    start and the branch; this local step gives the smooth path through it.
-    """
-    lower, upper, margin = bounds
-    n = len(X_WG_path)
-    q = np.empty((n, 7))
-    q[0] = q_start
-    w2 = VELOCITY_WEIGHTS**-2
-    for k in range(1, n):
-        X = X_WG_path[k : k + 1]
-        prev = q[k - 1 : k]
-        q7 = np.array([prev[0, 6], prev[0, 6] + REFINE_DELTA])
-        sol = solve_tcp(X, q7, lower, upper, margin)  # (1, 2, 8, 7)
-        d = np.abs(sol.q[0, 0] - prev).max(axis=-1)
-        d[~sol.valid[0, 0]] = np.inf
-        b = int(np.argmin(d))
-        if not np.isfinite(d[b]) or not sol.valid[0, 1, b]:
-            return None
-        q_a = sol.q[0, 0, b]
-        J = (sol.q[0, 1, b] - q_a) / REFINE_DELTA
-        step = -float(J @ (w2 * (q_a - prev[0]))) / float(J @ (w2 * J))
-        step = float(np.clip(step, -max_joint_jump, max_joint_jump))
-        new = solve_tcp(X, prev[0, 6] + step, lower, upper, margin)
-        dn = np.abs(new.q[0, 0] - q_a).max(axis=-1)
-        dn[~new.valid[0, 0]] = np.inf
-        bn = int(np.argmin(dn))
-        q_k = new.q[0, 0, bn] if np.isfinite(dn[bn]) else q_a
-        if np.abs(q_k - prev[0]).max() > max_joint_jump:
-            q_k = q_a
-            if np.abs(q_k - prev[0]).max() > max_joint_jump:
-                return None
-        q[k] = q_k
     return q
