@@ -22,7 +22,7 @@ from reorient.evaluation.stats import summarize
 from reorient.evaluation.sweep import format_sweep, sweep
 from reorient.geometry.objects import ALL_KINDS, OBJECT_KINDS, YCB_KINDS
 from reorient.perception.estimate import SEGMENTERS
-from reorient.perception.perceive import PERCEIVED_KINDS, PERCEPTION_SOURCES, PerceptionConfig
+from reorient.perception.perceive import PERCEPTION_SOURCES, PerceptionConfig
 from reorient.planning.ik import PATH_SEARCHES, PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
@@ -115,11 +115,10 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         args.objects or list(OBJECT_KINDS), scene_rng(args.seed, 0), initial=args.initial
     )
     perception = _perception(args, parser)
-    unseen = [p.spec.kind for p in placed if p.spec.kind not in PERCEIVED_KINDS]
-    if perception.uses_cameras and unseen:  # as evaluate refuses it: one line, exit 2
-        parser.error(
-            f"depth perception has no estimator for {unseen}; valid kinds: {PERCEIVED_KINDS}"
-        )
+    try:  # as evaluate refuses it: one line, exit 2
+        perception.check_kinds([p.spec.kind for p in placed])
+    except ValueError as err:
+        parser.error(str(err))
     head = (f"{'mode':5} {'object':8} {'edge':>4} {'upright':>7} {'tilt deg':>8} {'pos mm':>6} "
             f"{'yaw deg':>7} {'score':>5} {'cycle s':>7}  result")  # fmt: skip
     print(head)

@@ -172,3 +172,10 @@ def test_truth_rows_say_so_and_carry_no_estimates(ik):
     row = trial_row(result.objects[0], 0, 0, result.wall_s)
     assert row["perception"] == "truth" and row["perceived_success"] is None
     assert all(row[k] is None for k in row if k.startswith("est_"))
+
+
+def test_one_rule_says_which_kinds_the_cameras_can_perceive():
+    with pytest.raises(ValueError, match=r"no estimator for \['sugar_box'\]; valid kinds"):
+        PerceptionConfig(source="depth").check_kinds(["cuboid", "sugar_box"])
+    PerceptionConfig(source="depth").check_kinds(["cuboid", "cylinder", "bottle"])
+    PerceptionConfig().check_kinds(["sugar_box"])  # truth: the simulator's poses, any kind

@@ -42,7 +42,7 @@ from tqdm import tqdm
 
 from reorient.evaluation.stats import summarize
 from reorient.geometry.objects import ALL_KINDS
-from reorient.perception.perceive import PERCEIVED_KINDS, PerceptionConfig
+from reorient.perception.perceive import PerceptionConfig
 from reorient.planning.ik import PATH_SEARCHES, PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
@@ -475,11 +475,7 @@ def evaluate(
     if path_search != "local":  # stored when not the default, as the committed runs were made
         run["path_search"] = path_search
     if perception is not None and perception.uses_cameras:
-        unseen = [k for k in objects or () if k not in PERCEIVED_KINDS]
-        if unseen:
-            raise ValueError(
-                f"depth perception has no estimator for {unseen}; valid kinds: {PERCEIVED_KINDS}"
-            )
+        perception.check_kinds(objects or ())
         run["perception"] = perception.to_json()
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)

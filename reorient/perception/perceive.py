@@ -111,6 +111,19 @@ class PerceptionConfig:
         """Whether the planner reads the cameras (``source == "depth"``)."""
         return self.source == "depth"
 
+    def check_kinds(self, kinds: Sequence[str]) -> None:
+        """Refuse object ``kinds`` that this source cannot estimate (with the cameras: those not
+        in :data:`PERCEIVED_KINDS`), naming them and the valid ones.
+
+        Raises:
+            ValueError: If a kind cannot be perceived.
+        """
+        unseen = [k for k in kinds if k not in PERCEIVED_KINDS]
+        if self.uses_cameras and unseen:
+            raise ValueError(
+                f"depth perception has no estimator for {unseen}; valid kinds: {PERCEIVED_KINDS}"
+            )
+
     @property
     def noise(self) -> DepthNoise:
         """The sensor noise model."""

@@ -36,7 +36,6 @@ from reorient.geometry.footprint import footprint, polygon_gap, rectangle
 from reorient.geometry.mesh_object import mesh_object
 from reorient.geometry.objects import UPRIGHT_TOL_DEG, YCB_KINDS, ObjectSpec, object_box
 from reorient.perception.perceive import (
-    PERCEIVED_KINDS,
     Belief,
     Perceiver,
     PerceptionConfig,
@@ -593,11 +592,7 @@ def run_scene(
     wall0 = time.perf_counter()
     spans = Spans()
     perception = perception or PerceptionConfig()
-    unseen = [p.spec.kind for p in placed if p.spec.kind not in PERCEIVED_KINDS]
-    if perception.uses_cameras and unseen:
-        raise ValueError(
-            f"depth perception has no estimator for {unseen}; valid kinds: {PERCEIVED_KINDS}"
-        )
+    perception.check_kinds([p.spec.kind for p in placed])
     with spans("build_s"):
         ik = ik or PandaIK()
         scene = build_scene(
