@@ -521,19 +521,35 @@ def _plan_local(
     if not down.success:
         raise PlanningFailure("ik", f"descent: {down.reason}")
     retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1])
-    closed = max(0.0, 0.5 * grasp.width - 0.002)
-    _check_free(checker, pivot.q, closed, object_index, "pivot path")
-    _check_free(checker, down.q, FINGER_OPEN, object_index, "descent")
-    _check_free(checker, retreat, FINGER_OPEN, object_index, "retreat")
     # The rigid grasp carries the object along the screw; in the slip grasp it rolls.
     X_WO_path = (
         object_path(screw, X_WO, PIVOT_WAYPOINTS, timing)
         if mode == "slip"
         else X_WG_path @ np.linalg.inv(grasp.X_OG)
     )
-    _check_held(checker, pivot.q, 0.5 * grasp.width, object_index, X_WO_path)
-    pivot = ik.path_manipulability(pivot)
+    pivot = _checked(ik, checker, object_index, grasp, pivot, down.q, retreat, X_WO_path)
     return pivot, down.q[::-1].copy(), down.q[-1].copy(), retreat, X_WG_path, X_WO_path
+
+
+def _checked(
+    ik: PandaIK,
+    checker: CollisionChecker | None,
+    object_index: int,
+    grasp: Grasp,
+    pivot: PathIKResult,
+    descent: np.ndarray,
+    retreat: np.ndarray,
+    X_WO_path: np.ndarray,
+) -> PathIKResult:
+    """The collision checks of a planned grasp (the pivot with the fingers closed on the
+    object, the descent and retreat open, the held object along ``X_WO_path``), raising
+    ``plan``; then the pivot with its manipulability, computed only for a plan that is kept."""
+    closed = max(0.0, 0.5 * grasp.width - 0.002)
+    _check_free(checker, pivot.q, closed, object_index, "pivot path")
+    _check_free(checker, descent, FINGER_OPEN, object_index, "descent")
+    _check_free(checker, retreat, FINGER_OPEN, object_index, "retreat")
+    _check_held(checker, pivot.q, 0.5 * grasp.width, object_index, X_WO_path)
+    return ik.path_manipulability(pivot)
 
 
 def _plan_grid(
@@ -582,14 +598,9 @@ def _plan_grid(
         raise PlanningFailure("ik", f"descent and pivot path: {bad.reason}")
     descent = down.q[::-1].copy()
     retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1], grid=True)
-    closed = max(0.0, 0.5 * grasp.width - 0.002)
-    _check_free(checker, pivot.q, closed, object_index, "pivot path")
-    _check_free(checker, descent, FINGER_OPEN, object_index, "descent")
-    _check_free(checker, retreat, FINGER_OPEN, object_index, "retreat")
     # The rigid grasp carries the object along the screw; in the slip grasp it rolls.
     X_WO_path = D @ X_WO if mode == "slip" else X_WG_path @ np.linalg.inv(grasp.X_OG)
-    _check_held(checker, pivot.q, 0.5 * grasp.width, object_index, X_WO_path)
-    pivot = ik.path_manipulability(pivot)
+    pivot = _checked(ik, checker, object_index, grasp, pivot, descent, retreat, X_WO_path)
     return pivot, descent, descent[0].copy(), retreat, X_WG_path, X_WO_path
 
 
