@@ -484,7 +484,33 @@ def _check_held(
             raise PlanningFailure("plan", f"held object collides at pivot waypoint {k}: {pairs}")
 
 
-def _plan_local(
+@dataclass(frozen=True, eq=False)
+class _PivotStage:
+    """A grasp whose pivot path is solved, before its descent, retreat and collision checks
+    (:func:`_finish`): enough to know the pivot's duration, which the rigid search for a faster
+    plan compares before it pays for the rest.
+
+    Attributes:
+        how: The pass that solved it, ``"local"`` or ``"grid"``.
+        grasp: The grasp.
+        pivot: The pivot's joint path (manipulability not yet computed).
+        q_grasp: The configuration at the grasp, (7,) [rad] (where the descent ends).
+        X_WG_path: The tcp's poses along the pivot, (n, 4, 4).
+        X_WO_path: The object's planned poses along the pivot, (n, 4, 4).
+        descent_line: The descent's tcp poses, from the grasp up to the pregrasp (the order in
+            which the local solver follows them from ``q_grasp``), (k, 4, 4).
+    """
+
+    how: str
+    grasp: Grasp
+    pivot: PathIKResult
+    q_grasp: np.ndarray
+    X_WG_path: np.ndarray
+    X_WO_path: np.ndarray
+    descent_line: np.ndarray
+
+
+def _pivot_local(
     mode: str,
     ik: PandaIK,
     screw: PivotScrew,
@@ -492,9 +518,10 @@ def _plan_local(
     X_WO: np.ndarray,
     q_now: np.ndarray,
     timing: str,
-    checker: CollisionChecker | None,
-    object_index: int,
-) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> _PivotStage:
+    """The local search's pivot for one grasp: the grasp configuration from a few seeds (rigid:
+    one per arm branch, each tried until the pivot's path follows from one), then the path
+    followed from it by the local solver; raises ``ik``."""
     seeds = [q_now, *seeds_toward(grasp.X_WG[:3, 3], ik.lower, ik.upper)]
     if mode == "slip":
         starts: Iterator[IKResult] = iter([ik.solve_with_seeds(grasp.X_WG, seeds)])
@@ -516,19 +543,37 @@ def _plan_local(
                 break
     if not pivot.success:
         raise PlanningFailure("ik", f"pivot path: {pivot.reason}")
-    line = straight_line(grasp.X_WG, grasp.X_WG_pregrasp, LINE_WAYPOINTS)
-    down = ik.solve_path(line, start.q, manipulability=False)
-    if not down.success:
-        raise PlanningFailure("ik", f"descent: {down.reason}")
-    retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1])
     # The rigid grasp carries the object along the screw; in the slip grasp it rolls.
     X_WO_path = (
         object_path(screw, X_WO, PIVOT_WAYPOINTS, timing)
         if mode == "slip"
         else X_WG_path @ np.linalg.inv(grasp.X_OG)
     )
-    pivot = _checked(ik, checker, object_index, grasp, pivot, down.q, retreat, X_WO_path)
-    return pivot, down.q[::-1].copy(), down.q[-1].copy(), retreat, X_WG_path, X_WO_path
+    line = straight_line(grasp.X_WG, grasp.X_WG_pregrasp, LINE_WAYPOINTS)
+    return _PivotStage("local", grasp, pivot, start.q, X_WG_path, X_WO_path, line)
+
+
+def _finish(
+    stage: _PivotStage, ik: PandaIK, checker: CollisionChecker | None, object_index: int
+) -> tuple[PathIKResult, np.ndarray, np.ndarray]:
+    """The rest of a grasp's plan after its pivot: the descent to the grasp configuration (a
+    straight line from the pregrasp), the retreat from the pivot's end, the collision checks;
+    returns the pivot (with its manipulability), the descent (pregrasp first) and the retreat,
+    or raises ``ik`` or ``plan``. The grid's pass falls back on the grid where the local solver
+    loses a line."""
+    grasp, grid, line = stage.grasp, stage.how == "grid", stage.descent_line
+    down = ik.solve_path(line, stage.q_grasp, manipulability=False)
+    if not down.success and grid:
+        down = ik.solve_path_grid(line, q_start=stage.q_grasp)
+    if not down.success:  # the grid's pass planned the two as one path
+        what = "descent and pivot path" if grid else "descent"
+        raise PlanningFailure("ik", f"{what}: {down.reason}")
+    descent = down.q[::-1].copy()
+    retreat = _retreat(ik, stage.X_WG_path[-1], stage.pivot.q[-1], grid=grid)
+    pivot = _checked(
+        ik, checker, object_index, grasp, stage.pivot, descent, retreat, stage.X_WO_path
+    )
+    return pivot, descent, retreat
 
 
 def _checked(
@@ -552,7 +597,7 @@ def _checked(
     return ik.path_manipulability(pivot)
 
 
-def _plan_grid(
+def _pivot_grid(
     mode: str,
     ik: PandaIK,
     screw: PivotScrew,
@@ -560,19 +605,17 @@ def _plan_grid(
     X_WO: np.ndarray,
     q_now: np.ndarray,
     timing: str,
-    checker: CollisionChecker | None,
-    object_index: int,
     D: np.ndarray,
-) -> tuple[PathIKResult, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The global search for one grasp: the descent and the pivot as one path through the
-    analytic IK grid, which decides whether the grasp can be planned at all and from which grasp
-    configuration (one from which both are feasible, near ``q_now``); then each followed from
-    there by the local solver, whose least-norm steps make a smooth, fast path, or where it
-    loses the path, the grid's own path (refined); then the retreat from the pivot's end and the
-    collision checks. ``D`` is the pivot's displacements (:func:`pivot_displacements`).
+) -> _PivotStage:
+    """The global search's pivot for one grasp: the descent and the pivot as one path through
+    the analytic IK grid, which decides whether the grasp can be planned at all and from which
+    grasp configuration (one from which both are feasible, near ``q_now``); then the pivot
+    followed from there by the local solver, whose least-norm steps make a smooth, fast path,
+    or where it loses the path, the grid's own path (refined); raises ``ik``. ``D`` is the
+    pivot's displacements (:func:`pivot_displacements`).
 
     :func:`plan_pivot` runs it only for an object that no grasp plans locally
-    (:func:`_plan_local`), whose paths are the faster ones where it finds one (see
+    (:func:`_pivot_local`), whose paths are the faster ones where it finds one (see
     docs/history.md, Batched planning)."""
     X_WG_path = tcp_path(mode, screw, grasp.X_WG, D, timing)
     line = straight_line(grasp.X_WG_pregrasp, grasp.X_WG, LINE_WAYPOINTS)
@@ -590,18 +633,11 @@ def _plan_grid(
     pivot = ik.solve_path(X_WG_path, q_grasp, manipulability=False)
     if not pivot.success:  # the local solver lost the path: the grid's, smoothed
         pivot = ik.solve_path_grid(X_WG_path, q_start=q_grasp)
-    down = ik.solve_path(line[::-1], q_grasp, manipulability=False)
-    if not down.success:
-        down = ik.solve_path_grid(line[::-1], q_start=q_grasp)
-    if not (pivot.success and down.success):  # rare: the refined grid path left the limits
-        bad = pivot if not pivot.success else down
-        raise PlanningFailure("ik", f"descent and pivot path: {bad.reason}")
-    descent = down.q[::-1].copy()
-    retreat = _retreat(ik, X_WG_path[-1], pivot.q[-1], grid=True)
+    if not pivot.success:  # rare: the refined grid path left the limits
+        raise PlanningFailure("ik", f"descent and pivot path: {pivot.reason}")
     # The rigid grasp carries the object along the screw; in the slip grasp it rolls.
     X_WO_path = D @ X_WO if mode == "slip" else X_WG_path @ np.linalg.inv(grasp.X_OG)
-    pivot = _checked(ik, checker, object_index, grasp, pivot, descent, retreat, X_WO_path)
-    return pivot, descent, descent[0].copy(), retreat, X_WG_path, X_WO_path
+    return _PivotStage("grid", grasp, pivot, q_grasp, X_WG_path, X_WO_path, line[::-1])
 
 
 #: Every how many waypoints a grasp's path is screened for IK solutions before it is solved.
@@ -660,7 +696,7 @@ def plan_pivot(
     ``ik.path_search == "grid"`` every edge's grasps are first screened in closed form in one
     call (a grasp with no IK solution at its pregrasp or along its pivot is not tried), and an
     object that no grasp plans with the local solver gets a second pass with the global search
-    over the analytic IK grid (:func:`_plan_grid`); the detail then gives the grid's verdicts.
+    over the analytic IK grid (:func:`_pivot_grid`); the detail then gives the grid's verdicts.
 
     Raises:
         PlanningFailure: ``no_edge``, ``grasp`` or ``ik`` with the detail of the last attempt.
@@ -716,7 +752,7 @@ def plan_pivot(
 
 class _Search:
     """The grasps of every edge tried in order, in one pass of :func:`plan_pivot`: ``"local"``
-    (:func:`_plan_local`) or ``"grid"`` (:func:`_plan_grid`); with ``path_search="grid"`` the
+    (:func:`_pivot_local`) or ``"grid"`` (:func:`_pivot_grid`), each finished by :func:`_finish`; with ``path_search="grid"`` the
     grasps are screened in closed form first (:func:`reachable_grasps`), once per edge for both
     passes. Counts the grasps tried (paths solved) and keeps the failures of the pass."""
 
@@ -765,39 +801,67 @@ class _Search:
 
     def run(self, how: str, screws: Iterable[PivotScrew]) -> PivotPlan | None:
         """The first plan of this pass over ``screws``, or the fastest of the slow rigid ones
-        (``RIGID_SLOW_PIVOT``, ``RIGID_SLOW_SEARCH``); None if none plans."""
-        slowest: PivotPlan | None = None  # the fastest of the slow rigid plans found so far
+        (``RIGID_SLOW_PIVOT``, ``RIGID_SLOW_SEARCH``); None if none plans.
+
+        The search for a faster rigid plan compares pivots, whose durations are known once
+        their paths are solved (:class:`_PivotStage`): a slow pivot found while the search is
+        open waits, and only when it closes are the waiting ones faster than the best plan
+        finished (:func:`_finish`), fastest first, until one passes. The plan kept is the one a
+        search finishing every grasp at once would keep (the fastest, the earliest of equals),
+        without the descents, retreats and collision checks of the slower ones.
+        """
+        best: PivotPlan | None = None  # the fastest of the slow rigid plans found so far
+        best_key = (np.inf, 0)  # its (duration, order): the earliest of equals is kept
         slow_since = 0  # grasps tried when the first slow plan was found
+        waiting: list[tuple[float, int, PivotScrew, _PivotStage]] = []
+        order = 0
         for screw in screws:
             try:
                 grasps, D, screened = self._grasps(screw)
             except GraspError as err:
                 self.failures.append(PlanningFailure("grasp", str(err), screw))
                 continue
+            nominal = pivot_duration(screw.theta, self.mode)
             for k, grasp in enumerate(grasps):
-                plan = self._plan(how, screw, grasp, D, screened is None or screened[k])
+                order += 1
+                stage = self._pivot(how, screw, grasp, D, screened is None or screened[k])
+                if stage is None:
+                    continue
+                duration = pivot_duration(screw.theta, self.mode, stage.pivot.q)
+                fast = self.mode == "slip" or duration <= RIGID_SLOW_PIVOT * nominal
+                if best is not None and not fast and self.tried < slow_since + RIGID_SLOW_SEARCH:
+                    if (duration, order) < best_key:
+                        waiting.append((duration, order, screw, stage))
+                    continue
+                plan = self._finished(screw, stage, duration)
                 if plan is None:
                     continue
-                nominal = pivot_duration(screw.theta, self.mode)
-                if self.mode == "slip" or plan.duration <= RIGID_SLOW_PIVOT * nominal:
+                if fast:
                     return plan
                 # A rigid path through a near-singular stretch is feasible but slow (its joints'
                 # speed limits stretch the pivot): the next RIGID_SLOW_SEARCH grasps are tried
                 # for a faster one.
-                if slowest is None:
+                if best is None:
                     slow_since = self.tried
-                if slowest is None or plan.duration < slowest.duration:
-                    slowest = plan
+                if (duration, order) < best_key:
+                    best, best_key = plan, (duration, order)
                 if self.tried >= slow_since + RIGID_SLOW_SEARCH:
                     break
-            if slowest is not None and self.tried >= slow_since + RIGID_SLOW_SEARCH:
+            if best is not None and self.tried >= slow_since + RIGID_SLOW_SEARCH:
                 break
-        return slowest
+        for duration, order, screw, stage in sorted(waiting, key=lambda w: w[:2]):
+            if (duration, order) >= best_key:
+                break
+            plan = self._finished(screw, stage, duration)
+            if plan is not None:
+                return plan
+        return best
 
-    def _plan(
+    def _pivot(
         self, how: str, screw: PivotScrew, grasp: Grasp, D: np.ndarray, screened_in: bool
-    ) -> PivotPlan | None:
-        """One grasp's plan, or None with its failure recorded."""
+    ) -> _PivotStage | None:
+        """One grasp's pivot (:func:`_pivot_local` or :func:`_pivot_grid`), or None with its
+        failure recorded; counts the grasp as tried unless the screen ruled it out."""
         edge = screw.edge_index
         if not screened_in:
             self.failures.append(
@@ -812,14 +876,21 @@ class _Search:
         self.tried += 1
         args = (self.mode, self.ik, screw, grasp, self.X_WO, self.q_now, self.timing)
         try:
-            pivot, descent, q_pre, retreat, X_WG_path, X_WO_path = (
-                _plan_grid(*args, self.checker, self.index, D)
-                if how == "grid"
-                else _plan_local(*args, self.checker, self.index)
-            )
+            return _pivot_grid(*args, D) if how == "grid" else _pivot_local(*args)
         except PlanningFailure as err:
             self.failures.append(PlanningFailure(err.reason, f"edge {edge}: {err.detail}", screw))
             return None
+
+    def _finished(self, screw: PivotScrew, stage: _PivotStage, duration: float) -> PivotPlan | None:
+        """The plan of a grasp whose pivot is solved (:func:`_finish`), or None with its
+        failure recorded."""
+        try:
+            pivot, descent, retreat = _finish(stage, self.ik, self.checker, self.index)
+        except PlanningFailure as err:
+            detail = f"edge {screw.edge_index}: {err.detail}"
+            self.failures.append(PlanningFailure(err.reason, detail, screw))
+            return None
+        grasp = stage.grasp
         return PivotPlan(
             object_index=self.index,
             mode=self.mode,
@@ -827,13 +898,13 @@ class _Search:
             grasp=grasp,
             X_WO_start=self.X_WO,
             X_WO_goal=screw.displacement(1.0) @ self.X_WO,
-            X_WO_path=X_WO_path,
-            X_WG_path=X_WG_path,
+            X_WO_path=stage.X_WO_path,
+            X_WG_path=stage.X_WG_path,
             pivot_ik=pivot,
-            q_pregrasp=q_pre,
+            q_pregrasp=descent[0].copy(),
             descent=descent,
             retreat=retreat,
-            duration=pivot_duration(screw.theta, self.mode, pivot.q),
+            duration=duration,
             descent_duration=max(DESCENT_DURATION, joint_limited_duration(descent)),
             retreat_duration=max(RETREAT_DURATION, joint_limited_duration(retreat)),
             timing=self.timing,
