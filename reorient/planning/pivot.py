@@ -752,9 +752,10 @@ def plan_pivot(
 
 class _Search:
     """The grasps of every edge tried in order, in one pass of :func:`plan_pivot`: ``"local"``
-    (:func:`_pivot_local`) or ``"grid"`` (:func:`_pivot_grid`), each finished by :func:`_finish`; with ``path_search="grid"`` the
-    grasps are screened in closed form first (:func:`reachable_grasps`), once per edge for both
-    passes. Counts the grasps tried (paths solved) and keeps the failures of the pass."""
+    (:func:`_pivot_local`) or ``"grid"`` (:func:`_pivot_grid`), each finished by
+    :func:`_finish`; with ``path_search="grid"`` the grasps are screened in closed form first
+    (:func:`reachable_grasps`), once per edge for both passes. Counts the grasps tried (paths
+    solved) and keeps the failures of the pass."""
 
     def __init__(
         self,
