@@ -23,7 +23,7 @@ from reorient.evaluation.sweep import format_sweep, sweep
 from reorient.geometry.objects import ALL_KINDS, OBJECT_KINDS, YCB_KINDS
 from reorient.perception.estimate import SEGMENTERS
 from reorient.perception.perceive import PERCEPTION_SOURCES, PerceptionConfig
-from reorient.planning.ik import PATH_SEARCHES, PandaIK
+from reorient.planning.ik import DEFAULT_PATH_SEARCH, PATH_SEARCHES, PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
 from reorient.rollout.progress import ProgressBar
@@ -336,11 +336,12 @@ def build_parser() -> argparse.ArgumentParser:
         "planned through the object's pivot graph)",
     )  # fmt: skip
     common.add_argument(
-        "--path-search", choices=PATH_SEARCHES, default="local",
-        help="how a grasp's path is searched: local (a warm-started IK from a few seeds, the "
-        "committed studies' planner) or grid (every grasp screened in closed form, then the "
-        "local IK, and where it fails the shortest path over the analytic IK grid of q7 values "
-        "and arm branches, the local IK following from its grasp configuration)",
+        "--path-search", choices=PATH_SEARCHES, default=DEFAULT_PATH_SEARCH,
+        help="how a grasp's path is searched: grid (the default: every grasp screened in closed "
+        "form, then the local IK, and where it fails the shortest path over the analytic IK "
+        "grid of q7 values and arm branches, the local IK following from its grasp "
+        "configuration) or local (a warm-started IK from a few seeds only, the planner before "
+        "the grid search)",
     )  # fmt: skip
     common.add_argument(
         "--perception", choices=PERCEPTION_SOURCES, default="truth",

@@ -56,7 +56,7 @@ import numpy as np  # noqa: E402
 from reorient.evaluation.manifest import cpu_model, usable_cores  # noqa: E402
 from reorient.evaluation.runner import evaluate, read_rows  # noqa: E402
 from reorient.geometry.objects import OBJECT_KINDS  # noqa: E402
-from reorient.planning.ik import PATH_SEARCHES, PandaIK  # noqa: E402
+from reorient.planning.ik import DEFAULT_PATH_SEARCH, PATH_SEARCHES, PandaIK  # noqa: E402
 from reorient.planning.pivot import PIVOT_MODES  # noqa: E402
 from reorient.rollout.controller import settle  # noqa: E402
 from reorient.rollout.episode import TIMING_SPANS, SceneResult, run_scene  # noqa: E402
@@ -127,7 +127,7 @@ def run_scenes(
     scenes: int,
     seed: int,
     rrd_dir: Path | None,
-    path_search: str = "local",
+    path_search: str = DEFAULT_PATH_SEARCH,
 ) -> dict[str, list[SceneResult]]:
     """Run ``scenes`` random scenes per mode (and one more with a recording if ``rrd_dir``)."""
     ik = PandaIK(path_search=path_search)
@@ -204,7 +204,7 @@ def throughput_lines(
     workers: Sequence[int],
     rates: dict[str, float] | None = None,
     backend: str = "local",
-    path_search: str = "local",
+    path_search: str = DEFAULT_PATH_SEARCH,
 ) -> list[str]:
     """Part 4: trials per minute of :func:`reorient.evaluation.runner.evaluate` per worker count.
 
@@ -252,7 +252,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--sections", default=",".join(SECTIONS), help=f"subset of {SECTIONS}")
     p.add_argument("--json", type=Path, default=None, metavar="FILE",
                    help="also write the headline numbers to FILE as JSON")  # fmt: skip
-    p.add_argument("--path-search", choices=PATH_SEARCHES, default="local",
+    p.add_argument("--path-search", choices=PATH_SEARCHES, default=DEFAULT_PATH_SEARCH,
                    help="the planner's path search (PandaIK's path_search)")  # fmt: skip
     p.add_argument("--json-key", default=None, metavar="KEY",
                    help="write them under KEY of FILE, keeping its other keys (e.g. 'after', "

@@ -12,7 +12,7 @@ staging folder written as the folder the results were moved to, so it is the com
 them in place.
 
 After each study it prints ``name: wall time``, and at the end the total. All of it takes about
-four hours on 2 cores (the sweeps about two); ``--only`` picks studies. A failed study stops the
+three hours on 2 cores (the sweeps about one and a half); ``--only`` picks studies. A failed study stops the
 run with its exit status; the studies before it are already in place.
 
 Usage::
@@ -81,8 +81,9 @@ class Study:
 #: The shell scripts below take OUT as their argument and WORKERS and PY from the environment.
 _SHELL = "env WORKERS={workers} PY={py} bash scripts/"
 
-#: Every committed result, in the order they run (the throughput files last, after the sweeps, as
-#: the README measured them). --no-progress and --no-plots change no result (plots/ is not
+#: Every committed result, in the order they run: the studies the tests replay first, the
+#: timings next (on a machine with nothing else running), the reference planner's study and the
+#: sweeps (the longest) last. --no-progress and --no-plots change no result (plots/ is not
 #: committed).
 STUDIES: tuple[Study, ...] = (
     Study(
@@ -93,12 +94,12 @@ STUDIES: tuple[Study, ...] = (
         "the full study: 300 random scenes of three objects, both grasp models (README: Results)",
     ),
     Study(
-        "study_grid",
-        ("study_grid",),
+        "randomized",
+        ("randomized",),
         "{py} -m reorient evaluate --mode both --objects cuboid,cylinder,bottle --trials 300 "
-        "--seed 0 --workers {workers} --no-progress --no-plots --path-search grid "
-        "--out {root}/study_grid",
-        "the same scenes planned with the batched grid search (README: Speed)",
+        "--seed 2 --workers {workers} --no-progress --no-plots --randomize "
+        "data/randomize/isaaclab_like.toml --out {root}/randomized",
+        "the randomised study: 300 scenes, every physics factor drawn (README: Robustness)",
     ),
     Study(
         "perception",
@@ -119,12 +120,6 @@ STUDIES: tuple[Study, ...] = (
         "objects upside down alone on the table, 30 trials per kind and model (one process)",
     ),
     Study(
-        "sweeps",
-        ("sweeps", "randomized"),
-        _SHELL + "sweeps.sh {root}",
-        "five one-factor sweeps (100 scenes per value) and the 300-scene randomised study",
-    ),
-    Study(
         "benchmark",
         ("benchmark.json",),
         "{py} scripts/benchmark.py --workers {one_and_workers} --ray-workers {workers} "
@@ -132,11 +127,11 @@ STUDIES: tuple[Study, ...] = (
         "step rate, where a scene's time goes, throughput with 1 and K workers (README: Speed)",
     ),
     Study(
-        "benchmark_grid",
-        ("benchmark_grid.json",),
-        "{py} scripts/benchmark.py --path-search grid --workers {one_and_workers} --ray-workers "
-        "{workers} --json {root}/benchmark_grid.json",
-        "the same with the batched grid search (README: Speed)",
+        "benchmark_local",
+        ("benchmark_local.json",),
+        "{py} scripts/benchmark.py --path-search local --workers {one_and_workers} --ray-workers "
+        "{workers} --json {root}/benchmark_local.json",
+        "the same with the local search only, the planner before the grid search (README: Speed)",
     ),
     Study(
         "throughput",
@@ -151,6 +146,20 @@ STUDIES: tuple[Study, ...] = (
         "{py} scripts/benchmark.py --sections eval --eval-scenes 40 --workers {workers} "
         "--ray-workers {workers} --json {root}/throughput_40.json",
         "the same over 40 scenes per mode, K workers only (README: Throughput)",
+    ),
+    Study(
+        "study_local",
+        ("study_local",),
+        "{py} -m reorient evaluate --mode both --objects cuboid,cylinder,bottle --trials 300 "
+        "--seed 0 --workers {workers} --no-progress --no-plots --path-search local "
+        "--out {root}/study_local",
+        "the study's scenes planned with the local search only, the reference (README: Speed)",
+    ),
+    Study(
+        "sweeps",
+        ("sweeps",),
+        _SHELL + "sweeps.sh {root}",
+        "five one-factor sweeps, 100 scenes per value (README: Robustness)",
     ),
 )
 NAMES = tuple(s.name for s in STUDIES)

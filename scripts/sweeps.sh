@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
-# Regenerate the committed robustness results (about 2 hours on 2 cores):
+# Regenerate the committed one-factor sweeps (about 1.5 hours on 2 cores):
 #   data/results/sweeps/<factor>/  one-factor sweeps, 100 scenes per value, both grasp models
-#   data/results/randomized/       300 scenes, both models, every factor drawn per scene from
-#                                  data/randomize/isaaclab_like.toml
+# (the randomised study, data/results/randomized, is its own entry of scripts/studies.py).
 # Usage: bash scripts/sweeps.sh [OUT]   (OUT defaults to data/results; WORKERS=2 by default)
 #
 # The nominal value of every factor gives the same scenes and physics, so its evaluation runs
@@ -27,9 +26,6 @@ sweep() {  # factor, nominal value, values
   "$PY" -m reorient sweep "${common[@]}" --factor "$1" --values "$3" --out "$dir"
 }
 sweep pad_friction 1.5 0.2,0.3,0.5,0.8,1.5
-"$PY" -m reorient evaluate --mode both --objects cuboid,cylinder,bottle --trials 300 --seed 2 \
-  --workers "$WORKERS" --no-progress --no-plots --randomize data/randomize/isaaclab_like.toml \
-  --out "$OUT/randomized"
 sweep table_friction 0.6 0.1,0.3,0.6,1.2
 sweep mass_scale 1 0.3,1,3
 sweep size_scale 1 0.8,0.9,1,1.1,1.2

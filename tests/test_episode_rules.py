@@ -1,6 +1,7 @@
-"""The scene runner's rules: objects already upright are not trials, a moved object is labelled
-``disturbed`` with the index of the object being handled then, planning failures are retried
-after the neighbours, and the handling order lets a blocked grasp go first."""
+"""The scene runner's rules: objects already upright are not trials, an object moved after it
+passed its own check is labelled ``disturbed`` with the index of the object being handled then
+(one moved before keeps its own label), planning failures are retried after the neighbours, and
+the handling order lets a blocked grasp go first."""
 
 import importlib.util
 from pathlib import Path
@@ -14,7 +15,7 @@ from reorient.geometry.edges import choose_pivot_edge
 from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, object_box, resting_pose_on_table
 from reorient.planning.ik import PandaIK
 from reorient.rollout.episode import handling_order, run_scene
-from reorient.rollout.judge import GOAL_DISTANCE, disturbed, goal_distance_m
+from reorient.rollout.judge import GOAL_DISTANCE, disturbed, goal_distance_m, tilt_deg
 from reorient.rollout.rows import trial_row
 from reorient.sim.sampling import PlacedObject, lying_pose, sample_scene, scene_rng
 from reorient.sim.scene import TABLE_Z, build_scene
@@ -41,10 +42,11 @@ def test_an_object_upright_at_the_start_is_not_a_trial(ik):
     assert summary["slip"]["cuboid"]["excluded"] == {"already_upright": 1}
 
 
-def test_a_moved_object_is_disturbed_by_the_one_being_handled(ik):
+def test_an_object_moved_before_it_passed_its_own_check_keeps_its_own_label(ik):
     # Object 1 is too wide for the hand (a planning failure, not retried). While object 0 is
-    # being pivoted, a per-step callback shoves object 1 across the table: it must end labelled
-    # "disturbed", attributed to object 0, not with its own "grasp" label.
+    # being pivoted, a per-step callback shoves object 1 across the table, before its own turn:
+    # it is planned from where it lies and ends with its own label (no edge fits the 8 cm hand),
+    # not "disturbed".
     box = ObjectSpec.cuboid(0.05, 0.05, 0.15)
     wide = ObjectSpec.cuboid(0.095, 0.05, 0.15)
     placed = [
@@ -65,9 +67,44 @@ def test_a_moved_object_is_disturbed_by_the_one_being_handled(ik):
     assert pushed, "the shove happened"
     first, second = result.objects
     assert first.metrics is not None and first.metrics.success, first.detail
-    assert second.disturbed_by == 0
-    assert second.metrics is not None and second.metrics.failure == "disturbed"
-    assert _rows(result)[1]["disturbed_by"] == 0
+    assert second.disturbed_by is None
+    assert second.metrics is not None and second.metrics.failure == "no_edge"  # too wide
+    assert _rows(result)[1]["disturbed_by"] is None
+
+
+def test_an_object_moved_after_it_passed_its_own_check_is_disturbed_by_the_one_handled(ik):
+    # Object 0 stands up; while object 1 is handled, a callback shoves object 0 along +y, away
+    # from object 1: object 0 ends "disturbed", attributed to object 1.
+    box = ObjectSpec.cuboid(0.05, 0.05, 0.15)
+    placed = [
+        PlacedObject(box, lying_pose(box, 0, [0.5, 0.05])),
+        PlacedObject(box, lying_pose(box, 90, [0.45, -0.3])),
+    ]
+    scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed], slip=True)
+    upright_at = []
+
+    def watch(data):  # when object 0 first stands upright (tilt under 5 deg)
+        if not upright_at and tilt_deg(box, scene.object_pose(data, 0)) < 5.0:
+            upright_at.append(data.time)
+
+    plain = run_scene(placed, mode="slip", ik=ik, callbacks=[watch])
+    assert plain.objects[0].interim_success and upright_at
+    # Its own check comes after the retreat and a hold; object 1's handling takes seconds more.
+    t_shove = upright_at[0] + 3.0
+    pushed = []
+
+    def shove(data):
+        if t_shove < data.time < t_shove + 0.1:
+            a = scene.qvel_adr[0]
+            data.qvel[a : a + 3] = [0.0, 0.6, 0.0]
+            pushed.append(data.time)
+
+    result = run_scene(placed, mode="slip", ik=ik, callbacks=[shove])
+    first = result.objects[0]
+    assert pushed and first.interim_success
+    assert first.disturbed_by == 1
+    assert first.metrics is not None and first.metrics.failure == "disturbed"
+    assert _rows(result)[0]["disturbed_by"] == 1
 
 
 def test_disturbed_rule_thresholds():

@@ -79,7 +79,7 @@ def _fake_scenes(monkeypatch, sleep_s: float = 0.0, stop_at: int = -1) -> list[t
         randomization=None,
         perception=None,
         initial="lying",
-        path_search="local",
+        path_search="grid",
     ):
         time.sleep(sleep_s)
         if len(calls) == stop_at:
@@ -329,6 +329,23 @@ def test_format_summary_markdown_has_one_row_per_mode_and_class():
                         "| 0.50 | 8.0 | ik 2, already_upright 1 (excluded) |")  # fmt: skip
 
 
+def test_position_and_yaw_medians_are_over_the_objects_moved():
+    """A class where most objects failed before anything moved: they are 0 mm from their own
+    goal, and the medians must not count them (the header says so)."""
+    moved = {"mode": "slip", "object": "cuboid", "success": True, "failure": "", "sim_s": 1.0,
+             "tilt_deg": 1.0, "position_error_m": 0.004, "yaw_error_deg": 2.0, "cycle_s": 5.0,
+             "pivots": 1}  # fmt: skip
+    still = {**moved, "success": False, "failure": "ik", "tilt_deg": 90.0, "cycle_s": None,
+             "position_error_m": 0.0, "yaw_error_deg": 0.0, "pivots": 0}  # fmt: skip
+    rows = [{**moved, "scene": 0}] + [{**still, "scene": i} for i in range(1, 4)]
+    s = summarize(rows)["slip"]["cuboid"]
+    assert s["position_error_m_median"] == 0.004 and s["yaw_error_deg_median"] == 2.0
+    assert s["tilt_deg_median"] == 90.0  # over every trial
+    old = [{k: v for k, v in r.items() if k != "pivots"} for r in rows]  # rows before the key
+    assert summarize(old)["slip"]["cuboid"]["position_error_m_median"] == 0.004
+    assert "pos mm (moved)" in format_summary(summarize(rows))
+
+
 def test_the_committed_study_matches_its_rows_and_size():
     """data/results/study is what `evaluate --trials 300 --mode both` wrote: its summary is the
     summary of its rows, every class has at least 300 trials per grasp model, and the run is the
@@ -346,13 +363,22 @@ def test_the_committed_study_matches_its_rows_and_size():
 
 
 def test_a_run_folder_refuses_a_run_that_differs_only_by_a_default(tmp_path):
-    """A key that run.json stores only when it is not its default (here ``path_search``) is
-    compared both ways: a default (local) run into a folder of a grid run is refused, naming it."""
+    """run.json stores the path search, default included, and a folder without the key (made
+    before the grid search became the default) is a local search's: a default (grid) run into
+    it is refused, naming the key, and so is a local run into a grid run's folder."""
     out = tmp_path / "grid_run"
-    evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False, path_search="grid")
+    evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False)
     assert json.loads((out / "run.json").read_text())["path_search"] == "grid"
     with pytest.raises(ValueError, match="path_search differ"):
-        evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False)
+        evaluate(["slip"], ["cuboid"], 1, 0, out, progress=False, path_search="local")
+    old = tmp_path / "old_run"
+    evaluate(["slip"], ["cuboid"], 1, 0, old, progress=False, path_search="local")
+    run = json.loads((old / "run.json").read_text())
+    del run["path_search"]  # as a folder from before the key was stored
+    (old / "run.json").write_text(json.dumps(run))
+    with pytest.raises(ValueError, match="path_search differ"):
+        evaluate(["slip"], ["cuboid"], 1, 0, old, progress=False)
+    evaluate(["slip"], ["cuboid"], 1, 0, old, progress=False, path_search="local")  # resumes
     with pytest.raises(ValueError, match="valid: \\('local', 'grid'\\)"):
         evaluate(["slip"], ["cuboid"], 1, 0, tmp_path / "other", progress=False, path_search="x")
 

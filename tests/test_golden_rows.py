@@ -25,7 +25,7 @@ RESULTS = Path(__file__).resolve().parents[1] / "data" / "results"
 #: The committed studies replayed (folder, grasp models of scene 0 to replay).
 STUDIES = (
     ("study", ("rigid", "slip")),
-    ("study_grid", ("rigid", "slip")),
+    ("study_local", ("rigid", "slip")),
     ("randomized", ("rigid", "slip")),
     ("any_object/boxes", ("rigid", "slip")),
     ("perception", ("slip",)),

@@ -13,16 +13,17 @@ def format_summary(summary: dict[str, Any], markdown: bool = False) -> str:
     """A table of a summary: one row per mode and object class.
 
     Columns: trials, successes and rate with its Wilson 95% interval, the seed report's score
-    (mean), median tilt [deg], position error [mm] and yaw error [deg] over all trials, the median
-    robot time per executed object [s], failure counts (and objects left out of the trials, e.g.
+    (mean), median tilt [deg] over all trials, position error [mm] and yaw error [deg] over the
+    objects moved (an executed pivot; one never moved is 0 from its own goal), the median robot
+    time per executed object [s], failure counts (and objects left out of the trials, e.g.
     ``already_upright 2 (excluded)``).
 
     Args:
         summary: As returned by :func:`summarize` or :func:`evaluate`.
         markdown: A Markdown table (for the README) instead of aligned plain text.
     """
-    head = ["mode", "object", "trials", "success", "95% CI", "score", "tilt deg", "pos mm",
-            "yaw deg", "cycle s", "failures"]  # fmt: skip
+    head = ["mode", "object", "trials", "success", "95% CI", "score", "tilt deg",
+            "pos mm (moved)", "yaw deg (moved)", "cycle s", "failures"]  # fmt: skip
     body = []
     for mode in [m for m in PIVOT_MODES if m in summary]:
         for kind, s in summary[mode].items():

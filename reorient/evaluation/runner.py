@@ -43,7 +43,7 @@ from tqdm import tqdm
 from reorient.evaluation.stats import summarize
 from reorient.geometry.objects import ALL_KINDS
 from reorient.perception.perceive import PerceptionConfig
-from reorient.planning.ik import PATH_SEARCHES, PandaIK
+from reorient.planning.ik import DEFAULT_PATH_SEARCH, PATH_SEARCHES, PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
 from reorient.rollout.rows import TrialRow, trial_row
@@ -53,7 +53,7 @@ from reorient.sim.scene_file import file_digest, load_scene_file
 
 
 @cache
-def _ik(path_search: str = "local") -> PandaIK:
+def _ik(path_search: str = DEFAULT_PATH_SEARCH) -> PandaIK:
     """One IK solver per process and path search (building it compiles the robot model)."""
     return PandaIK(path_search=path_search)
 
@@ -75,7 +75,7 @@ def run_one_scene(
     randomization: Randomization | None = None,
     perception: PerceptionConfig | None = None,
     initial: str = "lying",
-    path_search: str = "local",
+    path_search: str = DEFAULT_PATH_SEARCH,
 ) -> list[TrialRow]:
     """Run scene ``index`` of a run with ``seed`` and return its rows (one per object).
 
@@ -272,6 +272,7 @@ def _check_run(folder: Path, run: dict[str, Any]) -> None:
     if path.exists():
         old = json.loads(path.read_text())
         old.setdefault("randomize", Randomization().to_json())  # a run from before randomisation
+        old.setdefault("path_search", "local")  # a run from before the grid search's default
         # Keys on either side: a key stored only when it is not its default (initial,
         # path_search, perception) must not let a default run into a folder made without it.
         diff = sorted(k for k in set(run) | set(old) if old.get(k) != run.get(k))
@@ -373,7 +374,7 @@ def evaluate(
     address: str | None = None,
     perception: PerceptionConfig | None = None,
     initial: str = "lying",
-    path_search: str = "local",
+    path_search: str = DEFAULT_PATH_SEARCH,
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
@@ -419,9 +420,9 @@ def evaluate(
             ``stable`` is stored in ``run.json`` (``initial``), ``lying`` (the default, as before
             the option existed) is not.
         path_search: How the planner searches a grasp's path
-            (:data:`reorient.planning.ik.PATH_SEARCHES`): ``local`` (the default, the committed
-            studies' planner; not stored in ``run.json``) or ``grid`` (stored as
-            ``path_search``).
+            (:data:`reorient.planning.ik.PATH_SEARCHES`): ``grid`` (the default) or ``local``;
+            stored in ``run.json`` (``path_search``; a folder without the key was made with
+            ``local``, the default before the grid search).
 
     Returns:
         The summary (also written to ``out/summary.json``): that of :func:`summarize` over this
@@ -472,8 +473,7 @@ def evaluate(
         run["initial"] = initial
     if path_search not in PATH_SEARCHES:
         raise ValueError(f"Unknown path search {path_search!r}; valid: {PATH_SEARCHES}")
-    if path_search != "local":  # stored when not the default, as the committed runs were made
-        run["path_search"] = path_search
+    run["path_search"] = path_search
     if perception is not None and perception.uses_cameras:
         perception.check_kinds(objects or ())
         run["perception"] = perception.to_json()

@@ -58,7 +58,9 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
 
     Rows labelled with one of :data:`reorient.rollout.judge.EXCLUDED_LABELS` (an object upright
     before anything moved) are not trials: ``excluded`` counts them by label, and they are in no
-    other number. ``cycle_s_median`` is the median robot time per object over the executed ones.
+    other number. ``cycle_s_median`` is the median robot time per object over the executed ones;
+    ``position_error_m_median`` and ``yaw_error_deg_median`` are over the objects the robot moved
+    (an executed pivot), ``tilt_deg_median`` over every trial.
 
     With depth perception (rows with ``est_*`` values) each class also gets the medians of the
     estimate errors (``est_center_error_m_median``, ...), ``est_up_right_rate`` (the fraction of
@@ -79,6 +81,8 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
                 vals = [r[key] for r in sel if r.get(key) is not None]
                 return round(float(np.median(vals)), 6) if vals else None
 
+            moved = [r for r in sel if _moved(r)]
+
             lo, hi = wilson_interval(k, n)
             scores = [v for r in sel if (v := r.get("seed_score")) is not None]
             out[mode][kind] = {
@@ -88,8 +92,8 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
                 "ci95": [round(lo, 4), round(hi, 4)],
                 "seed_score_mean": round(float(np.mean(scores)), 3) if scores else None,
                 "tilt_deg_median": med("tilt_deg"),
-                "position_error_m_median": med("position_error_m"),
-                "yaw_error_deg_median": med("yaw_error_deg"),
+                "position_error_m_median": med("position_error_m", moved),
+                "yaw_error_deg_median": med("yaw_error_deg", moved),
                 "failures": dict(Counter(r["failure"] for r in sel if not r["success"])),
                 "cycle_s_median": med("cycle_s"),
                 "excluded": dict(Counter(r["failure"] for r in mine if r not in sel)),
@@ -113,6 +117,14 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
     out["sim_s"] = round(sum(r["sim_s"] for r in rows), 2)
     out["scenes"] = len({(r["mode"], r["scene"]) for r in rows})
     return out
+
+
+def _moved(row: TrialRow) -> bool:
+    """Whether the robot moved the object: a pivot was executed (rows from before ``pivots``
+    was a key: it has a cycle time). One never moved is at its own goal, 0 mm and 0 deg from it,
+    which says nothing of the pivots."""
+    pivots = row.get("pivots")
+    return bool(pivots) if pivots is not None else row.get("cycle_s") is not None
 
 
 def _rate(flags: Iterable[bool | None]) -> float | None:

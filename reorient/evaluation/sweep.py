@@ -23,6 +23,7 @@ from typing import Any
 
 from reorient.evaluation.runner import BACKENDS, evaluate, load_ray_backend
 from reorient.perception.perceive import PerceptionConfig
+from reorient.planning.ik import DEFAULT_PATH_SEARCH
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.sim.physics import FACTOR_UNITS, FACTORS
 from reorient.sim.randomize import Randomization
@@ -64,7 +65,7 @@ def sweep(
     address: str | None = None,
     perception: PerceptionConfig | None = None,
     initial: str = "lying",
-    path_search: str = "local",
+    path_search: str = DEFAULT_PATH_SEARCH,
 ) -> dict[str, Any]:
     """Evaluate every value of ``factor`` and write ``out/sweep.json``.
 

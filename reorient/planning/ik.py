@@ -38,6 +38,10 @@ MAX_REACH = 0.96
 SHOULDER_W = np.array([0.0, 0.0, 0.333])
 #: How a pivot's path is searched (:class:`PandaIK`'s ``path_search``).
 PATH_SEARCHES = ("local", "grid")
+#: The default path search: the batched grid search (``local`` is the planner of the studies
+#: before it, kept as the reference it is measured against; see docs/history.md, Batched
+#: planning).
+DEFAULT_PATH_SEARCH = "grid"
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,11 +118,11 @@ class PandaIK:
         path_search: How the pivot planner (:func:`reorient.planning.pivot.plan_pivot`) solves a
             grasp's path, one of :data:`PATH_SEARCHES`: ``"local"``, this solver warm-started
             from a few seeds at the grasp (and the other arm branches there, rigid), the
-            committed studies' planner; ``"grid"``, the batched search: every edge's grasps
-            screened in closed form (36 q7 values, 8 branches) in one call, the local search
-            over those that pass, and for an object that no grasp plans locally a second pass:
-            feasibility and the grasp configuration from the shortest path over the analytic IK
-            grid (:meth:`solve_path_grid`), this solver following from there.
+            planner before the grid search; ``"grid"`` (the default), the batched search: every
+            edge's grasps screened in closed form (36 q7 values, 8 branches) in one call, the
+            local search over those that pass, and for an object that no grasp plans locally a
+            second pass: feasibility and the grasp configuration from the shortest path over the
+            analytic IK grid (:meth:`solve_path_grid`), this solver following from there.
     """
 
     def __init__(
@@ -131,7 +135,7 @@ class PandaIK:
         stall_iters: int = 10,
         limit_margin: float = 0.01,
         max_joint_jump: float = 0.3,
-        path_search: str = "local",
+        path_search: str = DEFAULT_PATH_SEARCH,
     ) -> None:
         if pos_tol <= 0 or rot_tol <= 0 or max_iters < 1:
             raise ValueError("pos_tol and rot_tol must be positive and max_iters at least 1")

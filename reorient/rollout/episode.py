@@ -5,8 +5,9 @@ the pregrasp with RRTConnect (:mod:`reorient.planning.motion`), then execute in 
 straight descent, close, pivot, open, retreat, and hold 1 s. A failure (no edge, no IK, no path,
 slip, edge slide) is recorded with its label and the scene goes on with the next object. When all
 are done the arm returns home, the scene is simulated 1 s more, and each object is judged by
-:func:`reorient.rollout.judge.judge`; an object that was upright after its own pivot but fails at
-the end is labelled ``disturbed``.
+:func:`reorient.rollout.judge.judge`; an object that had passed its own check after its pivot and
+was then moved by another object's handling (or the arm's way home) and fails at the end is
+labelled ``disturbed``; every other failure keeps its own label.
 
 With depth perception (``perception=PerceptionConfig("depth")``) the robot plans from what the
 overhead camera shows (:mod:`reorient.perception.perceive`): before each object it moves the arm
@@ -128,9 +129,9 @@ class ObjectResult:
             checks, each edge's family of closing directions and pitches, until one works).
         cycle_s: The robot's simulated time for it, from the start of its approach to the end
             of its retreat [s] (planning excluded); None if nothing was executed.
-        disturbed_by: Index of the object being handled when this one was moved (or knocked off
-            the table) while it was not being handled (``HOME_MOVE``, -1: by the arm's way home
-            after the last object), None if it never was.
+        disturbed_by: Index of the object being handled when this one, having passed its own
+            check after its pivot, was moved (or knocked off the table) (``HOME_MOVE``, -1: by
+            the arm's way home after the last object), None if it never was.
         perception: Where the planner's poses came from: ``truth`` or ``depth``.
         belief: With depth perception, what the robot saw of it when it was last planned.
         est_errors: That belief's errors against the true pose then (``EST_KEYS``), empty if
@@ -273,6 +274,30 @@ def _hand_clearance(plan: PivotPlan, table_z: float) -> dict[str, float]:
         "hand_clearance_m": float(z.min() - table_z),
         "hand_clearance_end_m": float(z[-1] - table_z),
     }
+
+
+#: How a longer plan's pivots combine each path key of a row (``rows.TrialRow``): the worst
+#: of any pivot, the travels summed; the rest (``hand_clearance_end_m``) the last pivot's.
+_PIVOT_COMBINE = {
+    "grasp_drift_m": np.fmax,
+    "grasp_turn_deg": np.fmax,
+    "edge_slide_m": np.fmax,
+    "min_tcp_height_m": np.fmin,
+    "manipulability_min": np.fmin,
+    "hand_clearance_m": np.fmin,
+    "wrist_rotation_deg": np.add,
+    "joint_travel_deg": np.add,
+}
+
+
+def _add_pivot_stats(extras: dict[str, Any], stats: dict[str, float]) -> None:
+    """Fold one executed pivot's path keys into an object's ``extras`` (:data:`_PIVOT_COMBINE`),
+    each pivot's drift kept in ``pivot_drift_m``."""
+    first = "pivot_drift_m" not in extras
+    for key, value in stats.items():
+        combine = _PIVOT_COMBINE.get(key)
+        extras[key] = value if first or combine is None else float(combine(extras[key], value))
+    extras["pivot_drift_m"] = [*extras.get("pivot_drift_m", []), stats["grasp_drift_m"]]
 
 
 def _approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int, spans: Spans) -> float:
@@ -483,8 +508,7 @@ def _reorient_one(
         failure, detail, stats = judge_pivot(
             plan, X_WG, X_WO_trace, X_OG_closed, X_WO_start=None if eyes is None else X_true
         )
-        res.extras.update(stats)
-        res.extras.update(_hand_clearance(plan, scene.table_z))
+        _add_pivot_stats(res.extras, {**stats, **_hand_clearance(plan, scene.table_z)})
     ctrl.gripper(close=False)
     ctrl.follow(dense_trajectory(plan.retreat, plan.retreat_duration, ctrl.dt))
     res.cycle_s = (res.cycle_s or 0.0) + float(data.time - t_cycle)
@@ -683,19 +707,15 @@ def run_scene(
             seen[i] = before if eyes is None else res.seen
             if progress is not None:
                 progress.object_done()
-            for k, X in enumerate(before):
-                X_now = scene.object_pose(data, k)
-                if k != i and results[k].disturbed_by is None:
-                    results[k].disturbed_by = (
-                        i if disturbed(scene.objects[k], X, X_now, scene.table_z) else None
-                    )
+            for k, X in enumerate(before):  # those that had passed their own check, moved by it
+                if k != i and _moved_after_success(scene, data, results[k], X):
+                    results[k].disturbed_by = i
     before = [scene.object_pose(data, k) for k in range(len(results))]
     with contextlib.suppress(PlanningFailure):  # staying put is fine: judged where they are
         _approach(scene, ctrl, HOME_Q, seed * 100 + 99, spans)
     ctrl.hold(FINAL_HOLD)
     for k, X in enumerate(before):  # moved by the way home: attributed to it (index -1)
-        X_now = scene.object_pose(data, k)
-        if results[k].disturbed_by is None and disturbed(scene.objects[k], X, X_now, scene.table_z):
+        if _moved_after_success(scene, data, results[k], X):
             results[k].disturbed_by = HOME_MOVE
     with spans("record_s"):
         for closer in (recorder, video, progress):
@@ -711,6 +731,17 @@ def run_scene(
     timings["mj_step_s"], timings["callbacks_s"] = ctrl.step_s, ctrl.callback_s
     timings["other_s"] = wall - sum(v for k, v in timings.items() if k != "other_s")
     return SceneResult(scene, results, wall, float(data.time), timings, ctrl.steps)
+
+
+def _moved_after_success(scene: Scene, data: Any, res: ObjectResult, X_before: np.ndarray) -> bool:
+    """Whether an object that had passed its own check (``interim_success``) and had not been
+    moved since has moved from ``X_before`` (:func:`disturbed`). Only such an object is
+    ``disturbed``: one moved before its own turn is planned from where it lies, and one moved
+    after its own pivot had failed keeps its own label."""
+    if not res.interim_success or res.disturbed_by is not None:
+        return False
+    return disturbed(scene.objects[res.index], X_before, scene.object_pose(data, res.index),
+                     scene.table_z)  # fmt: skip
 
 
 def _retry(
@@ -899,10 +930,10 @@ def _judge_all(scene: Scene, data: Any, results: Sequence[ObjectResult]) -> None
         final = judge(scene, data, res.index, X_plan, res.X_WO_initial)
         if not final.success:
             # The final state decides success; the label says why it failed: moved by another
-            # object's handling (or knocked over after its own pivot had succeeded), else what
-            # went wrong while planning or executing it, else what is wrong with the final state.
-            moved = res.disturbed_by is not None or res.interim_success
-            label = "disturbed" if moved else res.failure
+            # object's handling (or the arm's way home) after it had passed its own check, else
+            # what went wrong while planning or executing it, else what is wrong with the final
+            # state (one that passed its own check and was not moved: its own motion since).
+            label = "disturbed" if res.disturbed_by is not None else res.failure
             if label:
                 final = judge(scene, data, res.index, X_plan, res.X_WO_initial, label)
         res.metrics = final

@@ -54,8 +54,8 @@ FAILURE_DESCRIPTIONS: dict[str, str] = {
     "not_on_table": "lowest point off the table by > TABLE_TOL_M (on another object, the gripper)",
     "unstable": "still moving at the end (speed >= REST_SPEED or angular speed >= REST_ANG_SPEED)",
     "collision": "touching the robot at the end",
-    "disturbed": "moved or knocked off by another object's handling (disturbed_by), failed at "
-    "the end",
+    "disturbed": "passed its own check, then moved or knocked off by another object's handling "
+    "or the arm's way home (disturbed_by), failed at the end",
     "error": "an unexpected exception in this trial, recorded instead of crashing the evaluation",
     "already_upright": "upright before anything moved: not tried, left out of the success rate",
     "unreachable": "no graspable pivots lead from its resting pose to upright (the gripper's "

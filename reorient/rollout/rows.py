@@ -37,7 +37,7 @@ class _RequiredRow(TypedDict):
     attempts: int  # times it was planned: 1 + retries after the other objects (0: not tried)
     grasps_tried: int  # grasps planned over all attempts (closing direction x pitch x edge)
     cycle_s: float | None  # the robot's simulated time, approach to retreat [s]; null if none
-    disturbed_by: int | None  # object being handled when it was moved (-1: the way home), or null
+    disturbed_by: int | None  # handled when it moved after its check passed (-1: way home) or null
     initial_x_m: float  # object origin before anything moved, world x [m]
     initial_y_m: float  # ... world y [m]
     initial_heading_deg: float  # direction of its first upright axis in the table plane [deg]
@@ -77,7 +77,10 @@ class _RequiredRow(TypedDict):
 
 
 class TrialRow(_RequiredRow, total=False):
-    """One row of ``trials.jsonl``; the keys below are present for an executed pivot only."""
+    """One row of ``trials.jsonl``; the keys below are present for an executed pivot only. Over
+    the pivots of a longer plan they are the worst of any pivot (largest, lowest, smallest), the
+    travels summed, ``hand_clearance_end_m`` the last pivot's, and ``pivot_drift_m`` each
+    pivot's drift."""
 
     grasp_drift_m: float  # largest motion of the grasp point in the object frame [m]
     grasp_turn_deg: float  # largest turn of the object in the hand [deg]
@@ -88,6 +91,7 @@ class TrialRow(_RequiredRow, total=False):
     joint_travel_deg: float  # summed travel of the 7 joints along the pivot [deg]
     hand_clearance_m: float  # lowest point of hand and fingers above the table, planned [m]
     hand_clearance_end_m: float  # the same at the end of the pivot [m]
+    pivot_drift_m: list[float]  # grasp_drift_m of each executed pivot, in order [m]
 
 
 #: The keys of a scan's resting pose in its pivot graph (null for the other kinds).
@@ -101,6 +105,8 @@ PIVOT_KEYS: tuple[str, ...] = tuple(TrialRow.__optional_keys__)
 
 
 def _num(x: Any) -> Any:
+    if isinstance(x, list):
+        return [_num(v) for v in x]
     if isinstance(x, (float, np.floating)):
         return None if not np.isfinite(x) else round(float(x), 6)
     if isinstance(x, np.integer):
