@@ -14,8 +14,9 @@ from reorient.evaluation.stats import summarize
 from reorient.geometry.edges import choose_pivot_edge
 from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, object_box, resting_pose_on_table
 from reorient.planning.ik import PandaIK
-from reorient.rollout.episode import handling_order, run_scene
+from reorient.rollout.episode import run_scene
 from reorient.rollout.judge import GOAL_DISTANCE, disturbed, goal_distance_m, tilt_deg
+from reorient.rollout.order import handling_order
 from reorient.rollout.rows import trial_row
 from reorient.sim.sampling import PlacedObject, lying_pose, sample_scene, scene_rng
 from reorient.sim.scene import TABLE_Z, build_scene

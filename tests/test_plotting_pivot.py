@@ -11,8 +11,8 @@ from reorient.geometry.objects import ObjectSpec
 from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import plan_pivot
 from reorient.rollout.controller import Trace
-from reorient.rollout.episode import ObjectResult
 from reorient.rollout.judge import TrialMetrics
+from reorient.rollout.results import ObjectResult
 from reorient.sim.panda import HOME_Q, SLIP_JOINTS, panda_spec
 from reorient.sim.sampling import lying_pose
 from reorient.sim.scene import TABLE_Z

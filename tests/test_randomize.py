@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from reorient.geometry.objects import ObjectSpec, resting_pose_on_table
-from reorient.rollout import episode
+from reorient.planning.pivot import PlanningFailure
+from reorient.rollout import attempt, episode
 from reorient.sim.panda import ARM_ACTUATORS, FINGER_JOINTS, GRIPPER_ACTUATOR, SLIP_JOINTS
 from reorient.sim.physics import FACTORS, Physics, PoseNoise
 from reorient.sim.randomize import (
@@ -240,9 +241,9 @@ def test_the_planner_is_given_the_noisy_pose(monkeypatch):
 
     def fake_plan(obj, X_WO, *args, **kwargs):
         seen.append(X_WO)
-        raise episode.PlanningFailure("plan", "stopped by the test")
+        raise PlanningFailure("plan", "stopped by the test")
 
-    monkeypatch.setattr(episode, "plan_pivot", fake_plan)
+    monkeypatch.setattr(attempt, "plan_pivot", fake_plan)
     obj = ObjectSpec.cuboid(0.05, 0.06, 0.16)
     X = resting_pose_on_table(obj, np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]]), [0.5, 0.0],
                               TABLE_Z)  # fmt: skip

@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from reorient.rollout.episode import ObjectResult
+from reorient.rollout.attempt import add_pivot_stats
 from reorient.rollout.judge import TrialMetrics
+from reorient.rollout.results import ObjectResult
 from reorient.rollout.rows import PIVOT_KEYS, ROW_KEYS, TrialRow, trial_row
 
 METRICS = TrialMetrics(
@@ -46,17 +47,15 @@ def test_row_refuses_unknown_extras_and_unjudged_objects():
 
 
 def test_a_longer_plan_keeps_each_pivots_drift_and_the_worst_of_any():
-    from reorient.rollout.episode import _add_pivot_stats
-
     extras: dict = {}
     keys = ("grasp_drift_m", "grasp_turn_deg", "edge_slide_m", "min_tcp_height_m",
             "manipulability_min", "wrist_rotation_deg", "joint_travel_deg", "hand_clearance_m",
             "hand_clearance_end_m")  # fmt: skip
     first = dict(zip(keys, (0.004, 2.0, 0.001, 0.05, 0.02, 30.0, 100.0, 0.01, 0.03), strict=True))
     second = dict(zip(keys, (0.001, 5.0, 0.003, 0.07, 0.01, 10.0, 50.0, 0.02, 0.04), strict=True))
-    _add_pivot_stats(extras, first)
+    add_pivot_stats(extras, first)
     assert extras == {**first, "pivot_drift_m": [0.004]}
-    _add_pivot_stats(extras, second)
+    add_pivot_stats(extras, second)
     assert extras["pivot_drift_m"] == [0.004, 0.001]  # the first pivot's drift is not lost
     assert extras["grasp_drift_m"] == 0.004 and extras["grasp_turn_deg"] == 5.0
     assert extras["edge_slide_m"] == 0.003 and extras["min_tcp_height_m"] == 0.05

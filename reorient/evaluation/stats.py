@@ -11,8 +11,8 @@ import numpy as np
 
 from reorient.geometry.objects import ALL_KINDS
 from reorient.planning.pivot import PIVOT_MODES
-from reorient.rollout.episode import EST_KEYS
 from reorient.rollout.judge import EXCLUDED_LABELS
+from reorient.rollout.results import EST_KEYS
 from reorient.rollout.rows import TrialRow
 
 #: The targets of the full study for the slip grasp model, per object class: binary

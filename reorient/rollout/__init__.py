@@ -8,15 +8,7 @@ from reorient.rollout.controller import (
     Trace,
     settle,
 )
-from reorient.rollout.episode import (
-    TIMING_SPANS,
-    ObjectResult,
-    SceneResult,
-    Spans,
-    handling_order,
-    initial_pose_stats,
-    run_scene,
-)
+from reorient.rollout.episode import run_scene
 from reorient.rollout.judge import (
     EDGE_SLIDE_DISTANCE,
     FAILURE_DESCRIPTIONS,
@@ -36,6 +28,7 @@ from reorient.rollout.judge import (
     tilt_deg,
     yaw_error_deg,
 )
+from reorient.rollout.order import handling_order
 from reorient.rollout.progress import (
     ProgressBar,
 )
@@ -43,6 +36,13 @@ from reorient.rollout.recording import (
     RolloutRecorder,
     rerun_executable,
     verify_recording,
+)
+from reorient.rollout.results import (
+    TIMING_SPANS,
+    ObjectResult,
+    SceneResult,
+    Spans,
+    initial_pose_stats,
 )
 from reorient.rollout.rows import (
     PIVOT_KEYS,

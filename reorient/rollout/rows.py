@@ -1,7 +1,7 @@
 """The ``trials.jsonl`` row: one JSON object per object per scene, defined once.
 
 :class:`TrialRow` names every key with its unit; :func:`trial_row` is the one place a row is
-built (from an :class:`~reorient.rollout.episode.ObjectResult`), and everything else reads rows
+built (from an :class:`~reorient.rollout.results.ObjectResult`), and everything else reads rows
 by these names. Floats are rounded to 6 decimals and a non-finite value is stored as ``null``.
 The keys of an executed pivot's path (``grasp_drift_m`` ... ``hand_clearance_end_m``) are only
 present when the pivot was executed.
@@ -13,7 +13,7 @@ from typing import Any, TypedDict
 
 import numpy as np
 
-from reorient.rollout.episode import EST_KEYS, ObjectResult
+from reorient.rollout.results import EST_KEYS, ObjectResult
 from reorient.sim.physics import Physics
 
 

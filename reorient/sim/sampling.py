@@ -63,7 +63,7 @@ class PlacedObject:
 
     ``resting``: it was put on one of its resting poses (``--initial stable``), so its rollout
     plans through its pivot graph and reports its pose there, and a pose with no graspable plan
-    is ``unreachable`` (:func:`reorient.rollout.episode.initial_pose_stats`); a YCB scan beyond
+    is ``unreachable`` (:func:`reorient.rollout.results.initial_pose_stats`); a YCB scan beyond
     the bottle does so whatever the flag says.
     """
 

@@ -123,7 +123,7 @@ def plot_xyz(
 
 
 def metrics_table(results: Sequence[Any]) -> str:
-    """Text table of judged :class:`reorient.rollout.episode.ObjectResult` records, one row each."""
+    """Text table of judged :class:`reorient.rollout.results.ObjectResult` records, one row each."""
     head = (
         f"{'object':26s} {'edge':>4} {'theta':>6} {'success':>7} {'failure':>10} {'tilt':>6} "
         f"{'pos err':>7} {'yaw err':>7} {'score':>6}\n"
