@@ -315,6 +315,62 @@ def build_parser() -> argparse.ArgumentParser:
         description="Reorient fallen objects upright with a simulated Franka Panda by pivoting.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    common = _common_options()
+    demo = sub.add_parser("demo", parents=[common], help="one scene, printed and recorded")
+    demo.set_defaults(mode="both")
+    demo.add_argument(
+        "--rrd", default="runs/demo.rrd",
+        help="Rerun recording to write (with --mode both: one per mode, e.g. runs/demo_slip.rrd "
+        "and runs/demo_rigid.rrd)",
+    )  # fmt: skip
+    demo.add_argument(
+        "--video", default=None,
+        help=f"also render an MP4 of the rollout here, {VIDEO_FPS} frames per simulated second at "
+        f"{VIDEO_SIZE[0]} x {VIDEO_SIZE[1]} px (with --mode both: NAME_slip.mp4 and "
+        "NAME_rigid.mp4)",
+    )  # fmt: skip
+    run_opts = _run_options()
+    ev = sub.add_parser(
+        "evaluate", parents=[common, run_opts], help="success rate over random scenes"
+    )
+    ev.add_argument(
+        "--trials", type=_positive, default=None,
+        help="number of scenes (default 50; with --scene, all scenes of the file)",
+    )  # fmt: skip
+    ev.add_argument(
+        "--scene", default=None, metavar="FILE",
+        help="run the explicit scenes of this JSON file (format: reorient/sim/scene_file.py)",
+    )  # fmt: skip
+    ev.add_argument("--out", default="runs/evaluate", help="output folder")
+    ev.add_argument("--no-plots", action="store_true", help="do not write DIR/plots/*.png")
+    ev.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    sw = sub.add_parser(
+        "sweep", parents=[common, run_opts],
+        help="one physics factor over its values: an evaluation per value, success curves",
+    )  # fmt: skip
+    sw.add_argument("--factor", required=True, choices=FACTORS, metavar="NAME",
+                    help="the factor: " + ", ".join(FACTORS))  # fmt: skip
+    sw.add_argument("--values", required=True, type=_values, metavar="V1,V2,...",
+                    help="its values, comma-separated")  # fmt: skip
+    sw.add_argument("--trials", type=_positive, default=100, help="scenes per value (default 100)")
+    sw.add_argument("--out", default="runs/sweep", help="output folder (one folder per value)")
+    rep = sub.add_parser(
+        "report", help="print the results table of an evaluation folder (and redraw its plots)"
+    )
+    rep.add_argument(
+        "dir", help="folder holding trials.jsonl (e.g. data/results/study) or a sweep's sweep.json"
+    )
+    rep.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    rep.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
+    rep.add_argument(
+        "--compare", action="store_true",
+        help="also compare the grasp models pose for pose (a --mode both run)",
+    )  # fmt: skip
+    return parser
+
+
+def _common_options() -> _Parser:
+    """The options of every subcommand that runs scenes (``demo``, ``evaluate``, ``sweep``)."""
     common = _Parser(add_help=False)
     common.add_argument(
         "--mode", choices=MODE_CHOICES, default="rigid",
@@ -358,19 +414,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --perception depth: standard deviation of the depth noise at 1 m [mm], "
         "growing with depth squared (default 1)",
     )  # fmt: skip
-    demo = sub.add_parser("demo", parents=[common], help="one scene, printed and recorded")
-    demo.set_defaults(mode="both")
-    demo.add_argument(
-        "--rrd", default="runs/demo.rrd",
-        help="Rerun recording to write (with --mode both: one per mode, e.g. runs/demo_slip.rrd "
-        "and runs/demo_rigid.rrd)",
-    )  # fmt: skip
-    demo.add_argument(
-        "--video", default=None,
-        help=f"also render an MP4 of the rollout here, {VIDEO_FPS} frames per simulated second at "
-        f"{VIDEO_SIZE[0]} x {VIDEO_SIZE[1]} px (with --mode both: NAME_slip.mp4 and "
-        "NAME_rigid.mp4)",
-    )  # fmt: skip
+    return common
+
+
+def _run_options() -> _Parser:
+    """The options of a run of many scenes (``evaluate``, ``sweep``)."""
     run_opts = _Parser(add_help=False)  # the options of a run of many scenes
     run_opts.add_argument("--workers", type=_positive, default=1, help="parallel processes")
     run_opts.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -389,43 +437,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="with --backend ray: the Ray cluster to join (auto, or HEAD_IP:6379 from "
         "'ray start --head'); default: a local Ray instance with --workers CPUs",
     )  # fmt: skip
-    ev = sub.add_parser(
-        "evaluate", parents=[common, run_opts], help="success rate over random scenes"
-    )
-    ev.add_argument(
-        "--trials", type=_positive, default=None,
-        help="number of scenes (default 50; with --scene, all scenes of the file)",
-    )  # fmt: skip
-    ev.add_argument(
-        "--scene", default=None, metavar="FILE",
-        help="run the explicit scenes of this JSON file (format: reorient/sim/scene_file.py)",
-    )  # fmt: skip
-    ev.add_argument("--out", default="runs/evaluate", help="output folder")
-    ev.add_argument("--no-plots", action="store_true", help="do not write DIR/plots/*.png")
-    ev.add_argument("--markdown", action="store_true", help="print the table as Markdown")
-    sw = sub.add_parser(
-        "sweep", parents=[common, run_opts],
-        help="one physics factor over its values: an evaluation per value, success curves",
-    )  # fmt: skip
-    sw.add_argument("--factor", required=True, choices=FACTORS, metavar="NAME",
-                    help="the factor: " + ", ".join(FACTORS))  # fmt: skip
-    sw.add_argument("--values", required=True, type=_values, metavar="V1,V2,...",
-                    help="its values, comma-separated")  # fmt: skip
-    sw.add_argument("--trials", type=_positive, default=100, help="scenes per value (default 100)")
-    sw.add_argument("--out", default="runs/sweep", help="output folder (one folder per value)")
-    rep = sub.add_parser(
-        "report", help="print the results table of an evaluation folder (and redraw its plots)"
-    )
-    rep.add_argument(
-        "dir", help="folder holding trials.jsonl (e.g. data/results/study) or a sweep's sweep.json"
-    )
-    rep.add_argument("--markdown", action="store_true", help="print the table as Markdown")
-    rep.add_argument("--plots", action="store_true", help="also write DIR/plots/*.png")
-    rep.add_argument(
-        "--compare", action="store_true",
-        help="also compare the grasp models pose for pose (a --mode both run)",
-    )  # fmt: skip
-    return parser
+    return run_opts
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -92,6 +92,22 @@ def test_imports_are_at_module_top():
     assert inner == []
 
 
+#: The longest function (signature and docstring included) the package may have [lines].
+MAX_FUNCTION_LINES = 80
+
+
+def test_no_function_in_the_package_is_longer_than_80_lines():
+    package = Path(reorient.__file__).parent
+    long = [
+        f"{path.relative_to(package.parent)}:{node.lineno} {node.name} ({n} lines)"
+        for path in sorted(package.rglob("*.py"))
+        for node in ast.walk(ast.parse(path.read_text()))
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+        and (n := node.end_lineno - node.lineno + 1) > MAX_FUNCTION_LINES  # type: ignore[operator]
+    ]
+    assert long == [], "split these: " + "; ".join(long)
+
+
 def test_finger_opening_and_joint_limits_come_from_the_model():
     model = panda_spec().compile()
     for name in FINGER_JOINTS:

@@ -378,62 +378,97 @@ def evaluate(
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
-    A rerun with the same arguments into the same folder resumes: it runs only the scenes that
-    are not finished there. A scene is finished when all its rows are in ``trials.jsonl`` (one
-    per object, object indices ``0 .. n-1``); the rows of a scene that a kill cut short are
-    removed from the file (with any unreadable line, each warned about) and the scene runs
-    again, so that every ``(mode, scene, object_index)`` is there exactly once.
-
-    ``summary.json`` is rewritten as scenes finish (at most every ``SUMMARY_EVERY_S``, and less
-    often when summarising takes long), when the run is interrupted (Ctrl-C, an error), and at
-    the end. Its ``wall_s`` is the total wall time of all the runs that built the folder: the
-    previous ``summary.json``'s ``wall_s`` (if the folder had one) plus this run's time; ``runs``
-    counts those runs (a rerun that finds every scene finished adds neither). A run killed
-    outright (SIGKILL) counts up to its last rewrite.
+    A rerun with the same arguments into the same folder resumes (:func:`_resume_rows`: only the
+    scenes not finished there run, every ``(mode, scene, object_index)`` ends there once);
+    ``summary.json`` is rewritten as scenes finish, on an interruption and at the end, its
+    ``wall_s`` and ``runs`` counting every run that built the folder (:class:`_Summary`).
 
     Args:
-        modes: Grasp models to run, each on the same scenes.
+        modes: Grasp models, each on the same scenes.
         objects: Object kinds, one of each per random scene (None with ``scene_file``).
         trials: Number of scenes (with ``scene_file``: the first ``trials`` of the file, None for
             all of them).
         seed: Run seed; random scene ``i`` is drawn from ``(seed, i)``; also seeds the planner.
-        out: Output folder. It also gets ``run.json`` (the arguments that define the scenes, so
-            that a resume cannot mix two runs). Figures are drawn separately
-            (:func:`reorient.viz.evaluation.write_plots`; the CLI does it after a run).
-        workers: Parallel processes (1: in this process); with ``backend="ray"`` and no
-            ``address``, the CPUs of the local Ray instance it starts.
-        progress: Show a progress bar (rate and time left) on stderr.
-        scene_file: Run the explicit scenes of this JSON file (:mod:`reorient.sim.scene_file`)
-            instead of random ones.
-        randomization: Distributions of the physics factors, drawn per scene
-            (:mod:`reorient.sim.randomize`); None: the nominal scene. Stored in ``run.json``.
-        backend: ``"local"`` (a process pool of ``workers``) or ``"ray"`` (one Ray task per
-            scene; needs ``pip install -e ".[ray]"``). The rows are the same either way (timing
-            keys aside): this process alone writes them.
-        address: With ``backend="ray"``, the Ray cluster to join (e.g. ``"auto"`` or
-            ``"HEAD_IP:6379"``); None starts a local Ray instance with ``workers`` CPUs.
+        out: Output folder. It also gets ``run.json``, the arguments that define the scenes
+            (:func:`_run_record`), so that a resume cannot mix two runs. Figures are drawn
+            separately (:func:`reorient.viz.evaluation.write_plots`; the CLI does it after a run).
+        workers: Parallel processes (1: this one; Ray: a local instance's CPUs).
+        progress: A progress bar on stderr.
+        scene_file: Run the explicit scenes of this JSON file (:mod:`reorient.sim.scene_file`).
+        randomization: The physics factors' distributions (:mod:`reorient.sim.randomize`).
+        backend: ``"local"`` (a process pool) or ``"ray"`` (a Ray task per scene, joining the
+            cluster at ``address``, e.g. ``"auto"``, or a local instance): the same rows.
+        address: With ``backend="ray"``, the Ray cluster to join (None: a local instance).
         perception: Where the planner's poses come from (:mod:`reorient.perception.perceive`;
-            None: the simulator's). A run with depth perception stores its settings in
-            ``run.json`` (``perception``); one with the simulator's poses stores nothing, as
-            before perception existed, so older folders resume.
-        initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`);
-            ``stable`` is stored in ``run.json`` (``initial``), ``lying`` (the default, as before
-            the option existed) is not.
+            None: the simulator's).
+        initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`).
         path_search: How the planner searches a grasp's path
-            (:data:`reorient.planning.ik.PATH_SEARCHES`): ``grid`` (the default) or ``local``;
-            stored in ``run.json`` (``path_search``; a folder without the key was made with
-            ``local``, the default before the grid search).
+            (:data:`reorient.planning.ik.PATH_SEARCHES`): ``grid`` (the default) or ``local``.
 
     Returns:
-        The summary (also written to ``out/summary.json``): that of :func:`summarize` over this
-        run's rows, with ``wall_s`` and ``runs`` as above and ``run`` (the contents of
-        ``run.json``).
+        The summary (also in ``out/summary.json``): :func:`summarize` of this run's rows, with
+        ``wall_s``, ``runs`` and ``run`` (the contents of ``run.json``).
 
     Raises:
-        ValueError: For an unknown mode or object kind, a bad count, a malformed scene file
-            (:class:`reorient.sim.scene_file.SceneFileError`), or an output folder that holds a
-            different run.
+        ValueError: For an unknown mode or kind, a bad count, a malformed scene file, or a
+            folder that holds a different run (or is in use).
     """
+    randomization = randomization or Randomization()
+    run, explicit, trials = _run_record(
+        modes, objects, trials, seed, scene_file, randomization, perception, initial, path_search
+    )
+    _check_backend(workers, backend, address)
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    with folder_lock(folder):  # one run at a time per folder
+        _check_run(folder, run)
+        kinds = tuple(objects or ())
+
+        def size(index: int) -> int | None:
+            """Objects (rows) in scene ``index``."""
+            if explicit is None:
+                return len(kinds)
+            return len(explicit[index]) if 0 <= index < len(explicit) else None
+
+        path = folder / "trials.jsonl"
+        rows, done = _resume_rows(path, seed, modes, trials, size)
+        jobs = [
+            (m, kinds, seed, i, None if explicit is None else explicit[i], randomization,
+             perception, initial, path_search)
+            for m, i in _pending(done, modes, trials)
+        ]  # fmt: skip
+        summary = _Summary(folder, rows, run, seed, trials, modes, bool(jobs))
+        _collect(path, jobs, (workers, backend, address), summary, progress, trials * len(modes))
+        return summary.write()
+
+
+def _check_backend(workers: int, backend: str, address: str | None) -> None:
+    """Refuse a bad worker count, an unknown backend or an address without Ray."""
+    if workers < 1:
+        raise ValueError(f"workers must be at least 1, got {workers}")
+    if backend not in BACKENDS:
+        raise ValueError(f"Unknown backend {backend!r}; valid backends: {BACKENDS}")
+    if address is not None and backend != "ray":
+        raise ValueError("an address is only for the ray backend (backend='ray')")
+
+
+def _run_record(
+    modes: Sequence[str],
+    objects: Sequence[str] | None,
+    trials: int | None,
+    seed: int,
+    scene_file: str | Path | None,
+    randomization: Randomization,
+    perception: PerceptionConfig | None,
+    initial: str,
+    path_search: str,
+) -> tuple[dict[str, Any], list[list[PlacedObject]] | None, int]:
+    """The arguments checked and ``run.json``'s record of them: the seed, the object kinds or
+    the scene file (its name and digest), ``randomize`` (every factor's distribution),
+    ``path_search`` (a folder without it was made with ``local``, the default before the grid
+    search), ``initial`` when not ``lying`` and ``perception`` with the cameras (as the folders
+    made before each option existed have them); returns it with the scene file's scenes (None
+    for random ones) and the number of scenes."""
     bad = [m for m in modes if m not in PIVOT_MODES]
     if bad or not modes:
         raise ValueError(f"Unknown mode(s) {bad or modes}; valid modes: {PIVOT_MODES}")
@@ -457,13 +492,6 @@ def evaluate(
             raise ValueError(f"trials must be at least 1, got {trials}")
         run = {"seed": seed, "objects": list(objects), "scene_file": None,
                "scene_file_sha256": None}  # fmt: skip
-    if workers < 1:
-        raise ValueError(f"workers must be at least 1, got {workers}")
-    if backend not in BACKENDS:
-        raise ValueError(f"Unknown backend {backend!r}; valid backends: {BACKENDS}")
-    if address is not None and backend != "ray":
-        raise ValueError("an address is only for the ray backend (backend='ray')")
-    randomization = randomization or Randomization()
     run["randomize"] = randomization.to_json()
     if initial not in INITIAL_POSES:
         raise ValueError(f"Unknown initial poses {initial!r}; valid: {INITIAL_POSES}")
@@ -477,76 +505,90 @@ def evaluate(
     if perception is not None and perception.uses_cameras:
         perception.check_kinds(objects or ())
         run["perception"] = perception.to_json()
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    with folder_lock(folder):  # one run at a time per folder
-        _check_run(folder, run)
-        kinds = tuple(objects or ())
+    return run, explicit, trials
 
-        def size(index: int) -> int | None:
-            """Objects (rows) in scene ``index``."""
-            if explicit is None:
-                return len(kinds)
-            return len(explicit[index]) if 0 <= index < len(explicit) else None
 
-        path = folder / "trials.jsonl"
-        rows, done = _resume_rows(path, seed, modes, trials, size)
-        jobs = [
-            (
-                m,
-                kinds,
-                seed,
-                i,
-                None if explicit is None else explicit[i],
-                randomization,
-                perception,
-                initial,
-                path_search,
-            )
-            for m, i in _pending(done, modes, trials)
-        ]
-        wall_before, runs_before = _previous_wall(folder)
-        counted = bool(jobs) or runs_before == 0  # a rerun with nothing left to do is not a run
-        runs = runs_before + counted
-        t0 = time.perf_counter()
+class _Summary:
+    """``summary.json`` of a run folder, rewritten as scenes finish.
 
-        def write_summary() -> dict[str, Any]:
-            wall = wall_before + (time.perf_counter() - t0 if counted else 0.0)
-            summary = summarize(select_rows(rows, seed, trials, modes), wall)
-            summary["runs"] = runs
-            summary["run"] = run
-            _write_atomic(folder / "summary.json", (json.dumps(summary, indent=2) + "\n").encode())
-            return summary
+    Its ``wall_s`` is the total wall time of all the runs that built the folder: the previous
+    ``summary.json``'s ``wall_s`` (if the folder had one) plus this run's time; ``runs`` counts
+    those runs (a rerun that finds every scene finished, ``counted`` False, adds neither). A run
+    killed outright (SIGKILL) counts up to its last rewrite, which comes at most every
+    ``SUMMARY_EVERY_S`` and less often when summarising takes long (:meth:`maybe_write`).
+    """
 
-        bar = None
-        if progress:
-            bar = tqdm(
-                total=trials * len(modes), initial=trials * len(modes) - len(jobs), unit="scene",
-                file=sys.stderr, desc="evaluate", smoothing=0.1,
-            )  # fmt: skip
-        last_write, write_cost = -np.inf, 0.0
-        with path.open("a") as fh, _scene_results(jobs, workers, backend, address) as results:
-            try:
-                for scene_rows in results:
-                    for row in scene_rows:
-                        fh.write(json.dumps(row) + "\n")
-                    fh.flush()
-                    rows.extend(scene_rows)
-                    # So that a killed run's time still counts; not after every scene of a long run,
-                    # where summarising all the rows would come to cost more than the scenes.
-                    now = time.perf_counter()
-                    if now - last_write >= max(SUMMARY_EVERY_S, 10.0 * write_cost):
-                        write_summary()
-                        last_write, write_cost = now, time.perf_counter() - now
-                    if bar is not None:
-                        bar.update(1)
-            except BaseException:  # Ctrl-C or an error: the summary of the scenes finished so far
-                write_summary()
-                raise
-            finally:
+    def __init__(
+        self,
+        folder: Path,
+        rows: list[TrialRow],
+        run: dict[str, Any],
+        seed: int,
+        trials: int,
+        modes: Sequence[str],
+        counted: bool,
+    ) -> None:
+        self.folder, self.rows, self.run = folder, rows, run
+        self.seed, self.trials, self.modes = seed, trials, modes
+        self.wall_before, runs_before = _previous_wall(folder)
+        self.counted = counted or runs_before == 0  # a rerun with nothing left is not a run
+        self.runs = runs_before + self.counted
+        self.t0 = time.perf_counter()
+        self.last_write, self.write_cost = -np.inf, 0.0
+
+    def write(self) -> dict[str, Any]:
+        """Write it now; returns it."""
+        wall = self.wall_before + (time.perf_counter() - self.t0 if self.counted else 0.0)
+        summary = summarize(select_rows(self.rows, self.seed, self.trials, self.modes), wall)
+        summary["runs"] = self.runs
+        summary["run"] = self.run
+        data = (json.dumps(summary, indent=2) + "\n").encode()
+        _write_atomic(self.folder / "summary.json", data)
+        return summary
+
+    def maybe_write(self) -> None:
+        """Write it if ``SUMMARY_EVERY_S`` has passed since the last write, and ten times as
+        long as that write took: so that a killed run's time still counts, but not after every
+        scene of a long run, where summarising all the rows would come to cost more than the
+        scenes."""
+        now = time.perf_counter()
+        if now - self.last_write >= max(SUMMARY_EVERY_S, 10.0 * self.write_cost):
+            self.write()
+            self.last_write, self.write_cost = now, time.perf_counter() - now
+
+
+def _collect(
+    path: Path,
+    jobs: list[tuple],
+    where: tuple[int, str, str | None],
+    summary: _Summary,
+    progress: bool,
+    total: int,
+) -> None:
+    """Run ``jobs`` where ``(workers, backend, address)`` say and append each scene's rows to
+    ``path`` (and to ``summary.rows``) as it finishes, with a progress bar over ``total`` scenes
+    if ``progress``; on Ctrl-C or an error the summary of the scenes finished so far is
+    written."""
+    bar = None
+    if progress:
+        bar = tqdm(total=total, initial=total - len(jobs), unit="scene", file=sys.stderr,
+                   desc="evaluate", smoothing=0.1)  # fmt: skip
+    with path.open("a") as fh, _scene_results(jobs, *where) as results:
+        try:
+            for scene_rows in results:
+                for row in scene_rows:
+                    fh.write(json.dumps(row) + "\n")
+                fh.flush()
+                summary.rows.extend(scene_rows)
+                summary.maybe_write()
                 if bar is not None:
-                    bar.close()
-        return write_summary()
+                    bar.update(1)
+        except BaseException:  # Ctrl-C or an error: the summary of the scenes finished so far
+            summary.write()
+            raise
+        finally:
+            if bar is not None:
+                bar.close()
 
 
 def load_ray_backend() -> Any:

@@ -95,14 +95,7 @@ def sweep(
     base = randomization or Randomization()
     specs = [base.with_fixed(factor, v) for v in values]  # checks every value before any runs
     folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / "sweep.json"
-    if path.exists():
-        old = json.loads(path.read_text()).get("factor")
-        if old != factor:
-            raise ValueError(
-                f"{folder} holds a sweep of {old}, not {factor}; choose another output folder"
-            )
+    path = _sweep_file(folder, factor)
     t0 = time.perf_counter()
     points = []
     with _backend_session(backend, workers, address):
@@ -111,23 +104,10 @@ def sweep(
             summary = evaluate(
                 modes, objects, trials, seed, folder / name, workers=workers, progress=progress,
                 randomization=spec, backend=backend, address=address, perception=perception,
-                initial=initial,
-                path_search=path_search,
+                initial=initial, path_search=path_search,
             )  # fmt: skip
-            results = {
-                mode: {kind: {k: s[k] for k in POINT_KEYS} for kind, s in summary[mode].items()}
-                for mode in PIVOT_MODES
-                if mode in summary
-            }
             points.append({"value": value, "dir": name, "wall_s": summary["wall_s"],
-                           "results": results})  # fmt: skip
-    below: dict[str, dict[str, list[float]]] = {}
-    for p in points:
-        for mode, kinds in p["results"].items():
-            for kind, s in kinds.items():
-                lst = below.setdefault(mode, {}).setdefault(kind, [])
-                if s["success_rate"] is not None and s["success_rate"] < SWEEP_THRESHOLD:
-                    lst.append(p["value"])
+                           "results": _point_results(summary)})  # fmt: skip
     out_json = {
         "factor": factor,
         "unit": FACTOR_UNITS[factor],
@@ -138,13 +118,47 @@ def sweep(
         "seed": seed,
         "randomize": base.to_json(),
         "threshold": SWEEP_THRESHOLD,
-        "below_90": below,
+        "below_90": _below(points),
         "wall_s": round(sum(p["wall_s"] or 0.0 for p in points), 2),
         "this_run_wall_s": round(time.perf_counter() - t0, 2),
         "points": points,
     }
     path.write_text(json.dumps(out_json, indent=2) + "\n")
     return out_json
+
+
+def _sweep_file(folder: Path, factor: str) -> Path:
+    """``folder/sweep.json`` (the folder made), refusing a folder that holds another factor's."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "sweep.json"
+    if path.exists():
+        old = json.loads(path.read_text()).get("factor")
+        if old != factor:
+            raise ValueError(
+                f"{folder} holds a sweep of {old}, not {factor}; choose another output folder"
+            )
+    return path
+
+
+def _point_results(summary: dict[str, Any]) -> dict[str, dict[str, dict[str, Any]]]:
+    """One value's results in ``sweep.json``: ``POINT_KEYS`` of each mode and class."""
+    return {
+        mode: {kind: {k: s[k] for k in POINT_KEYS} for kind, s in summary[mode].items()}
+        for mode in PIVOT_MODES
+        if mode in summary
+    }
+
+
+def _below(points: list[dict[str, Any]]) -> dict[str, dict[str, list[float]]]:
+    """Per mode and class, the values where success falls below ``SWEEP_THRESHOLD``."""
+    below: dict[str, dict[str, list[float]]] = {}
+    for p in points:
+        for mode, kinds in p["results"].items():
+            for kind, s in kinds.items():
+                lst = below.setdefault(mode, {}).setdefault(kind, [])
+                if s["success_rate"] is not None and s["success_rate"] < SWEEP_THRESHOLD:
+                    lst.append(p["value"])
+    return below
 
 
 def format_sweep(result: dict[str, Any], markdown: bool = False) -> str:

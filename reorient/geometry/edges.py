@@ -147,6 +147,56 @@ def _axis_name(a: np.ndarray) -> str:
     return np.array2string(np.round(a, 2) + 0.0, precision=2, suppress_small=True)
 
 
+def _best_turn(
+    box: OrientedBox,
+    ups: np.ndarray,
+    u0: np.ndarray,
+    r: np.ndarray,
+    rel_vertices: np.ndarray,
+    table_z: float,
+    tol: float,
+) -> tuple[tuple[float, np.ndarray, float] | None, list[str]]:
+    """:func:`pivot_screw`'s choice of up axis for the edge along ``u0`` through ``r``: the
+    smallest turn ``(theta, axis, residual tilt)`` that lifts the centre, keeps ``rel_vertices``
+    (relative to ``r``) within ``tol`` of the table and leaves at most ``MAX_RESIDUAL_TILT``;
+    None if none does, with each axis's reason."""
+    z_p = _Z - (_Z @ u0) * u0
+    best: tuple[float, np.ndarray, float] | None = None
+    reasons = []
+    for a in ups:
+        a = a / np.linalg.norm(a)
+        a_p = a - (a @ u0) * u0
+        if np.linalg.norm(a_p) < 1e-6 or np.linalg.norm(z_p) < 1e-6:
+            reasons.append(f"up axis {_axis_name(a)} is parallel to the edge")
+            continue
+        theta = float(np.arctan2(u0 @ np.cross(a_p, z_p), a_p @ z_p))
+        a_rot = rotation_about(u0, theta) @ a
+        tilt = float(np.arctan2(np.linalg.norm(np.cross(a_rot, _Z)), a_rot @ _Z))
+        lift = float(np.cross(theta * u0, box.center - r) @ _Z)
+        if lift <= 1e-9:
+            why = "would push the object into the table" if lift < 0.0 else "is zero"
+            reasons.append(
+                f"up axis {_axis_name(a)}: its {np.rad2deg(abs(theta)):.1f} deg pivot {why}"
+            )
+            continue
+        if tilt > MAX_RESIDUAL_TILT:
+            limit = np.rad2deg(MAX_RESIDUAL_TILT)
+            reasons.append(
+                f"up axis {_axis_name(a)}: residual tilt {np.rad2deg(tilt):.1f} > {limit} deg"
+            )
+            continue
+        # The eight rotations rotation_about(u0, s * theta) in one SciPy call: the same rotation
+        # vectors (s theta) u0, and SciPy converts each row of a stack as it does a single one.
+        turns = Rotation.from_rotvec((np.linspace(0.125, 1.0, 8) * theta)[:, None] * u0)
+        below = min(float(np.min(rel_vertices @ R[2] + r[2])) for R in turns.as_matrix())
+        if below < table_z - tol:
+            reasons.append(f"up axis {_axis_name(a)}: goes {table_z - below:.3f} m into the table")
+            continue
+        if best is None or abs(theta) < abs(best[0]):
+            best = (theta, a, tilt)
+    return best, reasons
+
+
 def pivot_screw(
     box: OrientedBox,
     edge_index: int,
@@ -199,42 +249,9 @@ def pivot_screw(
     p0, p1 = box.edges[edge_index]
     u0 = (p1 - p0) / np.linalg.norm(p1 - p0)
     r = (p0 + p1) / 2.0
-    z_p = _Z - (_Z @ u0) * u0
-    best: tuple[float, np.ndarray, float] | None = None
-    reasons = []
     # The box's corners (a property computed at each access: once here), or the object's points.
     rel_vertices = (box.points_W if dip_points and box.points_W is not None else box.vertices) - r
-    for a in ups:
-        a = a / np.linalg.norm(a)
-        a_p = a - (a @ u0) * u0
-        if np.linalg.norm(a_p) < 1e-6 or np.linalg.norm(z_p) < 1e-6:
-            reasons.append(f"up axis {_axis_name(a)} is parallel to the edge")
-            continue
-        theta = float(np.arctan2(u0 @ np.cross(a_p, z_p), a_p @ z_p))
-        a_rot = rotation_about(u0, theta) @ a
-        tilt = float(np.arctan2(np.linalg.norm(np.cross(a_rot, _Z)), a_rot @ _Z))
-        lift = float(np.cross(theta * u0, box.center - r) @ _Z)
-        if lift <= 1e-9:
-            why = "would push the object into the table" if lift < 0.0 else "is zero"
-            reasons.append(
-                f"up axis {_axis_name(a)}: its {np.rad2deg(abs(theta)):.1f} deg pivot {why}"
-            )
-            continue
-        if tilt > MAX_RESIDUAL_TILT:
-            limit = np.rad2deg(MAX_RESIDUAL_TILT)
-            reasons.append(
-                f"up axis {_axis_name(a)}: residual tilt {np.rad2deg(tilt):.1f} > {limit} deg"
-            )
-            continue
-        # The eight rotations rotation_about(u0, s * theta) in one SciPy call: the same rotation
-        # vectors (s theta) u0, and SciPy converts each row of a stack as it does a single one.
-        turns = Rotation.from_rotvec((np.linspace(0.125, 1.0, 8) * theta)[:, None] * u0)
-        below = min(float(np.min(rel_vertices @ R[2] + r[2])) for R in turns.as_matrix())
-        if below < table_z - tol:
-            reasons.append(f"up axis {_axis_name(a)}: goes {table_z - below:.3f} m into the table")
-            continue
-        if best is None or abs(theta) < abs(best[0]):
-            best = (theta, a, tilt)
+    best, reasons = _best_turn(box, ups, u0, r, rel_vertices, table_z, tol)
     if best is None:
         raise ValueError(f"edge {edge_index} would not stand the object up: " + "; ".join(reasons))
     theta, a, tilt = best

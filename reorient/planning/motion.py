@@ -14,6 +14,7 @@ import copy
 import itertools
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -321,24 +322,9 @@ def plan_rrtconnect(
     ou.setLogLevel(ou.LogLevel.LOG_NONE)  # setSeed logs an error after the first plan (harmless)
     try:
         ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)  # OMPL ignores seed 0
-        space = ob.RealVectorStateSpace(7)
-        bounds = ob.RealVectorBounds(7)
-        bounds.low, bounds.high = checker.lower.tolist(), checker.upper.tolist()
-        space.setBounds(bounds)
-        setup = og.SimpleSetup(space)
-
-        def is_valid(state: ob.State) -> bool:  # unvalidated fast path of checker.is_free
-            checker._collide(np.array([state[i] for i in range(7)]), gripper_opening)
-            return len(checker._colliding_pairs(None)) == 0
-
-        setup.setStateValidityChecker(is_valid)
-        si = setup.getSpaceInformation()
-        si.setStateValidityCheckingResolution(max_step / space.getMaximumExtent())
-        start, goal = space.allocState(), space.allocState()
-        for i in range(7):  # (space.copyFromReals segfaults before the space's setup())
-            start[i], goal[i] = float(ends["q_start"][i]), float(ends["q_goal"][i])
-        setup.setStartAndGoalStates(start, goal)
-        setup.setPlanner(og.RRTConnect(si))
+        setup, si, start, goal, _valid = _ompl_problem(
+            checker, ends["q_start"], ends["q_goal"], max_step, gripper_opening
+        )
         if direct:
             setup.setup()  # checkMotion needs the space information set up
             if si.checkMotion(start, goal):
@@ -354,6 +340,38 @@ def plan_rrtconnect(
         )
     finally:
         ou.setLogLevel(level)
+
+
+def _ompl_problem(
+    checker: CollisionChecker,
+    q_start: np.ndarray,
+    q_goal: np.ndarray,
+    max_step: float,
+    gripper_opening: float,
+) -> tuple[Any, Any, Any, Any, Any]:
+    """The RRTConnect problem of :func:`plan_rrtconnect`: the joint space within the limits,
+    the checker as the validity test (motions checked every ``max_step``), the start and goal;
+    returns the setup, its space information, the two states and the validity test (which the
+    caller keeps alive while OMPL calls it)."""
+    space = ob.RealVectorStateSpace(7)
+    bounds = ob.RealVectorBounds(7)
+    bounds.low, bounds.high = checker.lower.tolist(), checker.upper.tolist()
+    space.setBounds(bounds)
+    setup = og.SimpleSetup(space)
+
+    def is_valid(state: ob.State) -> bool:  # unvalidated fast path of checker.is_free
+        checker._collide(np.array([state[i] for i in range(7)]), gripper_opening)
+        return len(checker._colliding_pairs(None)) == 0
+
+    setup.setStateValidityChecker(is_valid)
+    si = setup.getSpaceInformation()
+    si.setStateValidityCheckingResolution(max_step / space.getMaximumExtent())
+    start, goal = space.allocState(), space.allocState()
+    for i in range(7):  # (space.copyFromReals segfaults before the space's setup())
+        start[i], goal[i] = float(q_start[i]), float(q_goal[i])
+    setup.setStartAndGoalStates(start, goal)
+    setup.setPlanner(og.RRTConnect(si))
+    return setup, si, start, goal, is_valid
 
 
 @dataclass(frozen=True, eq=False)

@@ -16,7 +16,7 @@ A failure is raised as :class:`PlanningFailure` with a reason from
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -709,33 +709,7 @@ def plan_pivot(
     box = object_box(obj, X_WO)
     ups = obj.upright_axes_W(X_WO) if up_axes_W is None else np.atleast_2d(up_axes_W)
     dip_points = obj.kind in YCB_KINDS  # the scans' boxes are not their shape: test the mesh
-    if edge is not None:
-        first = choose_pivot_edge(box, ups, table_z, edge=edge, dip_points=dip_points)
-
-        def screws() -> Iterator[PivotScrew]:
-            yield first
-
-    else:
-        try:
-            # One edge report for the choice and the fallbacks, which would each compute the same
-            # screws again, after the "already upright" check (see docs/history.md, One edge
-            # report per plan).
-            report = edge_report(box, check_tilted(ups), table_z, dip_points=dip_points)
-            first = choose_pivot_edge(box, ups, table_z, report=report)
-        except ValueError as err:
-            raise PlanningFailure("no_edge", str(err)) from None
-
-        def screws() -> Iterator[PivotScrew]:  # the fallbacks listed only if the first fails
-            yield first
-            yield from sorted(
-                (
-                    s
-                    for s in candidate_edges(box, ups, table_z, report=report)
-                    if s.edge_index != first.edge_index
-                ),
-                key=lambda s: -s.base_distance,
-            )
-
+    first, screws = _screws(box, ups, table_z, edge, dip_points)
     search = _Search(obj, box, X_WO, object_index, ik, q_now, table_z, mode, timing, checker)
     passes = ("local", "grid") if ik.path_search == "grid" else ("local",)
     for how in passes:
@@ -748,6 +722,39 @@ def plan_pivot(
     last = search.failures[-1]
     detail = "; ".join(f.detail for f in search.failures)
     raise PlanningFailure(last.reason, detail, first, grasps_tried=search.tried)
+
+
+def _screws(
+    box: OrientedBox, ups: np.ndarray, table_z: float, edge: int | None, dip_points: bool
+) -> tuple[PivotScrew, Callable[[], Iterator[PivotScrew]]]:
+    """The first edge's screw and the edges to try in order: ``edge`` alone if given, else the
+    admissible edge farthest from the base, then the others by distance (listed only if the
+    first fails); raises ``no_edge`` when no edge is admissible (or ``ValueError`` for a bad
+    ``edge``)."""
+    if edge is not None:
+        only = choose_pivot_edge(box, ups, table_z, edge=edge, dip_points=dip_points)
+        return only, lambda: iter([only])
+    try:
+        # One edge report for the choice and the fallbacks, which would each compute the same
+        # screws again, after the "already upright" check (see docs/history.md, One edge report
+        # per plan).
+        report = edge_report(box, check_tilted(ups), table_z, dip_points=dip_points)
+        first = choose_pivot_edge(box, ups, table_z, report=report)
+    except ValueError as err:
+        raise PlanningFailure("no_edge", str(err)) from None
+
+    def screws() -> Iterator[PivotScrew]:
+        yield first
+        yield from sorted(
+            (
+                s
+                for s in candidate_edges(box, ups, table_z, report=report)
+                if s.edge_index != first.edge_index
+            ),
+            key=lambda s: -s.base_distance,
+        )
+
+    return first, screws
 
 
 class _Search:
