@@ -14,6 +14,7 @@ from reorient.evaluation.stats import rate_text, summarize, wilson_interval
 from reorient.rollout.recording import verify_recording
 from reorient.rollout.rows import PIVOT_KEYS, ROW_KEYS
 from reorient.sim.sampling import sample_scene, scene_rng
+from reorient.viz.evaluation import radial_angle_deg
 
 
 def test_wilson_interval_known_values():
@@ -407,3 +408,12 @@ def test_repeated_rows_are_read_once_with_a_warning(tmp_path):
     with pytest.warns(TrialsFileWarning, match="1 repeated rows"):
         got = read_rows(path)
     assert [r["success"] for r in got] == [True, False]
+
+
+def test_the_radial_angle_folds_only_objects_upright_either_way():
+    """A scan, upright one way only (cap or opening up), keeps its angle in [0, 180]: its up axis
+    pointing at the base is 180 deg, as the bottle's; a cuboid's is folded to 0."""
+    at_base = {"initial_x_m": 0.5, "initial_y_m": 0.0, "initial_heading_deg": 180.0}
+    assert radial_angle_deg({**at_base, "object": "sugar_box"}) == pytest.approx(180.0)
+    assert radial_angle_deg({**at_base, "object": "bottle"}) == pytest.approx(180.0)
+    assert radial_angle_deg({**at_base, "object": "cuboid"}) == pytest.approx(0.0)

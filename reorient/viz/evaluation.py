@@ -20,7 +20,7 @@ from matplotlib.patches import Polygon
 
 from reorient.evaluation.compare import is_plannable
 from reorient.evaluation.stats import TARGETS, wilson_interval
-from reorient.geometry.objects import ALL_KINDS, YCB_KINDS
+from reorient.geometry.objects import ALL_KINDS, YCB_KINDS, upright_axes
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.judge import EXCLUDED_LABELS, UPRIGHT_TOL_DEG
 from reorient.sim.sampling import REGION_HEADING_DEG, REGION_RADIUS
@@ -265,13 +265,21 @@ def radial_angle_deg(row: Mapping[str, Any]) -> float:
     """Angle between an object's initial up axis and the horizontal direction from the robot base
     to the object [deg], from a ``trials.jsonl`` row.
 
-    0 means the up axis points straight away from the base, 90 across. A cuboid or a cylinder is
-    upright either way up, so its angle is folded into [0, 90]; the bottle's (cap up only) is in
-    [0, 180] (180: the cap points at the base).
+    0 means the up axis points straight away from the base, 90 across. An object upright either
+    way up (a cuboid, a cylinder: :func:`upright_either_way`) has its angle folded into [0, 90];
+    one upright one way only (the bottle and the other scans, cap or opening up) is in [0, 180]
+    (180: its up axis points at the base).
     """
     azimuth = np.degrees(np.arctan2(row["initial_y_m"], row["initial_x_m"]))
     rel = abs((row["initial_heading_deg"] - azimuth + 180.0) % 360.0 - 180.0)
-    return float(rel if row["object"] == "bottle" else min(rel, 180.0 - rel))
+    return float(min(rel, 180.0 - rel) if upright_either_way(row["object"]) else rel)
+
+
+def upright_either_way(kind: str) -> bool:
+    """Whether an object of ``kind`` is upright with its up axis either way up (the upright axes
+    of :func:`reorient.geometry.objects.upright_axes` come in opposite pairs)."""
+    axes = upright_axes(kind, np.ones(3))
+    return bool(any(np.allclose(a, -b) for a in axes for b in axes))
 
 
 def plot_success_by_radial_angle(
@@ -300,7 +308,7 @@ def plot_success_by_radial_angle(
                 continue
             angle = np.array([radial_angle_deg(r) for r in sel])
             ok = np.array([bool(r["success"]) for r in sel])
-            top = 180.0 if kind == "bottle" else 90.0
+            top = 90.0 if upright_either_way(kind) else 180.0
             edges = np.arange(0.0, top + bin_deg, bin_deg)
             idx = np.clip(np.digitize(angle, edges) - 1, 0, len(edges) - 2)
             centre, rate, lo, hi = [], [], [], []
