@@ -4,10 +4,11 @@ checks what was drawn (and the small read-outs the drawings need). conftest.py s
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 from scipy.spatial.transform import Rotation
 
 from reorient.evaluation.compare import compare_modes, paired_rows, scene_objects
-from reorient.geometry.objects import ObjectSpec
+from reorient.geometry.objects import ObjectSpec, object_mesh
 from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import plan_pivot
 from reorient.rollout.controller import Trace
@@ -16,6 +17,7 @@ from reorient.rollout.results import ObjectResult
 from reorient.sim.panda import HOME_Q, SLIP_JOINTS, panda_spec
 from reorient.sim.sampling import lying_pose
 from reorient.sim.scene import TABLE_Z
+from reorient.viz.edges import draw_object
 from reorient.viz.pivot import (
     draw_frame,
     draw_gripper,
@@ -230,3 +232,14 @@ def test_outcome_top_view(ax, pairs):
     assert counts == {"both": 1, "only slip": 1, "only rigid": 0, "neither": 0}
     assert [t.get_text() for t in ax.texts] == ["0/1"]
     assert draw_outcome_top_view(ax, p, objects, kind="cuboid")["only slip"] == 0
+
+
+def test_a_scan_is_drawn_as_a_solid_of_its_mesh():
+    fig = plt.figure()
+    for spec in (ObjectSpec.bottle(), ObjectSpec.scan("sugar_box")):
+        ax = fig.add_subplot(projection="3d")
+        draw_object(ax, spec, np.eye(4))
+        fig.canvas.draw()  # a 3-D collection has its 2-D paths once projected
+        (solid,) = [c for c in ax.collections if isinstance(c, Poly3DCollection)]
+        assert len(solid.get_paths()) == len(object_mesh(spec.kind).faces)  # every face, filled
+    plt.close(fig)

@@ -15,6 +15,7 @@ from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from reorient.geometry.edges import PivotScrew, edge_report, grasp_width, ground_edges, pivot_screw
 from reorient.geometry.obb import OrientedBox
+from reorient.geometry.objects import ObjectSpec, object_box, object_mesh
 
 #: Colours used by :func:`draw_pivot_scene`.
 COLORS = {
@@ -77,6 +78,35 @@ def draw_cylinder(
         ax.plot(*p_W[k].T, color=color, lw=1.0)
 
 
+def draw_mesh(
+    ax: Any,
+    vertices_W: npt.ArrayLike,
+    faces: npt.ArrayLike,
+    color: str = COLORS["object"],
+    alpha: float = 0.35,
+) -> None:
+    """Draw a triangle mesh as a solid: its vertices (n, 3) in world [m] and faces (m, 3), every
+    face (a scan's 16,000 take matplotlib about a second)."""
+    v, f = np.asarray(vertices_W, dtype=float), np.asarray(faces)
+    ax.add_collection3d(Poly3DCollection(v[f], facecolor=color, alpha=alpha, edgecolor="none"))
+
+
+def draw_object(
+    ax: Any, spec: ObjectSpec, X_WO: npt.ArrayLike, color: str = COLORS["object"]
+) -> None:
+    """Draw the object itself as a solid at pose ``X_WO`` (4, 4): a cuboid's box, a cylinder's
+    surface, a scan's (the bottle's too) visual mesh."""
+    X = np.asarray(X_WO, dtype=float)
+    if spec.is_mesh:
+        mesh = object_mesh(spec.kind)
+        draw_mesh(ax, np.asarray(mesh.vertices) @ X[:3, :3].T + X[:3, 3], mesh.faces, color)
+    elif spec.kind == "cylinder":
+        radius, height = spec.size
+        draw_cylinder(ax, radius, height, X, color=color)
+    else:
+        draw_cuboid(ax, object_box(spec, X), color=color)
+
+
 def draw_points(
     ax: Any, points_W: npt.ArrayLike, n: int = 1500, color: str = COLORS["object"]
 ) -> None:
@@ -98,12 +128,12 @@ def draw_pivot_scene(
 ) -> None:
     """Draw the OBB, its ground edges, the admissible candidates, the chosen edge and its axis.
 
-    Draw the object itself first (:func:`draw_cuboid`, :func:`draw_cylinder` or
-    :func:`draw_points`). Ground edges are blue, candidates green (labelled with their index),
-    the chosen edge thick red with the screw axis ``u`` as a purple arrow of length ``arrow`` [m]
-    from its midpoint; a black arrow on the table points from the chosen edge toward the robot
-    base at ``base_xy`` [m] (use :func:`draw_top_view` to see the base itself). The table is a
-    grey plane, and the view looks at the box's longest side from 30 degrees off its normal.
+    Draw the object itself first (:func:`draw_object`). Ground edges are blue, candidates green
+    (labelled with their index), the chosen edge thick red with the screw axis ``u`` as a purple
+    arrow of length ``arrow`` [m] from its midpoint; a black arrow on the table points from the
+    chosen edge toward the robot base at ``base_xy`` [m] (use :func:`draw_top_view` to see the
+    base itself). The table is a grey plane, and the view looks at the box's longest side from 30
+    degrees off its normal.
     """
     draw_box(ax, box)
     for i in ground_edges(box, table_z, tol):
