@@ -2,9 +2,9 @@
 
 Reads the slip rows of a ground-truth evaluation and of a depth-perception one made with the same
 seed (the same scenes), keeps the scenes both have, and prints, per object class, the success of
-each with its Wilson interval, the median final position error, the medians of the estimate
-errors, how often the up axis (a bottle's cap) was right, and how often the robot's own check
-after its pivot agreed with the judgement. With ``--noise DIR`` it also prints success against
+each with its Wilson interval, the median final position error over the objects moved, the
+medians of the estimate errors, how often the up axis (a bottle's cap) was right, and how often
+the robot's own check after its pivot agreed with the judgement. With ``--noise DIR`` it also prints success against
 depth noise and segmenter from the folders ``DIR/<segmentation>_<mm>mm``.
 
 Usage::
@@ -46,6 +46,12 @@ def _med(rows: list[dict], key: str, scale: float = 1.0) -> str:
     return f"{scale * np.median(vals):.1f}" if vals else "-"
 
 
+def _moved(rows: list[dict]) -> list[dict]:
+    """The rows of objects the robot moved (an executed pivot; rows from before ``pivots`` was a
+    key: a cycle time): one never moved is 0 mm from its own goal."""
+    return [r for r in rows if (r["pivots"] if "pivots" in r else r.get("cycle_s") is not None)]
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("truth", type=Path, help="evaluation folder with --perception truth")
@@ -56,9 +62,9 @@ def main() -> int:
     keys = sorted(set(truth) & set(depth))
     scenes = len({s for s, _ in keys})
     print(f"{scenes} scenes in both (slip); the depth run's failures by label in the last column\n")
-    print("| object | truth: success [95% CI] | depth: success [95% CI] | pos mm truth / depth "
-          "| centre mm | yaw deg | up deg | up right | extent mm | own check agrees | "
-          "depth failures |")  # fmt: skip
+    print("| object | truth: success [95% CI] | depth: success [95% CI] | "
+          "pos mm (moved) truth / depth | centre mm | yaw deg | up deg | up right | extent mm | "
+          "own check agrees | depth failures |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for kind in OBJECT_KINDS:
         ks = [k for k in keys if truth[k]["object"] == kind]
@@ -77,8 +83,9 @@ def main() -> int:
             if not r["success"]:
                 fails[r["failure"]] = fails.get(r["failure"], 0) + 1
         why = ", ".join(f"{v} {k}" for k, v in sorted(fails.items())) or "-"
-        print(f"| {kind} | {_rate(t)} | {_rate(d)} | {_med(t, 'position_error_m', 1e3)} / "
-              f"{_med(d, 'position_error_m', 1e3)} | {_med(d, 'est_center_error_m', 1e3)} | "
+        pos = " / ".join(_med(_moved(x), "position_error_m", 1e3) for x in (t, d))
+        centre = _med(d, "est_center_error_m", 1e3)
+        print(f"| {kind} | {_rate(t)} | {_rate(d)} | {pos} | {centre} | "
               f"{_med(d, 'est_yaw_error_deg')} | {_med(d, 'est_up_error_deg')} | {right} | "
               f"{_med(d, 'est_extent_error_m', 1e3)} | {agree} | {why} |")  # fmt: skip
     if args.noise is not None:

@@ -91,7 +91,7 @@ STUDIES: tuple[Study, ...] = (
         ("study",),
         "{py} -m reorient evaluate --mode both --objects cuboid,cylinder,bottle --trials 300 "
         "--seed 0 --workers {workers} --no-progress --no-plots --out {root}/study",
-        "the full study: 300 random scenes of three objects, both grasp models (README: Results)",
+        "the full study: 300 random scenes of three objects, both grasp models (docs/results.md)",
     ),
     Study(
         "randomized",
@@ -99,7 +99,7 @@ STUDIES: tuple[Study, ...] = (
         "{py} -m reorient evaluate --mode both --objects cuboid,cylinder,bottle --trials 300 "
         "--seed 2 --workers {workers} --no-progress --no-plots --randomize "
         "data/randomize/isaaclab_like.toml --out {root}/randomized",
-        "the randomised study: 300 scenes, every physics factor drawn (README: Robustness)",
+        "the randomised study: 300 scenes, every physics factor drawn (docs/robustness.md)",
     ),
     Study(
         "perception",
@@ -124,28 +124,28 @@ STUDIES: tuple[Study, ...] = (
         ("benchmark.json",),
         "{py} scripts/benchmark.py --workers {one_and_workers} --ray-workers {workers} "
         "--json {root}/benchmark.json --json-key after",
-        "step rate, where a scene's time goes, throughput with 1 and K workers (README: Speed)",
+        "step rate, where a scene's time goes, throughput with 1 and K workers (docs/speed.md)",
     ),
     Study(
         "benchmark_local",
         ("benchmark_local.json",),
         "{py} scripts/benchmark.py --path-search local --workers {one_and_workers} --ray-workers "
         "{workers} --json {root}/benchmark_local.json",
-        "the same with the local search only, the planner before the grid search (README: Speed)",
+        "the same with the local search only, the planner before the grid search (docs/speed.md)",
     ),
     Study(
         "throughput",
         ("throughput.json",),
         "{py} scripts/benchmark.py --sections eval --eval-scenes 12 --workers {one_and_workers} "
         "--ray-workers {workers} --json {root}/throughput.json",
-        "evaluation throughput, local processes and Ray, 12 scenes per mode (README: Throughput)",
+        "evaluation throughput, local processes and Ray, 12 scenes per mode (docs/scale_out.md)",
     ),
     Study(
         "throughput_40",
         ("throughput_40.json",),
         "{py} scripts/benchmark.py --sections eval --eval-scenes 40 --workers {workers} "
         "--ray-workers {workers} --json {root}/throughput_40.json",
-        "the same over 40 scenes per mode, K workers only (README: Throughput)",
+        "the same over 40 scenes per mode, K workers only (docs/scale_out.md)",
     ),
     Study(
         "study_local",
@@ -153,13 +153,13 @@ STUDIES: tuple[Study, ...] = (
         "{py} -m reorient evaluate --mode both --objects cuboid,cylinder,bottle --trials 300 "
         "--seed 0 --workers {workers} --no-progress --no-plots --path-search local "
         "--out {root}/study_local",
-        "the study's scenes planned with the local search only, the reference (README: Speed)",
+        "the study's scenes planned with the local search only, the reference (docs/speed.md)",
     ),
     Study(
         "sweeps",
         ("sweeps",),
         _SHELL + "sweeps.sh {root}",
-        "five one-factor sweeps, 100 scenes per value (README: Robustness)",
+        "five one-factor sweeps, 100 scenes per value (docs/robustness.md)",
     ),
 )
 NAMES = tuple(s.name for s in STUDIES)
