@@ -4,8 +4,8 @@ Reads the slip rows of a ground-truth evaluation and of a depth-perception one m
 seed (the same scenes), keeps the scenes both have, and prints, per object class, the success of
 each with its Wilson interval, the median final position error over the objects moved, the
 medians of the estimate errors, how often the up axis (a bottle's cap) was right, and how often
-the robot's own check after its pivot agreed with the judgement. With ``--noise DIR`` it also prints success against
-depth noise and segmenter from the folders ``DIR/<segmentation>_<mm>mm``.
+the robot's own check after its pivot agreed with the judgement. With ``--noise DIR`` it also
+prints success against depth noise and segmenter from the folders ``DIR/<segmentation>_<mm>mm``.
 
 Usage::
 
