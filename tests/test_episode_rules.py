@@ -179,7 +179,7 @@ def test_rows_count_the_grasps_tried(ik):
     """A plan that works at once has tried one grasp; a rigid object that fails in planning has
     considered every grasp of every admissible edge in each attempt, one failure per grasp in
     the detail of its last attempt, each of which ``scripts/rigid_failures.py`` can name, and
-    has tried (solved the path of) those the batched screen let through."""
+    has tried (solved the path of) those the batched screen let through, in each pass."""
     placed = sample_scene(list(OBJECT_KINDS), scene_rng(0, 0))  # the demo's scene
     slip, rigid = (_rows(run_scene(placed, mode=m, ik=ik)) for m in ("slip", "rigid"))
     assert all(r["success"] and r["grasps_tried"] >= 1 for r in slip)
@@ -192,6 +192,9 @@ def test_rows_count_the_grasps_tried(ik):
         # grasp screened out in the batched reachability check (no IK solution at its pregrasp
         # or along its pivot) has no path solved and is not counted as tried.
         solved = [d for d in per_grasp if "at the pregrasp or along the pivot" not in d]
-        assert r["grasps_tried"] == r["attempts"] * len(solved)
+        # The grid search solves each screened grasp's path twice, locally and over the grid
+        # (the detail gives the second pass's verdicts).
+        passes = 2 if ik.path_search == "grid" else 1
+        assert r["grasps_tried"] == r["attempts"] * passes * len(solved)
         assert len(per_grasp) > 1
         assert "other" not in {cause(d) for d in per_grasp}

@@ -237,7 +237,7 @@ def test_the_grid_search_plans_a_rigid_pivot_the_local_search_misses():
     args = (scene.objects[0], X_WO, 0)
     kwargs = {"mode": "rigid", "checker": checker}
     with pytest.raises(PlanningFailure) as local:
-        plan_pivot(*args, PandaIK(), HOME_Q, scene.table_z, **kwargs)
+        plan_pivot(*args, PandaIK(path_search="local"), HOME_Q, scene.table_z, **kwargs)
     grid_ik = PandaIK(path_search="grid")
     plan = plan_pivot(*args, grid_ik, HOME_Q, scene.table_z, **kwargs)
     assert local.value.reason == "ik" and plan.grasps_tried >= 1
