@@ -63,9 +63,10 @@ def main() -> int:
     scenes = len({s for s, _ in keys})
     print(f"{scenes} scenes in both (slip); the depth run's failures by label in the last column\n")
     print("| object | truth: success [95% CI] | depth: success [95% CI] | "
-          "pos mm (moved) truth / depth | centre mm | yaw deg | up deg | up right | extent mm | "
+          "pos mm (moved) truth / depth | centre mm | yaw deg | up deg | up right | turn deg | "
+          "extent mm | "
           "own check agrees | depth failures |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for kind in OBJECT_KINDS:
         ks = [k for k in keys if truth[k]["object"] == kind]
         ks = [k for k in ks if truth[k]["failure"] not in EXCLUDED_LABELS
@@ -87,6 +88,7 @@ def main() -> int:
         centre = _med(d, "est_center_error_m", 1e3)
         print(f"| {kind} | {_rate(t)} | {_rate(d)} | {pos} | {centre} | "
               f"{_med(d, 'est_yaw_error_deg')} | {_med(d, 'est_up_error_deg')} | {right} | "
+              f"{_med(d, 'est_turn_error_deg')} | "
               f"{_med(d, 'est_extent_error_m', 1e3)} | {agree} | {why} |")  # fmt: skip
     if args.noise is not None:
         runs = sorted(args.noise.glob("*_*mm"))

@@ -73,7 +73,7 @@ def run(kind: str, mode: str, trials: int, seed: int) -> dict:
         xy, yaw = sample_position(rng), rng.uniform(0.0, 2.0 * np.pi)
         R = Rotation.from_euler("z", yaw).as_matrix() @ pose.R_WO
         X = resting_pose_on_table(spec, R, xy, TABLE_Z)
-        res = run_scene([PlacedObject(spec, X, resting=True)], mode=mode, seed=trial)
+        res = run_scene([PlacedObject(spec, X)], mode=mode, seed=trial)
         row = trial_row(res.objects[0], trial, seed, res.wall_s)
         entry["rows"].append({key: row[key] for key in RECORD_KEYS})
     return entry

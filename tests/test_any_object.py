@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 from reorient import assets
 from reorient.evaluation.stats import summarize
 from reorient.geometry.edges import choose_pivot_edge
-from reorient.geometry.mesh_object import ycb_object
+from reorient.geometry.mesh_object import ROUND_GRASP_RAISE, ycb_object
 from reorient.geometry.objects import (
     ALL_KINDS,
     YCB_KINDS,
@@ -19,7 +19,7 @@ from reorient.geometry.objects import (
     object_box,
     resting_pose_on_table,
 )
-from reorient.planning.pivot import ROUND_GRASP_RAISE, max_grasp_raise
+from reorient.planning.pivot import max_grasp_raise
 from reorient.rollout.episode import run_scene
 from reorient.rollout.rows import trial_row
 from reorient.sim.sampling import (
@@ -122,7 +122,7 @@ def test_an_upside_down_bottle_rolls_onto_a_side_then_stands_up():
     low = np.abs(box.edges[:, :, 2] - box.vertices[:, 2].min()) < 1e-9
     assert np.all(low, axis=1).sum() == 4
     assert max_grasp_raise(spec, box) > ROUND_GRASP_RAISE  # the palm clears its base
-    res = run_scene([PlacedObject(spec, X, resting=True)], mode="slip", seed=1)
+    res = run_scene([PlacedObject(spec, X)], mode="slip", seed=1)
     row = trial_row(res.objects[0], 0, 1, res.wall_s)
     assert row["success"], row["detail"]
     assert row["planned_pivots"] == 2 and row["pivots"] == 2
@@ -133,19 +133,16 @@ def test_an_upside_down_bottle_rolls_onto_a_side_then_stands_up():
 
 
 def test_a_primitive_on_a_resting_pose_too_wide_to_grasp_is_unreachable():
-    # A cuboid flat on its 75 x 160 mm face, put there as --initial stable does: every pivot
-    # closes the fingers across 75 mm or more. Lying as the other studies place it, it is
-    # planned (and fails, no_edge) as before.
+    # A cuboid flat on its 75 x 160 mm face: every pivot closes the fingers across 75 mm or
+    # more. However it was placed (a scene file, a lying draw, --initial stable: one code path),
+    # its pivot graph has no graspable plan from there, and it is not tried.
     box = ObjectSpec.cuboid(0.045, 0.075, 0.16)
     R = Rotation.from_euler("y", 90, degrees=True).as_matrix()  # body x vertical: on 75 x 160
     X = resting_pose_on_table(box, R, [0.5, 0.1], TABLE_Z)
-    res = run_scene([PlacedObject(box, X, resting=True)], mode="slip", seed=1)
+    res = run_scene([PlacedObject(box, X)], mode="slip", seed=1)
     row = trial_row(res.objects[0], 0, 1, res.wall_s)
     assert row["failure"] == "unreachable" and row["attempts"] == 0
     assert row["planned_pivots"] is None and row["initial_pose_index"] is not None
-    res = run_scene([PlacedObject(box, X)], mode="slip", seed=1)
-    row = trial_row(res.objects[0], 0, 1, res.wall_s)
-    assert row["failure"] == "no_edge" and row["initial_pose_index"] is None
 
 
 def test_a_scan_pivots_over_a_face_that_is_not_square_to_its_box():

@@ -169,3 +169,65 @@ def test_every_subpackage_is_reachable_from_the_top_level():
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "True"
     assert sorted(reorient.SUBPACKAGES) == layers
+
+
+#: The modules that say what an object kind is: the registry and the object model.
+KIND_REGISTRY = ("geometry/objects.py", "geometry/mesh_object.py")
+#: Subsets of the kinds whose membership would be a branch by name (checking a name against all of
+#: them, ``ALL_KINDS`` or ``KINDS``, validates input and is allowed).
+_KIND_SETS = {"OBJECT_KINDS", "YCB_KINDS", "MESH_KINDS", "PERCEIVED_KINDS"}
+
+
+def _kind_branches(tree: ast.AST) -> list[int]:
+    """Lines of the comparisons that ask for an object kind by name: ``x.kind == ...``, a
+    comparison with a registered kind's name (not of a ``shape``: a shape may be called
+    ``cylinder`` too), or a membership test in a subset of the kinds."""
+    from reorient.geometry.objects import ALL_KINDS
+
+    lines = []
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Compare):
+            continue
+        operands = [node.left, *node.comparators]
+        shape = any(
+            (isinstance(o, ast.Attribute) and o.attr == "shape")
+            or (isinstance(o, ast.Name) and o.id == "shape")
+            for o in operands
+        )
+        named = not shape and any(
+            isinstance(o, ast.Constant) and o.value in ALL_KINDS for o in operands
+        )
+        by_attr = any(isinstance(o, ast.Attribute) and o.attr == "kind" for o in operands)
+        member = any(
+            isinstance(op, (ast.In, ast.NotIn))
+            and isinstance(o, (ast.Name, ast.Attribute))
+            and (o.id if isinstance(o, ast.Name) else o.attr) in _KIND_SETS
+            for op, o in zip(node.ops, node.comparators, strict=True)
+        )
+        if named or by_attr or member:
+            lines.append(node.lineno)
+    return lines
+
+
+def test_no_code_outside_the_registry_branches_on_a_kind_name():
+    # What an object is lives in its model (reorient.geometry.objects.KINDS and
+    # reorient.geometry.mesh_object.ObjectModel); everything else asks the model (its shape, its
+    # estimator, its symmetry), never the kind's name. Figures' styles keyed by name are data,
+    # not branches, and are not comparisons.
+    found = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(PACKAGE).as_posix()
+        if rel in KIND_REGISTRY:
+            continue
+        lines = _kind_branches(ast.parse(path.read_text()))
+        if lines:
+            found[rel] = lines
+    assert found == {}, f"kind-name branches outside the registry: {found}"
+
+
+def test_the_kind_branch_check_finds_a_branch():
+    code = (
+        'if obj.kind == "bottle":\n    pass\nif k in YCB_KINDS:\n    pass\n'
+        'if s == "cuboid":\n    pass\nif spec.shape == "cylinder":\n    pass\n'
+    )
+    assert _kind_branches(ast.parse(code)) == [1, 3, 5]

@@ -44,10 +44,9 @@ def test_an_object_upright_at_the_start_is_not_a_trial(ik):
 
 
 def test_an_object_moved_before_it_passed_its_own_check_keeps_its_own_label(ik):
-    # Object 1 is too wide for the hand (a planning failure, not retried). While object 0 is
-    # being pivoted, a per-step callback shoves object 1 across the table, before its own turn:
-    # it is planned from where it lies and ends with its own label (no edge fits the 8 cm hand),
-    # not "disturbed".
+    # Object 1 is too wide for the hand: no graspable pivot leads upright from its face, so it is
+    # labelled unreachable before anything moves. While object 0 is being pivoted, a per-step
+    # callback shoves object 1 across the table: it keeps its own label, not "disturbed".
     box = ObjectSpec.cuboid(0.05, 0.05, 0.15)
     wide = ObjectSpec.cuboid(0.095, 0.05, 0.15)
     placed = [
@@ -69,7 +68,7 @@ def test_an_object_moved_before_it_passed_its_own_check_keeps_its_own_label(ik):
     first, second = result.objects
     assert first.metrics is not None and first.metrics.success, first.detail
     assert second.disturbed_by is None
-    assert second.metrics is not None and second.metrics.failure == "no_edge"  # too wide
+    assert second.metrics is not None and second.metrics.failure == "unreachable"  # too wide
     assert _rows(result)[1]["disturbed_by"] is None
 
 

@@ -6,6 +6,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from reorient.geometry.edges import choose_pivot_edge
+from reorient.geometry.mesh_object import GRASP_PAD_DEPTH
 from reorient.geometry.objects import ObjectSpec, object_box, resting_pose_on_table
 from reorient.planning.grasp import (
     SWEEP_MARGIN,
@@ -17,7 +18,6 @@ from reorient.planning.grasp import (
 from reorient.planning.ik import PandaIK, seeds_toward
 from reorient.planning.motion import CollisionChecker
 from reorient.planning.pivot import (
-    GRASP_PAD_DEPTH,
     PIVOT_WAYPOINTS,
     max_grasp_raise,
     object_path,

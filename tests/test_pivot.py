@@ -226,10 +226,10 @@ def test_a_slow_rigid_plan_starts_a_search_for_a_faster_one(ik, monkeypatch):
 
 
 def test_the_grid_search_plans_a_rigid_pivot_the_local_search_misses():
-    """The study's scene 0 cylinder, alone on the table: no grasp of the rigid family plans with
+    """The study's scene 8 cuboid, alone on the table: no grasp of the rigid family plans with
     the warm-started local solver; the second pass over the analytic IK grid finds one, whose
     path reproduces its tcp poses and keeps the margin from every joint limit."""
-    placed = sample_scene(["cuboid", "cylinder", "bottle"], scene_rng(0, 0))[1]
+    placed = sample_scene(["cuboid", "cylinder", "bottle"], scene_rng(0, 8))[0]
     scene = build_scene([placed.spec], [placed.X_WO], slip=False)
     data = scene.make_data()
     settle(scene, data)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from reorient.geometry.mesh_object import primitive_object, ycb_object, ycb_objects
+from reorient.geometry.mesh_object import object_model, ycb_object, ycb_objects
 from reorient.geometry.objects import ObjectSpec, bottle_mesh, upright_axes
 from reorient.geometry.stable import pivot_graph, stable_poses
 
@@ -125,8 +125,8 @@ def test_a_roll_stops_on_a_resting_face_on_the_way():
 
 def test_every_object_kind_has_resting_poses_and_a_pivot_graph():
     """One code path for all objects: primitives, the bottle and the vendored YCB scans."""
-    objs = [primitive_object(ObjectSpec.cuboid(0.05, 0.06, 0.16)),
-            primitive_object(ObjectSpec.cylinder(0.03, 0.15))]  # fmt: skip
+    objs = [object_model(ObjectSpec.cuboid(0.05, 0.06, 0.16)),
+            object_model(ObjectSpec.cylinder(0.03, 0.15))]  # fmt: skip
     objs += [ycb_object(kind) for kind in ycb_objects()]
     assert len(objs) >= 3
     for obj in objs:

@@ -1,10 +1,21 @@
-"""The object kinds (cuboid, cylinder, the YCB mustard bottle and more YCB scans) and what
-"upright" means for each."""
+"""The object kinds and what every object of a kind shares: the registry (:data:`KINDS`).
+
+An object kind is one entry of :data:`KINDS`, an :class:`ObjectKind`: its shape (``box`` or
+``cylinder`` built from its dimensions, or a fixed scanned ``mesh``), its mass, the body axis that
+points up when it stands, its collision parts, its colour and its perception estimator. The
+study's cuboid and cylinder are primitives; the YCB mustard bottle and the other vendored YCB
+scans are ordinary scans, each with its mesh and its YCB frame. Everything else about an object
+(its planning box, the points tested against the table, its upright axes and symmetry, its
+resting poses and pivot graph, the grasp-raise limit) is computed from its shape by one rule for
+all (here and in :mod:`reorient.geometry.mesh_object`), so no code outside these two modules
+asks what an object's kind is called (``tests/test_architecture.py`` checks it).
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
@@ -13,14 +24,99 @@ import trimesh
 from reorient import assets
 from reorient.geometry.obb import OrientedBox
 
+#: How an object's shape is given: a box or a cylinder from its dimensions, or a scanned mesh.
+SHAPES = ("box", "cylinder", "mesh")
+#: The perception estimators (:mod:`reorient.perception.perceive`): a box fitted to a cuboid's
+#: top face, a cylinder's lying circle, a scan's mesh registered to the points.
+ESTIMATORS = ("top_face_box", "lying_circle", "mesh_registration")
+
+
+@dataclass(frozen=True)
+class ObjectKind:
+    """What every object of one kind shares.
+
+    Attributes:
+        name: The kind's name (``cuboid``, ``bottle``, ``sugar_box``, ...).
+        shape: One of :data:`SHAPES`.
+        dimensions: The names of its size values (``ObjectSpec.size``), e.g. ``("radius",
+            "height")``; a scan has none (its size is its mesh's).
+        rgba: Its colour in the simulator and the figures.
+        mesh: A scan's watertight visual mesh (body frame: origin at its box centre, +z its
+            YCB frame's).
+        collision_parts: A scan's convex collision meshes (made once by the prepare scripts).
+        mass: A scan's mass [kg]; a primitive's is ``PRIMITIVE_DENSITY`` times its volume.
+        upright_axis: A scan's body axis that points up when it stands (that way only); a
+            primitive's upright axes come from its dimensions (:func:`upright_axes`).
+        estimator: The depth-perception estimator for it (one of :data:`ESTIMATORS`), None where
+            depth perception has none yet.
+    """
+
+    name: str
+    shape: str
+    dimensions: tuple[str, ...] = ()
+    rgba: tuple[float, float, float, float] = (0.55, 0.75, 0.35, 1.0)
+    mesh: Path | None = None
+    collision_parts: tuple[Path, ...] = ()
+    mass: float | None = None
+    upright_axis: tuple[float, float, float] | None = None
+    estimator: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.shape not in SHAPES:
+            raise ValueError(f"Unknown shape {self.shape!r} of kind {self.name!r}; valid: {SHAPES}")
+        if self.estimator is not None and self.estimator not in ESTIMATORS:
+            raise ValueError(f"Unknown estimator {self.estimator!r}; valid: {ESTIMATORS}")
+
+    @property
+    def is_mesh(self) -> bool:
+        """Whether it is a fixed scanned mesh (no dimensions to choose)."""
+        return self.shape == "mesh"
+
+
+def _registry() -> dict[str, ObjectKind]:
+    """The vendored kinds: the two primitives, the mustard bottle and the YCB scans (in the
+    order of their YCB ids)."""
+    kinds = [
+        ObjectKind("cuboid", "box", ("x", "y", "z"), (0.85, 0.35, 0.25, 1.0),
+                   estimator="top_face_box"),
+        ObjectKind("cylinder", "cylinder", ("radius", "height"), (0.25, 0.55, 0.85, 1.0),
+                   estimator="lying_circle"),
+        ObjectKind("bottle", "mesh", (), (0.95, 0.80, 0.10, 1.0), assets.BOTTLE_MESH,
+                   tuple(sorted(assets.BOTTLE_DIR.glob("collision_*.obj"))), assets.BOTTLE_MASS,
+                   (0.0, 0.0, 1.0), estimator="mesh_registration"),
+    ]  # fmt: skip
+    kinds += [
+        ObjectKind(k, "mesh", (), mesh=a.mesh, collision_parts=a.collision_parts, mass=a.mass,
+                   upright_axis=a.upright_axis)
+        for k, a in assets.ycb_assets().items()
+    ]  # fmt: skip
+    return {k.name: k for k in kinds}
+
+
+#: Every object kind, by name.
+KINDS: dict[str, ObjectKind] = _registry()
 #: The study's three kinds: the default scene holds one of each.
 OBJECT_KINDS = ("cuboid", "cylinder", "bottle")
 #: The vendored YCB scans beyond the bottle (``data/ycb/``), in the order of their YCB ids.
 YCB_KINDS = tuple(assets.ycb_assets())
 #: The kinds that are a fixed scanned mesh (no dimensions to choose).
-MESH_KINDS = ("bottle", *YCB_KINDS)
+MESH_KINDS = tuple(k for k, v in KINDS.items() if v.is_mesh)
 #: Every kind an :class:`ObjectSpec` can be.
-ALL_KINDS = (*OBJECT_KINDS, *YCB_KINDS)
+ALL_KINDS = tuple(KINDS)
+#: The kinds depth perception can estimate (those with an estimator).
+PERCEIVED_KINDS = tuple(k for k, v in KINDS.items() if v.estimator is not None)
+
+
+def object_kind(kind: str) -> ObjectKind:
+    """The registry's entry for ``kind``.
+
+    Raises:
+        ValueError: For a kind that is not registered (the valid ones are listed).
+    """
+    if kind not in KINDS:
+        raise ValueError(f"Unknown object kind {kind!r}; valid kinds: {ALL_KINDS}")
+    return KINDS[kind]
+
 
 #: Density of the primitive objects [kg/m^3] (light wood: a 5 x 5 x 15 cm box is 0.19 kg).
 PRIMITIVE_DENSITY = 500.0
@@ -37,19 +133,18 @@ class ObjectSpec:
     """An object to reorient, described in its body frame O.
 
     Attributes:
-        kind: One of ``ALL_KINDS``.
-        size: Cuboid: full side lengths (x, y, z) [m]. Cylinder: (radius, height) [m], axis along
-            body z. The bottle and the other scans (``MESH_KINDS``): the extents of the vendored
-            mesh (fixed, filled in by ``bottle()`` and ``scan()``).
+        kind: One of ``ALL_KINDS`` (the registry :data:`KINDS`).
+        size: Its kind's ``dimensions``: a box's full side lengths (x, y, z) [m], a cylinder's
+            (radius, height) [m] with its axis along body z; a scan's (``MESH_KINDS``) the
+            extents of its mesh (fixed, filled in by ``bottle()`` and ``scan()``).
     """
 
     kind: str
     size: tuple[float, ...]
 
     def __post_init__(self) -> None:
-        if self.kind not in ALL_KINDS:
-            raise ValueError(f"Unknown object kind {self.kind!r}; valid kinds: {ALL_KINDS}")
-        expected = 2 if self.kind == "cylinder" else 3
+        info = object_kind(self.kind)
+        expected = len(info.dimensions) or 3
         if len(self.size) != expected or any(float(v) <= 0.0 for v in self.size):
             raise ValueError(
                 f"{self.kind} needs {expected} positive size values, got {tuple(self.size)}"
@@ -82,30 +177,39 @@ class ObjectSpec:
         return cls(kind, tuple(float(v) for v in object_mesh(kind).extents))
 
     @property
+    def info(self) -> ObjectKind:
+        """Its kind's registry entry."""
+        return KINDS[self.kind]
+
+    @property
+    def shape(self) -> str:
+        """Its kind's shape (:data:`SHAPES`)."""
+        return KINDS[self.kind].shape
+
+    @property
     def is_mesh(self) -> bool:
         """Whether it is a fixed scanned mesh (the bottle, a YCB object)."""
-        return self.kind in MESH_KINDS
+        return KINDS[self.kind].is_mesh
 
     @property
     def extents(self) -> np.ndarray:
         """Full side lengths of the object's box in its body frame, shape (3,) [m]."""
-        if self.kind == "cylinder":
+        if self.shape == "cylinder":
             r, h = self.size
             return np.array([2 * r, 2 * r, h])
         return np.array(self.size, dtype=float)
 
     @property
     def mass(self) -> float:
-        """Mass [kg]: primitives from ``PRIMITIVE_DENSITY``, the bottle from its SDF (0.435 kg),
-        the other scans from the YCB data."""
-        if self.kind == "cuboid":
-            return PRIMITIVE_DENSITY * float(np.prod(self.size))
-        if self.kind == "cylinder":
+        """Mass [kg]: a primitive's from ``PRIMITIVE_DENSITY``, a scan's from its kind (the
+        bottle's from its SDF, 0.435 kg; the others' from the YCB data)."""
+        fixed = KINDS[self.kind].mass
+        if fixed is not None:
+            return fixed
+        if self.shape == "cylinder":
             r, h = self.size
             return PRIMITIVE_DENSITY * np.pi * r**2 * h
-        if self.kind == "bottle":
-            return assets.BOTTLE_MASS
-        return assets.ycb_assets()[self.kind].mass
+        return PRIMITIVE_DENSITY * float(np.prod(self.size))
 
     def upright_axes_O(self) -> np.ndarray:
         """Body-frame unit axes any of which pointing to world +z counts as upright, shape (k, 3).
@@ -126,22 +230,20 @@ class ObjectSpec:
         return f"{self.kind} " + "x".join(f"{v:.3f}" for v in self.size)
 
 
-@cache
 def bottle_mesh() -> trimesh.Trimesh:
-    """The bottle's watertight visual mesh in its body frame O (origin at its box centre), loaded
-    once per process."""
-    return trimesh.load_mesh(assets.BOTTLE_MESH, process=False)
+    """The mustard bottle's watertight visual mesh in its body frame O (origin at its box
+    centre): ``object_mesh("bottle")``."""
+    return object_mesh("bottle")
 
 
 @cache
 def object_mesh(kind: str) -> trimesh.Trimesh:
     """The watertight visual mesh of a scanned kind (``MESH_KINDS``) in its body frame O (origin at
     its box centre), loaded once per process."""
-    if kind == "bottle":
-        return bottle_mesh()
-    if kind not in YCB_KINDS:
+    mesh = object_kind(kind).mesh
+    if mesh is None:
         raise ValueError(f"{kind!r} is not a scanned object; valid: {MESH_KINDS}")
-    return trimesh.load_mesh(assets.ycb_assets()[kind].mesh, process=False)
+    return trimesh.load_mesh(mesh, process=False)
 
 
 def upright_axes(
@@ -149,28 +251,25 @@ def upright_axes(
 ) -> np.ndarray:
     """Unit axes any of which pointing to world +z counts as upright, shape (k, 3).
 
-    The one rule for every object kind, for the success test and for planning alike:
+    The one rule for every object kind, for the success test and for planning alike, by its
+    shape:
 
-    - cuboid: its longest axis, either direction; a side within ``CUBE_RATIO`` of the longest
+    - a box: its longest axis, either direction; a side within ``CUBE_RATIO`` of the longest
       counts too (a cube: any axis, either way);
-    - cylinder: its axis (body z), either direction;
-    - bottle: body +z only (cap up);
-    - the other scans: their YCB frame's +z only (cap or opening up; ``upright_axis`` of their
-      ``provenance.json``).
+    - a cylinder: its axis (body z), either direction;
+    - a scan: its kind's ``upright_axis`` only (the YCB frame's +z: cap or opening up; for the
+      scans beyond the bottle from their ``provenance.json``).
 
     Args:
         kind: One of ``ALL_KINDS``.
         extents: Full side lengths of the object's box along its body axes, shape (3,) [m].
         R_WO: Object orientation in world, shape (3, 3); None gives the body-frame axes.
     """
-    if kind not in ALL_KINDS:
-        raise ValueError(f"Unknown object kind {kind!r}; valid kinds: {ALL_KINDS}")
+    info = object_kind(kind)
     eye = np.eye(3)
-    if kind == "bottle":
-        axes = eye[[2]]
-    elif kind in YCB_KINDS:
-        axes = np.array([assets.ycb_assets()[kind].upright_axis], dtype=float)
-    elif kind == "cylinder":
+    if info.upright_axis is not None:
+        axes = np.array([info.upright_axis], dtype=float)
+    elif info.shape == "cylinder":
         axes = np.stack([eye[2], -eye[2]])
     else:
         ext = np.asarray(extents, dtype=float)
@@ -185,14 +284,14 @@ def upright_axes(
 def lowest_point_offset(obj: ObjectSpec, R_WO: npt.ArrayLike) -> float:
     """Height of the object's lowest point below its origin for orientation ``R_WO`` [m] (<= 0).
 
-    The one rule for every kind: cuboid, its lowest of 8 vertices; cylinder, analytically (half
-    height along the axis plus the rim radius); the scans, the vertices of :func:`object_mesh`
-    (visual mesh, body frame).
+    The one rule for every kind, by its shape: a box, its lowest of 8 vertices; a cylinder,
+    analytically (half height along the axis plus the rim radius); a scan, the vertices of
+    :func:`object_mesh` (visual mesh, body frame).
     """
     R = np.asarray(R_WO, dtype=float)[:3, :3]
-    if obj.kind == "cuboid":
+    if obj.shape == "box":
         return -float(np.abs(R[2]) @ (0.5 * obj.extents))
-    if obj.kind == "cylinder":
+    if obj.shape == "cylinder":
         r, h = obj.size
         az = R[2, 2]
         return -float(0.5 * h * abs(az) + r * np.sqrt(max(0.0, 1.0 - az**2)))
@@ -222,31 +321,27 @@ def resting_pose_on_table(
 def object_box(obj: ObjectSpec, X_WO: npt.ArrayLike) -> OrientedBox:
     """The oriented box used for planning, its axis i matched to body axis i.
 
-    Cuboids and cylinders use their exact box. The bottle lies on its curved side, so no face of
-    its minimum-volume box is flat on the table and none of its edges touches it; its box is taken
-    aligned with the table instead: one axis vertical, one along the horizontal projection of its
-    cap axis, extents from the mesh points, so the bottom face lies on the table and its bottom
-    edge at the base end says which side it pivots over. That edge is the corner of the box, about
-    8 mm outside the bottle's rounded base rim; the box keeps the mesh points, and
-    :func:`reorient.geometry.edges.pivot_screw` rolls them over the rim for the real motion.
-    The other scans take the same table-aligned box about their up axis (for a box-shaped one
-    lying on a face it is its plain box; for a can, the bottle's case), and standing or upside
-    down a box with one axis vertical too, so that its edges on the table are level (the
-    roll over them needs a horizontal axis); the bottle too upside down, standing upright it
-    keeps its plain box (it is not pivoted from there).
+    Boxes and cylinders use their exact box. A scan lying on a curved side (the mustard bottle, a
+    can) has no face of its minimum-volume box flat on the table and none of its edges touching
+    it, so every scan's box is taken aligned with the table instead: one axis vertical, one along
+    the horizontal projection of its body z (the cap axis), extents from the mesh points, so the
+    bottom face lies on the table and its bottom edge at the base end says which side it pivots
+    over. For the bottle that edge is the corner of the box, about 8 mm outside its rounded base
+    rim; the box keeps the mesh points, and :func:`reorient.geometry.edges.pivot_screw` rolls them
+    over the rim for the real motion. For a box-shaped scan lying on a face it is its plain box.
+    Standing or upside down, a scan's box has one axis vertical too, so that its edges on the
+    table are level (the roll over them needs a horizontal axis).
     """
     X = np.asarray(X_WO, dtype=float)
-    if obj.kind == "cuboid":
+    if obj.shape == "box":
         return OrientedBox.from_box(obj.extents, X)
-    if obj.kind == "cylinder":
+    if obj.shape == "cylinder":
         return OrientedBox.from_cylinder(obj.size[0], obj.size[1], X)
     mesh = object_mesh(obj.kind)
     pts = np.asarray(mesh.vertices) @ X[:3, :3].T + X[:3, 3]
     a = X[:3, 2].copy()
     a[2] = 0.0
     z = np.array([0.0, 0.0, 1.0])
-    if np.linalg.norm(a) < 0.3 and obj.kind == "bottle" and X[2, 2] > 0.0:  # standing upright
-        return OrientedBox.from_mesh(mesh, X)
     if np.linalg.norm(a) < 0.3:  # standing or upside down: vertical, and body x made level
         x = X[:3, 0] - (X[:3, 0] @ z) * z
         x /= np.linalg.norm(x)

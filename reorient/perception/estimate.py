@@ -17,7 +17,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from reorient.geometry.objects import ObjectSpec, bottle_mesh, object_box
+from reorient.geometry.mesh_object import object_model, symmetric_angle_deg
+from reorient.geometry.objects import ObjectSpec, object_box, object_mesh
 from reorient.perception.depth import DepthNoise, backproject, intrinsics, render_depth
 from reorient.perception.fit import EstimatedBox, gravity_aligned_box
 from reorient.perception.register import register_mesh
@@ -145,9 +146,12 @@ def estimate_errors(
     ``est_center_error_m``: horizontal distance between the box centres; ``est_yaw_error_deg``:
     between the longer horizontal sides, modulo 180 deg; ``est_extent_error_m``: the largest
     difference of the sorted horizontal sides and of the heights; ``est_up_error_deg``: between
-    the estimated and true up axes (the cuboid's longest side and the cylinder's axis, either way
-    round; the bottle's cap direction from ``X_WO_estimated``, its estimated pose, or, without
-    one, from a registration made here).
+    the estimated and true up axes (a primitive's longest side, either way round; a scan's up
+    axis from ``X_WO_estimated``, its estimated pose, or, without one, from a registration made
+    here); ``est_turn_error_deg`` (with ``X_WO_estimated``, in the true body frame): the angle
+    between the estimated and true orientations with the object's symmetry removed
+    (:func:`reorient.geometry.mesh_object.symmetric_angle_deg`: the bottle's turn about its own
+    axis included, modulo its half turn), else NaN.
     """
     true = object_box(obj, X_WO)
     R = true.X_WB[:3, :3]
@@ -163,10 +167,11 @@ def estimate_errors(
         abs(est.box.extents[2] - ext[vertical]),
     )
     up_true = obj.upright_axes_W(X_WO)[0]
-    if obj.kind == "bottle":
+    if obj.is_mesh:
         if X_WO_estimated is None:
-            X_WO_estimated = register_mesh(est.points, bottle_mesh(), obj, est.box, table_z).X_WO
-        up_est = X_WO_estimated[:3, 2]
+            mesh = object_mesh(obj.kind)
+            X_WO_estimated = register_mesh(est.points, mesh, obj, est.box, table_z).X_WO
+        up_est = X_WO_estimated[:3, :3] @ object_model(obj).up_axes_O[0]
         up_err = np.degrees(np.arccos(np.clip(up_est @ up_true, -1.0, 1.0)))
     else:
         # The longest of the box's three sides is the up axis of a lying cuboid or cylinder.
@@ -178,4 +183,9 @@ def estimate_errors(
         "est_yaw_error_deg": float(abs(yaw_err)),
         "est_up_error_deg": float(up_err),
         "est_extent_error_m": float(extent_err),
+        "est_turn_error_deg": (
+            float("nan")
+            if X_WO_estimated is None
+            else symmetric_angle_deg(obj, X_WO_estimated[:3, :3], X_WO[:3, :3])
+        ),
     }

@@ -45,10 +45,11 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from reorient.geometry.objects import (
-    OBJECT_KINDS,
+    PERCEIVED_KINDS,
     ObjectSpec,
-    bottle_mesh,
     object_box,
+    object_kind,
+    object_mesh,
     resting_pose_on_table,
     upright_axes,
 )
@@ -118,7 +119,7 @@ class PerceptionConfig:
         Raises:
             ValueError: If a kind cannot be perceived.
         """
-        unseen = [k for k in kinds if k not in PERCEIVED_KINDS]
+        unseen = [k for k in kinds if object_kind(k).estimator is None]
         if self.uses_cameras and unseen:
             raise ValueError(
                 f"depth perception has no estimator for {unseen}; valid kinds: {PERCEIVED_KINDS}"
@@ -242,10 +243,6 @@ class Perceiver:
         ]
 
 
-#: The kinds depth perception can estimate (the YCB scans beyond the bottle are not yet).
-PERCEIVED_KINDS = OBJECT_KINDS
-
-
 def belief(
     kind: str,
     est: ObjectEstimate,
@@ -254,44 +251,99 @@ def belief(
     camera: np.ndarray | None = None,
     pixel: float = 0.0,
 ) -> Belief:
-    """The spec and pose of an object of ``kind`` from its estimate (see the module docstring);
-    ``pixel`` is the width of a pixel on the table [m] (the box fit's edge correction)."""
-    box = est.box
-    if kind == "cuboid":
-        box = _top_face_box(est.points, box, table_z, pixel)
+    """The spec and pose of an object of ``kind`` from its estimate, by its kind's estimator
+    (:attr:`reorient.geometry.objects.ObjectKind.estimator`; see the module docstring);
+    ``pixel`` is the width of a pixel on the table [m] (the box fit's edge correction).
+
+    Raises:
+        ValueError: For a kind that depth perception has no estimator for (the valid ones are
+            listed).
+    """
+    name = object_kind(kind).estimator
+    if name is None:
+        raise ValueError(f"no perception for object kind {kind!r}; valid: {PERCEIVED_KINDS}")
+    return _ESTIMATORS[name](kind, est, table_z, rng, camera, pixel)
+
+
+def _box_frame(box: EstimatedBox) -> tuple[np.ndarray, int, int, int]:
+    """A pose whose body z is the box's longest side (the up axis of a lying primitive), and the
+    box's axes ``a, b, up`` in that (right-handed, cyclic) order."""
     axes = box.X_WB[:3, :3]  # columns: the longer side, the shorter side, vertical
-    if kind == "bottle":
-        spec = ObjectSpec.bottle()
-        if box.extents[2] >= box.extents[0]:  # standing (it is taller than long): cap up
-            R = axes
-        else:
-            reg = register_mesh(est.points, bottle_mesh(), spec, box, table_z, rng, camera)
-            R = reg.X_WO[:3, :3]
-        X = resting_pose_on_table(spec, R, box.center[:2], table_z)
-        offset = object_box(spec, X).center[:2] - X[:2, 3]
-        X = resting_pose_on_table(spec, X[:3, :3], box.center[:2] - offset, table_z)
-        if box.extents[2] < box.extents[0] and camera is not None:
-            X = refine_position(est.points, bottle_mesh(), X, camera, rng=rng)
-        return Belief(spec, X, est)
     up = int(np.argmax(box.extents))
-    a, b = (up + 1) % 3, (up + 2) % 3  # (a, b, up) is a right-handed cyclic order
+    a, b = (up + 1) % 3, (up + 2) % 3
     X = np.eye(4)
     X[:3, :3] = axes[:, [a, b, up]]
     X[:3, 3] = box.center
+    return X, a, b, up
+
+
+def _top_face_belief(
+    kind: str,
+    est: ObjectEstimate,
+    table_z: float,
+    rng: np.random.Generator | None = None,
+    camera: np.ndarray | None = None,
+    pixel: float = 0.0,
+) -> Belief:
+    """A box from its top face (:func:`_top_face_box`)."""
+    box = _top_face_box(est.points, est.box, table_z, pixel)
+    X, a, b, up = _box_frame(box)
     ext = box.extents
-    if kind == "cuboid":
-        spec = ObjectSpec.cuboid(ext[a], ext[b], ext[up])
-    elif kind == "cylinder":
-        spec = ObjectSpec.cylinder(0.25 * (ext[a] + ext[b]), ext[up])
-        if up != 2:  # lying: its cross-section from a circle fitted to the points
-            across = axes[:, a] if a != 2 else axes[:, b]
-            shift, radius = _lying_circle(est.points, box.center, across, table_z, spec.size[0])
-            spec = ObjectSpec.cylinder(radius, ext[up])
-            X[:3, 3] = box.center + shift * across
-            X[2, 3] = table_z + radius
-    else:
-        raise ValueError(f"no perception for object kind {kind!r}; valid: {PERCEIVED_KINDS}")
+    return Belief(ObjectSpec(kind, (ext[a], ext[b], ext[up])), X, est)
+
+
+def _lying_circle_belief(
+    kind: str,
+    est: ObjectEstimate,
+    table_z: float,
+    rng: np.random.Generator | None = None,
+    camera: np.ndarray | None = None,
+    pixel: float = 0.0,
+) -> Belief:
+    """A cylinder from its box; lying, its cross-section from a circle fitted to the points."""
+    box = est.box
+    X, a, b, up = _box_frame(box)
+    axes, ext = box.X_WB[:3, :3], box.extents
+    spec = ObjectSpec(kind, (0.25 * (ext[a] + ext[b]), ext[up]))
+    if up != 2:  # lying: its cross-section from a circle fitted to the points
+        across = axes[:, a] if a != 2 else axes[:, b]
+        shift, radius = _lying_circle(est.points, box.center, across, table_z, spec.size[0])
+        spec = ObjectSpec(kind, (radius, ext[up]))
+        X[:3, 3] = box.center + shift * across
+        X[2, 3] = table_z + radius
     return Belief(spec, X, est)
+
+
+def _mesh_belief(
+    kind: str,
+    est: ObjectEstimate,
+    table_z: float,
+    rng: np.random.Generator | None = None,
+    camera: np.ndarray | None = None,
+    pixel: float = 0.0,
+) -> Belief:
+    """A scan registered to the points (lying), or standing on its base (taller than long)."""
+    box = est.box
+    spec, mesh = ObjectSpec.scan(kind), object_mesh(kind)
+    lying = box.extents[2] < box.extents[0]
+    if lying:
+        R = register_mesh(est.points, mesh, spec, box, table_z, rng, camera).X_WO[:3, :3]
+    else:  # standing (it is taller than long): its up axis up
+        R = box.X_WB[:3, :3]
+    X = resting_pose_on_table(spec, R, box.center[:2], table_z)
+    offset = object_box(spec, X).center[:2] - X[:2, 3]
+    X = resting_pose_on_table(spec, X[:3, :3], box.center[:2] - offset, table_z)
+    if lying and camera is not None:
+        X = refine_position(est.points, mesh, X, camera, rng=rng)
+    return Belief(spec, X, est)
+
+
+#: The estimators by name (:data:`reorient.geometry.objects.ESTIMATORS`).
+_ESTIMATORS = {
+    "top_face_box": _top_face_belief,
+    "lying_circle": _lying_circle_belief,
+    "mesh_registration": _mesh_belief,
+}
 
 
 #: Smallest half-width of a cuboid's top-face band [m].
@@ -363,7 +415,7 @@ def body_frame_to_true(spec: ObjectSpec, X_belief: np.ndarray, X_true: np.ndarra
     frame. Evaluation only: it reads the true pose.
     """
     T = np.eye(4)
-    if spec.kind == "bottle":
+    if spec.is_mesh:  # a registered scan's frame is its model's
         return T
     M = X_belief[:3, :3].T @ X_true[:3, :3]
     P = np.zeros((3, 3))
@@ -407,4 +459,5 @@ def belief_errors(obj: ObjectSpec, X_WO: np.ndarray, b: Belief, table_z: float) 
         points=b.estimate.box.points,
     )
     est = ObjectEstimate(seen, b.estimate.points, b.estimate.label)
-    return estimate_errors(obj, X_WO, est, table_z, X_WO_estimated=b.X_WO)
+    X_est = b.X_WO @ body_frame_to_true(b.spec, b.X_WO, X_WO)  # in the true body frame
+    return estimate_errors(obj, X_WO, est, table_z, X_WO_estimated=X_est)

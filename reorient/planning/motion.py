@@ -70,9 +70,9 @@ def _resize(model: mujoco.MjModel, body: int, spec: ObjectSpec, T: np.ndarray) -
     half_b = 0.5 * spec.extents  # along the spec's axes
     half = np.abs(T[:3, :3]).T @ half_b  # along the body's own axes
     for g in np.flatnonzero(model.geom_bodyid == body):
-        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX and spec.kind == "cuboid":
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX and spec.shape == "box":
             model.geom_size[g] = half
-        elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER and spec.kind == "cylinder":
+        elif model.geom_type[g] == mujoco.mjtGeom.mjGEOM_CYLINDER and spec.shape == "cylinder":
             half = np.array([spec.size[0], spec.size[0], 0.5 * spec.size[1]])
             model.geom_size[g] = [spec.size[0], 0.5 * spec.size[1], 0.0]
         else:

@@ -30,8 +30,9 @@ from reorient.geometry.edges import (
     choose_pivot_edge,
     edge_report,
 )
+from reorient.geometry.mesh_object import object_model
 from reorient.geometry.obb import OrientedBox
-from reorient.geometry.objects import YCB_KINDS, ObjectSpec, object_box
+from reorient.geometry.objects import ObjectSpec, object_box
 from reorient.geometry.screw import (
     dual_quaternions_to_poses,
     pose_to_dual_quaternion,
@@ -70,11 +71,6 @@ LINE_WAYPOINTS = 20
 #: How far below the object's arc a slip grasp's tcp is commanded at upright [m] (0 at the start,
 #: ``sin^2`` of the angle turned in between), so the hand presses the object onto its edge.
 SLIP_PRESS_DEPTH = 0.002
-#: A slip grasp on a cuboid keeps the tcp at least this far below the top face [m] (the pads
-#: reach 9 mm above the tcp).
-GRASP_PAD_DEPTH = 0.011
-#: Largest raise of a slip grasp above the axis of a round object [m].
-ROUND_GRASP_RAISE = 0.003
 #: Step of the rigid grasp family's pitches about the closing axis [rad] (:func:`rigid_pitches`).
 RIGID_PITCH_STEP = np.deg2rad(15.0)
 #: Largest angle of a rigid grasp's fingers from straight down at the grasp [rad] (beyond it
@@ -219,19 +215,10 @@ class PivotPlan:
 
 def max_grasp_raise(obj: ObjectSpec, box: OrientedBox) -> float:
     """How far above mid-thickness a slip grasp may sit to keep a turning object off the palm
-    [m]: a flat-sided cuboid up to ``GRASP_PAD_DEPTH`` below its top face; a round one (cylinder,
-    bottle) only ``ROUND_GRASP_RAISE``, since pads above its axis squeeze it down and out of the
-    grasp. The YCB scans beyond the bottle take the cuboid's limit whatever their shape: the grasp
-    search raises a grasp only as far as the palm's clearance needs (:func:`grasp_candidates`),
-    and held to the round limit the palm sat inside the standing cans, the sugar box and the
-    potted meat can (docs/history.md, "The scans' grasp raised as far as the palm needs"); so
-    does the bottle standing on its cap (its box's cap axis vertical), whose pads close across
-    its body, not above a round axis."""
-    upended = obj.kind == "bottle" and abs(box.R_WB[2, 2]) > 0.9
-    if obj.kind != "cuboid" and obj.kind not in YCB_KINDS and not upended:
-        return ROUND_GRASP_RAISE
-    thickness = float(np.ptp(box.vertices[:, 2]))  # the grasp comes from above
-    return max(0.0, 0.5 * thickness - GRASP_PAD_DEPTH)
+    [m]: the object model's rule for every kind
+    (:meth:`reorient.geometry.mesh_object.ObjectModel.grasp_raise_limit`); the grasp search
+    raises a grasp only as far as the palm's clearance needs (:func:`grasp_candidates`)."""
+    return object_model(obj).grasp_raise_limit(box)
 
 
 def rigid_pitches(theta: float) -> tuple[float, ...]:
@@ -708,8 +695,9 @@ def plan_pivot(
     q_now = np.asarray(q_now, dtype=float)
     box = object_box(obj, X_WO)
     ups = obj.upright_axes_W(X_WO) if up_axes_W is None else np.atleast_2d(up_axes_W)
-    dip_points = obj.kind in YCB_KINDS  # the scans' boxes are not their shape: test the mesh
-    first, screws = _screws(box, ups, table_z, edge, dip_points)
+    # The dip below the table is tested against the box's points where it has them (a scan's
+    # mesh: its box is not its shape), else against the box's corners (a primitive's exact box).
+    first, screws = _screws(box, ups, table_z, edge, dip_points=True)
     search = _Search(obj, box, X_WO, object_index, ik, q_now, table_z, mode, timing, checker)
     passes = ("local", "grid") if ik.path_search == "grid" else ("local",)
     for how in passes:

@@ -209,8 +209,7 @@ def _starting_results(
         for i, p in enumerate(placed)
     ]
     for res in results:
-        resting = placed[res.index].resting
-        res.extras.update(initial_pose_stats(scene.objects[res.index], res.X_WO_initial, resting))
+        res.extras.update(initial_pose_stats(scene.objects[res.index], res.X_WO_initial))
         if res.extras["initial_tilt_deg"] <= UPRIGHT_TOL_DEG:
             res.failure, res.detail = "already_upright", "upright before anything moved"
         elif "initial_pose_index" in res.extras and res.extras["planned_pivots"] is None:

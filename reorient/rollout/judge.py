@@ -23,8 +23,10 @@ An object upright before anything moved is not tried and is labelled ``"already_
 an object that another object's handling moved (:func:`disturbed`) and that failed in the end.
 
 The metric fields are computed for every trial, failed or not, so distributions can be plotted.
-Pose errors remove a cylinder's symmetry (spin about its axis, end-for-end flip) when the object is
-passed; yaw is the twist about world z of ``R_final R_planned^T`` (see ``yaw_error_deg``).
+Pose errors remove the object's symmetry when the object is passed (its model's: a cylinder's spin
+about its axis, a box's half turns, a scan's turns about its up axis that leave it the same, and
+the end-for-end flip of an object upright either way); yaw is the twist about world z of
+``R_final R_planned^T`` (see ``yaw_error_deg``).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from reorient.geometry.mesh_object import symmetric_error_W
 from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, lowest_point_height
 from reorient.planning.pivot import PivotPlan
 from reorient.sim.scene import Scene
@@ -125,30 +128,14 @@ def _quat(R: np.ndarray) -> np.ndarray:
     return q
 
 
-def _swing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Smallest rotation taking unit vector ``a`` to unit vector ``b``, shape (3, 3)."""
-    v = np.cross(a, b)
-    s, c = np.linalg.norm(v), float(a @ b)
-    if s < 1e-12:  # parallel; the caller folds antiparallel axes away
-        return np.eye(3)
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]]) / s
-    ang = np.arctan2(s, c)
-    return np.eye(3) + np.sin(ang) * K + (1.0 - np.cos(ang)) * K @ K
-
-
 def _error_rotation_W(
     X_final: npt.ArrayLike, X_planned: npt.ArrayLike, obj: ObjectSpec | None
 ) -> np.ndarray:
-    """World-frame orientation error ``R_final R_planned^T``, cylinder symmetry removed."""
+    """World-frame orientation error ``R_final R_planned^T``, the object's symmetry removed
+    (:func:`reorient.geometry.mesh_object.symmetric_error_W`)."""
     R_f = np.asarray(X_final, dtype=float)[:3, :3]
     R_p = np.asarray(X_planned, dtype=float)[:3, :3]
-    if obj is not None and obj.kind == "cylinder":
-        a_f, a_p = R_f[:, 2], R_p[:, 2]
-        if a_f @ a_p < 0.0:  # end-for-end flip is a symmetry of a cylinder
-            a_f = -a_f
-        # The symmetric copy of R_f closest to R_p is swing(a_p -> a_f) R_p.
-        return _swing(a_p / np.linalg.norm(a_p), a_f / np.linalg.norm(a_f))
-    return R_f @ R_p.T
+    return R_f @ R_p.T if obj is None else symmetric_error_W(obj, R_f, R_p)
 
 
 def position_error_m(X_final: npt.ArrayLike, X_planned: npt.ArrayLike) -> float:
@@ -162,8 +149,8 @@ def rotation_error_rad(
 ) -> float:
     """Angle of ``R_planned^T R_final`` for final and planned poses, shape (4, 4) [rad], in [0, pi].
 
-    For a cylinder (``obj`` given) the smallest angle over its symmetries (spin about the axis,
-    end-for-end flip): the angle between the two axes, at most pi/2. Otherwise the plain angle.
+    With ``obj`` given, the smallest angle over its symmetries (:func:`_error_rotation_W`; for a
+    cylinder the angle between the two axes, at most pi/2). Otherwise the plain angle.
     """
     q = _quat(_error_rotation_W(X_final, X_planned, obj))
     return float(2.0 * np.arctan2(np.linalg.norm(q[1:]), abs(q[0])))
@@ -180,7 +167,7 @@ def yaw_error_deg(
     .. math:: \\psi = |2\\,\\mathrm{atan2}(q_z, q_w)| \\quad \\text{wrapped to } [0, \\pi],
 
     with ``q`` the unit quaternion of ``R_err``: a pure tilt has none, 10 degrees about z gives 10.
-    For a cylinder (``obj`` given) its symmetry is removed first (an upright one spun has none).
+    With ``obj`` given its symmetry is removed first (an upright cylinder spun has none).
     """
     q = _quat(_error_rotation_W(X_final, X_planned, obj))
     psi = 2.0 * np.arctan2(q[3], q[0])

@@ -1,5 +1,5 @@
-"""Plans of more than one pivot: which objects follow their pivot graph, and what the next
-pivot of such a plan brings vertical, from where the last one left the object."""
+"""Plans of one or more pivots: what the next pivot of an object's plan through its pivot graph
+brings vertical, from where the last one left the object (every object, however it was placed)."""
 
 from __future__ import annotations
 
@@ -7,25 +7,13 @@ from typing import Any
 
 import numpy as np
 
-from reorient.geometry.mesh_object import mesh_object
-from reorient.geometry.objects import YCB_KINDS, ObjectSpec, object_box
+from reorient.geometry.mesh_object import object_model
+from reorient.geometry.objects import object_box
 from reorient.planning.pivot import (
     PlanningFailure,
 )
 from reorient.rollout.results import ObjectResult
 from reorient.sim.scene import Scene
-
-
-def follows_graph(obj: ObjectSpec, res: ObjectResult) -> bool:
-    """Whether the object's pivots follow its pivot graph (:func:`next_pivot`): a YCB scan's
-    always; another object's where it was put on a resting pose from which its plan has more
-    than one pivot (the bottle standing on its cap rolls over its shoulder onto a side first).
-    Every other object takes the one pivot that brings an upright axis vertical: the path of
-    every study with ``--initial lying``, which the graph would change only by a second pivot
-    after a first that left the object lying."""
-    planned = res.extras.get("planned_pivots")
-    return obj.kind in YCB_KINDS or (planned is not None and planned > 1)
-
 
 #: The most pivots of one object's plan through its pivot graph.
 MAX_PIVOTS = 3
@@ -37,19 +25,17 @@ UPRIGHT = np.zeros(3)
 
 def next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.ndarray | None:
     """What the next pivot of object ``res.index`` brings vertical: None, one of its upright axes
-    (the last pivot of its plan, the only one but for a YCB scan); else, for a YCB scan whose plan
-    through its pivot graph (:mod:`reorient.geometry.stable`) from where it rests now has more
-    pivots, the inward normal of the first pivot's target face in world (squared to the planning
-    box's edges), (1, 3); ``UPRIGHT`` if a pivot already stood it up.
+    (the last pivot of its plan: for an object lying on its side, the only one); else, where its
+    plan through its pivot graph (:mod:`reorient.geometry.stable`) from where it rests now has
+    more pivots, the inward normal of the first pivot's target face in world (squared to the
+    planning box's edges), (1, 3); ``UPRIGHT`` if a pivot already stood it up.
 
     Raises:
         PlanningFailure: ``no_edge`` if a pivot left it on a face from which no graspable pivots
             lead upright.
     """
     obj = scene.objects[res.index]
-    if not follows_graph(obj, res):
-        return UPRIGHT if step else None
-    shape = mesh_object(obj)
+    shape = object_model(obj)
     X = scene.object_pose(data, res.index)
     R = X[:3, :3]
     pose = shape.resting_pose(R)

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from reorient.geometry.mesh_object import mesh_object
-from reorient.geometry.objects import YCB_KINDS, ObjectSpec, object_box
+from reorient.geometry.mesh_object import object_model
+from reorient.geometry.objects import ObjectSpec, object_box
 from reorient.perception.perceive import (
     Belief,
 )
@@ -32,7 +32,13 @@ HOME_MOVE = -1
 
 
 #: Estimate error keys of a row (None without depth perception).
-EST_KEYS = ("est_center_error_m", "est_yaw_error_deg", "est_up_error_deg", "est_extent_error_m")
+EST_KEYS = (
+    "est_center_error_m",
+    "est_yaw_error_deg",
+    "est_up_error_deg",
+    "est_extent_error_m",
+    "est_turn_error_deg",
+)
 
 
 @dataclass
@@ -158,21 +164,17 @@ class SceneResult:
     steps: int = 0
 
 
-def initial_pose_stats(
-    obj: ObjectSpec, X_WO: np.ndarray, resting: bool = False
-) -> dict[str, float | int | None]:
+def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | int | None]:
     """Where and how an object lies before it is moved, for failure maps.
 
     ``initial_x_m``, ``initial_y_m``: its origin on the table [m] (world, robot base at 0);
     ``initial_heading_deg``: the direction in the table plane of its first upright axis (the axis
     that should end up vertical), ``atan2(y, x)`` in (-180, 180] [deg] (0: pointing away from the
     base along +x); ``initial_tilt_deg``: its tilt from upright [deg]; ``initial_height_m``:
-    its height as it lies, the vertical extent of its planning box [m]. For a YCB scan beyond the
-    bottle, and for any object put on one of its resting poses (``resting``:
-    :attr:`reorient.sim.sampling.PlacedObject.resting`), also its resting pose in its pivot graph:
-    ``initial_pose_index``, ``initial_pose_probability``, and ``planned_pivots``, the graspable
-    pivots from it to upright (None: unreachable). The row has them null for the others, which
-    take the single pivot of every ``--initial lying`` study.
+    its height as it lies, the vertical extent of its planning box [m]; and its resting pose in
+    its pivot graph, for every object however it was placed: ``initial_pose_index``,
+    ``initial_pose_probability``, and ``planned_pivots``, the graspable pivots from it to upright
+    (None: unreachable).
     """
     up = obj.upright_axes_W(X_WO)[0]
     z = object_box(obj, X_WO).vertices[:, 2]
@@ -183,11 +185,10 @@ def initial_pose_stats(
         "initial_tilt_deg": tilt_deg(obj, X_WO),
         "initial_height_m": float(z.max() - z.min()),
     }
-    if obj.kind in YCB_KINDS or resting:
-        shape = mesh_object(obj)
-        pose = shape.resting_pose(X_WO[:3, :3])
-        plan = shape.graph.plan(pose.index)
-        stats["initial_pose_index"] = pose.index
-        stats["initial_pose_probability"] = pose.probability
-        stats["planned_pivots"] = None if plan is None else len(plan)
+    shape = object_model(obj)
+    pose = shape.resting_pose(X_WO[:3, :3])
+    plan = shape.graph.plan(pose.index)
+    stats["initial_pose_index"] = pose.index
+    stats["initial_pose_probability"] = pose.probability
+    stats["planned_pivots"] = None if plan is None else len(plan)
     return stats

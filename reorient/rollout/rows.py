@@ -73,6 +73,7 @@ class _RequiredRow(TypedDict):
     est_yaw_error_deg: float | None  # heading of the longer horizontal side [deg]
     est_up_error_deg: float | None  # up axis (a bottle's cap direction) [deg]
     est_extent_error_m: float | None  # largest error of a side of the box [m]
+    est_turn_error_deg: float | None  # orientation, the object's symmetry removed [deg]
     perceived_success: bool | None  # the robot's own check after its pivot, on what it saw
 
 

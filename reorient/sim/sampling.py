@@ -12,10 +12,9 @@ Ranges (every grasp fits the 80 mm opening with a 10 mm margin):
   (100 x 70 x 250 mm lying on its 70 x 250 face) is inside these ranges;
 - cylinder: radius ``CYLINDER_RADIUS`` (15-35 mm), height ``CYLINDER_HEIGHT`` (90-220 mm),
   lying on its side (the report's: radius 30 mm, height 150 mm);
-- bottle: the YCB scan (0.097 x 0.067 x 0.191 m), lying on one of its four sides;
-- the other YCB scans (``sugar_box``, ...): on one of their lying resting poses (up axis within
-  ``LYING_TOL_DEG`` of horizontal), drawn with the poses' resting probabilities
-  (:func:`lying_stable_poses`);
+- the YCB scans (the bottle, 0.097 x 0.067 x 0.191 m, ``sugar_box``, ...): on one of their lying
+  resting poses (up axis within ``LYING_TOL_DEG`` of horizontal), drawn with the poses' resting
+  probabilities (:func:`lying_stable_poses`);
 - yaw uniform in [0, 2 pi);
 - position: the object's centre uniform by area over the annulus ``REGION_RADIUS`` (0.30-0.70 m
   from the robot base) at headings within ``REGION_HEADING_DEG`` (+-135 deg) of straight ahead
@@ -33,7 +32,7 @@ from scipy.spatial.transform import Rotation
 
 from reorient.geometry.footprint import footprint, polygon_gap, rectangle
 from reorient.geometry.mesh_object import mesh_object, ycb_object
-from reorient.geometry.objects import ALL_KINDS, YCB_KINDS, ObjectSpec, resting_pose_on_table
+from reorient.geometry.objects import ObjectSpec, object_kind, resting_pose_on_table
 from reorient.geometry.stable import StablePose
 from reorient.sim.scene import BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y, TABLE_Z
 
@@ -59,17 +58,12 @@ INITIAL_POSES = ("lying", "stable")
 
 @dataclass(frozen=True, eq=False)
 class PlacedObject:
-    """An object and its initial pose ``X_WO`` (before settling), shape (4, 4).
-
-    ``resting``: it was put on one of its resting poses (``--initial stable``), so its rollout
-    plans through its pivot graph and reports its pose there, and a pose with no graspable plan
-    is ``unreachable`` (:func:`reorient.rollout.results.initial_pose_stats`); a YCB scan beyond
-    the bottle does so whatever the flag says.
-    """
+    """An object and its initial pose ``X_WO`` (before settling), shape (4, 4). However it was
+    placed, its rollout plans through its pivot graph, and a pose from which no graspable plan
+    leads is ``unreachable`` (:func:`reorient.rollout.results.initial_pose_stats`)."""
 
     spec: ObjectSpec
     X_WO: np.ndarray
-    resting: bool = False
 
 
 def scene_rng(seed: int, index: int) -> np.random.Generator:
@@ -85,22 +79,19 @@ def sample_object(kind: str, rng: np.random.Generator, size_scale: float = 1.0) 
     of :mod:`reorient.sim.physics`; the draws themselves are the same); the bottle keeps its size.
     """
     s = float(size_scale)
-    if kind == "cuboid":
+    shape = object_kind(kind).shape
+    if shape == "box":
         w, h = rng.uniform(*CUBOID_WIDTH), rng.uniform(*CUBOID_HEIGHT)
         lo = max(CUBOID_LENGTH[0], LONG_RATIO * max(w, h))
-        return ObjectSpec.cuboid(s * w, s * h, s * rng.uniform(lo, CUBOID_LENGTH[1]))
-    if kind == "cylinder":
+        return ObjectSpec(kind, (s * w, s * h, s * rng.uniform(lo, CUBOID_LENGTH[1])))
+    if shape == "cylinder":
         r, h = rng.uniform(*CYLINDER_RADIUS), rng.uniform(*CYLINDER_HEIGHT)
-        return ObjectSpec.cylinder(s * r, s * h)
-    if kind == "bottle":
-        return ObjectSpec.bottle()
-    if kind in YCB_KINDS:
-        return ObjectSpec.scan(kind)
-    raise ValueError(f"Unknown object kind {kind!r}; valid kinds: {ALL_KINDS}")
+        return ObjectSpec(kind, (s * r, s * h))
+    return ObjectSpec.scan(kind)
 
 
 def lying_stable_poses(kind: str) -> list[StablePose]:
-    """A YCB object's lying resting poses (up axis within ``LYING_TOL_DEG`` of horizontal)."""
+    """A scan's lying resting poses (up axis within ``LYING_TOL_DEG`` of horizontal)."""
     obj = ycb_object(kind)
     up = obj.up_axes_O[0]
     tol = np.sin(np.radians(LYING_TOL_DEG))
@@ -124,15 +115,15 @@ def stable_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
 def lying_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
     """A random fallen orientation ``R_WO``, shape (3, 3): the up axis horizontal, random yaw.
 
-    A cuboid lies with its body y (the lying height of :func:`sample_object`) vertical, either
-    way up; a cylinder on its side; the bottle on any of its four sides; another YCB scan on one
-    of its lying resting poses, drawn by their resting probabilities.
+    A box lies with its body y (the lying height of :func:`sample_object`) vertical, either way
+    up; a cylinder on its side, any way round; a scan (the bottle included) on one of its lying
+    resting poses, drawn by their resting probabilities.
     """
     yaw = Rotation.from_euler("z", rng.uniform(0.0, 2.0 * np.pi))
-    if spec.kind in YCB_KINDS:
+    if spec.is_mesh:
         pose = _draw_pose(lying_stable_poses(spec.kind), rng)
         return (yaw * Rotation.from_matrix(pose.R_WO)).as_matrix()
-    if spec.kind == "cuboid":
+    if spec.shape == "box":
         tip = Rotation.from_euler("x", rng.choice([-0.5, 0.5]) * np.pi)  # body z horizontal
         return (yaw * tip).as_matrix()
     up = spec.upright_axes_O()[0]
@@ -189,7 +180,7 @@ def sample_scene(
             fp = footprint(spec, X)
             if any(polygon_gap(fp, other) < CLEARANCE for other in prints):
                 break
-            placed.append(PlacedObject(spec, X, resting=initial == "stable"))
+            placed.append(PlacedObject(spec, X))
             prints.append(fp)
         if len(placed) == len(specs):
             return placed

@@ -41,7 +41,6 @@ import numpy as np
 import numpy.typing as npt
 import trimesh
 
-from reorient import assets
 from reorient.geometry.objects import ObjectSpec
 from reorient.sim.cameras import add_cameras
 from reorient.sim.panda import (
@@ -75,14 +74,6 @@ TABLE_THICKNESS = 0.05
 BASE_FOOTPRINT_X = (-0.16, 0.08)
 BASE_FOOTPRINT_Y = (-0.10, 0.10)
 FLOOR_Z = -0.75
-
-OBJECT_RGBA = {
-    "cuboid": (0.85, 0.35, 0.25, 1.0),
-    "cylinder": (0.25, 0.55, 0.85, 1.0),
-    "bottle": (0.95, 0.80, 0.10, 1.0),
-}
-#: Colour of the other YCB scans (their meshes carry no texture here).
-SCAN_RGBA = (0.55, 0.75, 0.35, 1.0)
 
 
 @dataclass
@@ -204,10 +195,10 @@ def _add_object(
         "friction": (physics.object_friction, *OBJECT_FRICTION[1:]),
         "condim": 4,
         "solref": OBJECT_SOLREF,
-        "rgba": OBJECT_RGBA.get(obj.kind, SCAN_RGBA),
+        "rgba": obj.info.rgba,
     }
     mass = obj.mass * physics.mass_scale
-    if obj.kind == "cuboid":
+    if obj.shape == "box":
         body.add_geom(
             name=f"object_{i}_geom",
             type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -215,7 +206,7 @@ def _add_object(
             mass=mass,
             **common,
         )
-    elif obj.kind == "cylinder":
+    elif obj.shape == "cylinder":
         r, h = obj.size
         body.add_geom(
             name=f"object_{i}_geom",
@@ -225,17 +216,18 @@ def _add_object(
             **common,
         )
     else:  # a scan: convex collision parts, and the visual mesh (no contacts)
-        if obj.kind == "bottle":
-            visual, parts = assets.BOTTLE_MESH, assets.bottle_collision_parts()
-        else:
-            visual = assets.ycb_assets()[obj.kind].mesh
-            parts = list(assets.ycb_assets()[obj.kind].collision_parts)
+        visual, parts = obj.info.mesh, list(obj.info.collision_parts)
+        if not parts:
+            raise FileNotFoundError(
+                f"no collision parts for {obj.kind}; run scripts/prepare_bottle.py or "
+                "scripts/prepare_ycb.py"
+            )
         if spec.mesh(f"{obj.kind}_visual") is None:
             spec.add_mesh(name=f"{obj.kind}_visual", file=str(visual))
             for k, path in enumerate(parts):
                 spec.add_mesh(name=f"{obj.kind}_part_{k}", file=str(path))
         volumes = [_mesh_volume(p) for p in parts]
-        rgba = OBJECT_RGBA.get(obj.kind, SCAN_RGBA)
+        rgba = obj.info.rgba
         for k, vol in enumerate(volumes):
             body.add_geom(
                 name=f"object_{i}_part_{k}",

@@ -60,7 +60,7 @@ from scipy.spatial.transform import Rotation
 from reorient.geometry.footprint import footprint, inside, polygon_gap, rectangle
 from reorient.geometry.objects import (
     ALL_KINDS,
-    MESH_KINDS,
+    KINDS,
     ObjectSpec,
     lowest_point_height,
     resting_pose_on_table,
@@ -81,7 +81,6 @@ MAX_SINK = 0.005
 #: How far an object's lowest point may start above the table top [m] (a pose given in 3-D; it
 #: drops onto the table while the scene settles).
 MAX_DROP = 0.3
-_DIMENSIONS = {"cuboid": "[x, y, z]", "cylinder": "[radius, height]"}
 _BASE = rectangle(BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y)
 
 
@@ -114,19 +113,20 @@ def _object(entry: Any, where: str) -> PlacedObject:
     if missing:
         raise SceneFileError(f"{where}: missing key(s) {missing}")
     kind = entry["kind"]
-    if kind not in ALL_KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         raise SceneFileError(f"{where}.kind: unknown kind {kind!r}; valid kinds: {ALL_KINDS}")
-    if kind in MESH_KINDS:
+    names = KINDS[kind].dimensions
+    if not names:
         if entry.get("dimensions") is not None:
             raise SceneFileError(
                 f"{where}.dimensions: the {kind} is a vendored YCB scan and takes no dimensions"
             )
         spec = ObjectSpec.scan(kind)
     else:
+        listed = "[" + ", ".join(names) + "]"
         if "dimensions" not in entry:
-            raise SceneFileError(f"{where}: a {kind} needs dimensions {_DIMENSIONS[kind]} [m]")
-        n = 3 if kind == "cuboid" else 2
-        dims = _numbers(entry["dimensions"], f"{where}.dimensions", [n], _DIMENSIONS[kind] + " [m]")
+            raise SceneFileError(f"{where}: a {kind} needs dimensions {listed} [m]")
+        dims = _numbers(entry["dimensions"], f"{where}.dimensions", [len(names)], listed + " [m]")
         if min(dims) <= 0.0:
             raise SceneFileError(f"{where}.dimensions: sizes must be positive, got {dims}")
         spec = ObjectSpec(kind, tuple(dims))

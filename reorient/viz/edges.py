@@ -100,7 +100,7 @@ def draw_object(
     if spec.is_mesh:
         mesh = object_mesh(spec.kind)
         draw_mesh(ax, np.asarray(mesh.vertices) @ X[:3, :3].T + X[:3, 3], mesh.faces, color)
-    elif spec.kind == "cylinder":
+    elif spec.shape == "cylinder":
         radius, height = spec.size
         draw_cylinder(ax, radius, height, X, color=color)
     else:
