@@ -7,17 +7,22 @@
 #   data/results/perception_noise/<segmentation>_<mm>mm/
 #                                        the first 50 of those scenes at depth noise 0, 1 and 3 mm
 #                                        for both segmenters (geometric_1mm: the study's first 50)
-# Usage: bash scripts/perception_studies.sh [OUT]   (OUT defaults to data/results; WORKERS=2)
+# Usage: bash scripts/perception_studies.sh [OUT] [main|noise|all]   (OUT defaults to data/results,
+#        the part to all; WORKERS=2)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT=${1:-data/results}
+PART=${2:-all}  # main (the 300 scenes), noise (the noise grid) or all
 WORKERS=${WORKERS:-2}
 PY=${PY:-.venv/bin/python}
 common=(--mode slip --objects cuboid,cylinder,bottle --seed 0 --workers "$WORKERS" --no-progress
         --no-plots --perception depth)
 
-"$PY" -m reorient evaluate "${common[@]}" --trials 300 --segmentation geometric \
-    --depth-noise 1 --out "$OUT/perception"
+if [[ "$PART" != noise ]]; then
+  "$PY" -m reorient evaluate "${common[@]}" --trials 300 --segmentation geometric \
+      --depth-noise 1 --out "$OUT/perception"
+fi
+[[ "$PART" == main ]] && exit 0
 for seg in geometric render; do
   for mm in 0 1 3; do
     dir="$OUT/perception_noise/${seg}_${mm}mm"

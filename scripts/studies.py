@@ -103,9 +103,15 @@ STUDIES: tuple[Study, ...] = (
     ),
     Study(
         "perception",
-        ("perception", "perception_noise"),
-        _SHELL + "perception_studies.sh {root}",
-        "slip planned from the depth camera: 300 scenes, and 50 per depth noise and segmenter",
+        ("perception",),
+        _SHELL + "perception_studies.sh {root} main",
+        "slip planned from the depth camera: 300 scenes",
+    ),
+    Study(
+        "perception_noise",
+        ("perception_noise",),
+        _SHELL + "perception_studies.sh {root} noise",
+        "slip planned from the depth camera: 50 scenes per depth noise and segmenter",
     ),
     Study(
         "any_object",
