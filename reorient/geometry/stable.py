@@ -274,7 +274,7 @@ def pivot_graph(
     pivots: list[Pivot] = []
     for a, b in itertools.permutations(range(len(poses)), 2):
         pa, pb = poses[a], poses[b]
-        axis = np.cross(pa.normal_O, pb.normal_O)
+        axis = _cross(pa.normal_O, pb.normal_O)
         if np.linalg.norm(axis) < np.sin(np.radians(ANGLE_TOL_DEG)):  # parallel: no common edge
             continue
         axis /= np.linalg.norm(axis)
@@ -301,7 +301,7 @@ def _grasp_width(
     edge, over the last ``GRASP_SLAB_DEPTH`` (the rule of
     :func:`reorient.geometry.edges.grasp_width`, so a bottle grasped by its cap is narrower than
     its base)."""
-    away = np.cross(n_rest, axis)  # in the resting face, across the edge
+    away = _cross(n_rest, axis)  # in the resting face, across the edge
     if away @ (com - point) < 0.0:
         away = -away
     depth = (verts - point) @ away
@@ -315,16 +315,22 @@ def _faces_between(poses: Sequence[StablePose], a: int, b: int) -> list[int]:
     where their planes meet would come to rest on first."""
     na, nb = poses[a].normal_O, poses[b].normal_O
     span = np.arccos(np.clip(na @ nb, -1.0, 1.0))
-    tol = np.radians(ANGLE_TOL_DEG)
-    between = []
-    for p in poses:
-        if p.index in (a, b):
-            continue
-        via = np.arccos(np.clip(na @ p.normal_O, -1.0, 1.0))
-        via += np.arccos(np.clip(p.normal_O @ nb, -1.0, 1.0))
-        if via - span < tol:
-            between.append(p.index)
-    return between
+    others = [p.index for p in poses if p.index not in (a, b)]
+    normals = np.array([poses[k].normal_O for k in others]).reshape(-1, 3)
+    via = np.arccos(np.clip(normals @ na, -1.0, 1.0)) + np.arccos(np.clip(normals @ nb, -1.0, 1.0))
+    return [k for k, v in zip(others, via, strict=True) if v - span < np.radians(ANGLE_TOL_DEG)]
+
+
+#: The fractions of a pivot's turn at which :func:`_lift` tests the object's rise.
+_SLERP_T = np.linspace(0.0, 1.0, 19)[1:-1, None]
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The cross product of two 3-vectors (``np.cross`` costs 40 us a call in the graph's loop
+    over pose pairs, this 2 us)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 def _lift(verts: np.ndarray, na: np.ndarray, nb: np.ndarray, point: np.ndarray) -> float:
@@ -335,8 +341,6 @@ def _lift(verts: np.ndarray, na: np.ndarray, nb: np.ndarray, point: np.ndarray) 
     of the edge's radius; a line across a face in between (two faces that do not meet) lifts it
     by much more."""
     angle = np.arccos(np.clip(na @ nb, -1.0, 1.0))
-    lift = 0.0
-    for t in np.linspace(0.0, 1.0, 19)[1:-1]:  # slerp between the normals
-        n = (np.sin((1 - t) * angle) * na + np.sin(t * angle) * nb) / np.sin(angle)
-        lift = max(lift, float(n @ point - (verts @ n).max()))
-    return lift
+    t = _SLERP_T  # slerp between the normals, all at once
+    n = (np.sin((1 - t) * angle) * na + np.sin(t * angle) * nb) / np.sin(angle)
+    return max(0.0, float((n @ point - (verts @ n.T).max(axis=0)).max()))
