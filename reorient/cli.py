@@ -388,8 +388,9 @@ def _common_options() -> _Parser:
     common.add_argument(
         "--initial", choices=INITIAL_POSES, default="lying",
         help="how the random scenes' objects lie: lying (fallen on a side, one pivot from "
-        "upright) or stable (any resting pose by its probability: upside down and flat too, "
-        "planned through the object's pivot graph)",
+        "upright) or stable (any resting pose by its probability: upside down and flat too); "
+        "either way every object is planned through its pivot graph, and a pose from which no "
+        "graspable plan leads is unreachable",
     )  # fmt: skip
     common.add_argument(
         "--path-search", choices=PATH_SEARCHES, default=DEFAULT_PATH_SEARCH,
