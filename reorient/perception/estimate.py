@@ -2,11 +2,12 @@
 
 :func:`estimate_objects` renders a camera, adds the sensor's noise, back-projects, removes the
 table, segments (``geometric``: Euclidean clusters, no simulator labels; ``render``: the renderer's
-segmentation image, privileged), fits a gravity-aligned box to each segment and, for a bottle,
-registers its mesh to find the cap's direction. :func:`match_estimates` pairs estimates with the
-scene's objects (nearest box centre), and :func:`estimate_errors` gives the row keys of the
-perception issue: ``est_center_error_m``, ``est_yaw_error_deg``, ``est_up_error_deg`` and
-``est_extent_error_m`` (the largest side error).
+segmentation image, privileged) and fits a gravity-aligned box to each segment (a scan's mesh is
+registered to it by :mod:`reorient.perception.perceive`). :func:`match_estimates` pairs estimates
+with the scene's objects (nearest box centre), and :func:`estimate_errors` gives the row keys of
+the perception issue: ``est_center_error_m``, ``est_yaw_error_deg``, ``est_up_error_deg``,
+``est_extent_error_m`` (the largest side error) and ``est_turn_error_deg`` (the whole
+orientation, the object's symmetry removed).
 """
 
 from __future__ import annotations
