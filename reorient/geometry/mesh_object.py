@@ -128,6 +128,11 @@ class ObjectModel:
                 return n
         return 1
 
+    @property
+    def upright_either_way(self) -> bool:
+        """Whether its first up axis counts upside down too (a box, a cylinder)."""
+        return bool(any(np.allclose(a, -self.up_axes_O[0]) for a in self.up_axes_O))
+
     def symmetry_rotations_O(self) -> list[np.ndarray]:
         """Its symmetries as body-frame rotations (the finite ones; a cylinder's turns about its
         axis are handled by the errors themselves): the turns about its up axis
@@ -136,7 +141,7 @@ class ObjectModel:
         up = self.up_axes_O[0]
         n = max(self.yaw_symmetry, 1)
         turns = [Rotation.from_rotvec(up * 2.0 * np.pi * k / n).as_matrix() for k in range(n)]
-        if len(self.up_axes_O) > 1 and np.allclose(self.up_axes_O[1], -up):
+        if self.upright_either_way:
             flip = Rotation.from_rotvec(np.pi * np.eye(3)[int(np.argmin(np.abs(up)))]).as_matrix()
             turns += [T @ flip for T in turns]
         return turns
@@ -181,7 +186,7 @@ def symmetric_error_W(obj: ObjectSpec, R_a: np.ndarray, R_b: np.ndarray) -> np.n
     if model.yaw_symmetry == 0:
         a_O = model.up_axes_O[0]
         u_a, u_b = R_a @ a_O, R_b @ a_O
-        if u_a @ u_b < 0.0 and len(model.up_axes_O) > 1:  # an end-for-end flip is a symmetry
+        if u_a @ u_b < 0.0 and model.upright_either_way:  # an end-for-end flip is a symmetry
             u_a = -u_a
         # The symmetric copy of R_a closest to R_b is swing(u_b -> u_a) R_b.
         return _swing(u_b / np.linalg.norm(u_b), u_a / np.linalg.norm(u_a))
