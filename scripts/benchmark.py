@@ -59,7 +59,8 @@ from reorient.geometry.objects import OBJECT_KINDS  # noqa: E402
 from reorient.planning.ik import DEFAULT_PATH_SEARCH, PATH_SEARCHES, PandaIK  # noqa: E402
 from reorient.planning.pivot import PIVOT_MODES  # noqa: E402
 from reorient.rollout.controller import settle  # noqa: E402
-from reorient.rollout.episode import TIMING_SPANS, SceneResult, run_scene  # noqa: E402
+from reorient.rollout.episode import run_scene  # noqa: E402
+from reorient.rollout.results import TIMING_SPANS, SceneResult  # noqa: E402
 from reorient.sim.sampling import PlacedObject, sample_scene, scene_rng  # noqa: E402
 from reorient.sim.scene import build_scene  # noqa: E402
 

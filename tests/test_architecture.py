@@ -231,3 +231,22 @@ def test_the_kind_branch_check_finds_a_branch():
         'if s == "cuboid":\n    pass\nif spec.shape == "cylinder":\n    pass\n'
     )
     assert _kind_branches(ast.parse(code)) == [1, 3, 5]
+
+
+def test_every_script_imports_names_the_package_has():
+    # The scripts are not imported by the tests; a name moved between modules (the episode split
+    # moved TIMING_SPANS to reorient.rollout.results) broke scripts/benchmark.py unseen.
+    import importlib
+
+    missing = []
+    for path in sorted((PACKAGE.parent / "scripts").glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("reorient"):
+                module = importlib.import_module(node.module)
+                missing += [
+                    f"{path.name}: {node.module}.{a.name}"
+                    for a in node.names
+                    if not hasattr(module, a.name)
+                    and importlib.util.find_spec(f"{node.module}.{a.name}") is None
+                ]
+    assert missing == []
