@@ -13,12 +13,13 @@ From points to a belief, by the estimator its kind's registry entry names
 (:attr:`reorient.geometry.objects.ObjectKind.estimator`; the object's kind is known, as in a list
 of the objects on the table; its size and pose are not):
 
-- ``top_face_box`` (the cuboid): the gravity-aligned box (:func:`reorient.perception.fit.gravity_aligned_box`), its
-  rectangle refitted to the top face alone (:func:`_top_face_box`), is the object, its longest
-  side the up axis (the rule of :func:`reorient.geometry.objects.upright_axes`);
-- ``lying_circle`` (the cylinder): the box's longest side is its axis (the sampler's cylinders are longer than wide:
-  90-220 mm against 30-70 mm); lying, its radius and position across come from a circle fitted
-  to the cross-section (:func:`_lying_circle`);
+- ``top_face_box`` (the cuboid): the gravity-aligned box
+  (:func:`reorient.perception.fit.gravity_aligned_box`), its rectangle refitted to the top face
+  alone (:func:`_top_face_box`), is the object, its longest side the up axis (the rule of
+  :func:`reorient.geometry.objects.upright_axes`);
+- ``lying_circle`` (the cylinder): the box's longest side is its axis (the sampler's cylinders
+  are longer than wide: 90-220 mm against 30-70 mm); lying, its radius and position across come
+  from a circle fitted to the cross-section (:func:`_lying_circle`);
 - ``mesh_registration`` (the bottle; the other scans have no estimator yet): standing (its box
   taller than long), its up axis up; lying, the vendored mesh
   registered to the points against its camera-facing side
