@@ -29,6 +29,7 @@ from reorient.geometry.objects import (
     ObjectSpec,
     object_mesh,
     upright_axes,
+    upright_either_way,
 )
 from reorient.geometry.stable import PivotGraph, StablePose, pivot_graph, stable_poses
 
@@ -131,7 +132,7 @@ class ObjectModel:
     @property
     def upright_either_way(self) -> bool:
         """Whether its first up axis counts upside down too (a box, a cylinder)."""
-        return bool(any(np.allclose(a, -self.up_axes_O[0]) for a in self.up_axes_O))
+        return upright_either_way(self.up_axes_O)
 
     def symmetry_rotations_O(self) -> list[np.ndarray]:
         """Its symmetries as body-frame rotations (the finite ones; a cylinder's turns about its

@@ -281,6 +281,13 @@ def upright_axes(
     return axes @ np.asarray(R_WO, dtype=float)[:3, :3].T
 
 
+def upright_either_way(axes: npt.ArrayLike) -> bool:
+    """Whether upright axes (:func:`upright_axes`, shape (k, 3)) count their first axis upside down
+    too: a box's and a cylinder's, not a scan's."""
+    axes = np.atleast_2d(np.asarray(axes, dtype=float))
+    return bool(any(np.allclose(a, -axes[0]) for a in axes))
+
+
 def lowest_point_offset(obj: ObjectSpec, R_WO: npt.ArrayLike) -> float:
     """Height of the object's lowest point below its origin for orientation ``R_WO`` [m] (<= 0).
 

@@ -21,6 +21,7 @@ from matplotlib.patches import Polygon
 from reorient.evaluation.compare import is_plannable
 from reorient.evaluation.stats import TARGETS, wilson_interval
 from reorient.geometry.objects import ALL_KINDS, YCB_KINDS, upright_axes
+from reorient.geometry.objects import upright_either_way as either_way
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.judge import EXCLUDED_LABELS, UPRIGHT_TOL_DEG
 from reorient.sim.sampling import REGION_HEADING_DEG, REGION_RADIUS
@@ -278,8 +279,7 @@ def radial_angle_deg(row: Mapping[str, Any]) -> float:
 def upright_either_way(kind: str) -> bool:
     """Whether an object of ``kind`` is upright with its up axis either way up (the upright axes
     of :func:`reorient.geometry.objects.upright_axes` come in opposite pairs)."""
-    axes = upright_axes(kind, np.ones(3))
-    return bool(any(np.allclose(a, -b) for a in axes for b in axes))
+    return either_way(upright_axes(kind, np.ones(3)))
 
 
 def plot_success_by_radial_angle(
