@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import textwrap
@@ -31,7 +32,7 @@ from reorient.rollout.recording import rerun_executable, verify_recording
 from reorient.rollout.video import VIDEO_FPS, VIDEO_SIZE
 from reorient.sim.physics import FACTORS
 from reorient.sim.randomize import Randomization, load_randomization
-from reorient.sim.sampling import INITIAL_POSES, sample_scene, scene_rng
+from reorient.sim.sampling import CLEARANCE, INITIAL_POSES, MAX_OBJECTS, sample_scene, scene_rng
 from reorient.sim.scene_file import load_scene_file
 from reorient.viz.evaluation import write_plots
 from reorient.viz.sweep import write_sweep_plot
@@ -99,7 +100,21 @@ def _objects(text: str) -> list[str]:
         raise argparse.ArgumentTypeError(
             f"unknown object kind(s) {', '.join(bad) or repr(text)}; valid: {','.join(ALL_KINDS)}"
         )
+    if len(kinds) > MAX_OBJECTS:
+        raise argparse.ArgumentTypeError(
+            f"{len(kinds)} objects listed; a scene holds at most {MAX_OBJECTS}"
+        )
     return kinds
+
+
+def _gap(text: str) -> float:
+    try:
+        gap = float(text)
+    except ValueError:
+        gap = float("nan")
+    if not (math.isfinite(gap) and gap >= 0.0):
+        raise argparse.ArgumentTypeError(f"expected a gap >= 0 in metres, e.g. 0.005; got {text!r}")
+    return gap
 
 
 def _num(value: float, scale: float, digits: int, moved: bool) -> str:
@@ -111,9 +126,13 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     for mode in modes:
         _check_writable(parser, "--rrd", _per_mode(args.rrd, mode, modes), folder=False)
         _check_writable(parser, "--video", _per_mode(args.video, mode, modes), folder=False)
-    placed = sample_scene(
-        args.objects or list(OBJECT_KINDS), scene_rng(args.seed, 0), initial=args.initial
-    )
+    try:
+        placed = sample_scene(
+            args.objects or list(OBJECT_KINDS), scene_rng(args.seed, 0), initial=args.initial,
+            min_gap=args.min_gap,
+        )  # fmt: skip
+    except ValueError as err:  # too many objects, or they cannot be placed that far apart
+        parser.error(str(err))
     perception = _perception(args, parser)
     try:  # as evaluate refuses it: one line, exit 2
         perception.check_kinds([p.spec.kind for p in placed])
@@ -229,7 +248,7 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             _modes(args.mode), objects, trials, args.seed, args.out, workers=args.workers,
             progress=not args.no_progress, scene_file=args.scene, randomization=randomization,
             backend=args.backend, address=args.address, perception=_perception(args, parser),
-            initial=args.initial, path_search=args.path_search,
+            initial=args.initial, path_search=args.path_search, min_gap=args.min_gap,
         )  # fmt: skip
     except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
         parser.error(str(err))
@@ -268,7 +287,7 @@ def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             args.trials, args.seed, args.out, workers=args.workers,
             progress=not args.no_progress, randomization=randomization, backend=args.backend,
             address=args.address, perception=_perception(args, parser), initial=args.initial,
-            path_search=args.path_search,
+            path_search=args.path_search, min_gap=args.min_gap,
         )  # fmt: skip
     except ValueError as err:  # a value out of range, a folder of another run or sweep
         parser.error(str(err))
@@ -379,8 +398,14 @@ def _common_options() -> _Parser:
     )  # fmt: skip
     common.add_argument(
         "--objects", type=_objects, default=None,
-        help=f"comma-separated kinds, one of each per scene (default {','.join(OBJECT_KINDS)}; "
-        f"also the YCB scans {','.join(YCB_KINDS)})",
+        help=f"comma-separated kinds, one object per entry, a kind listed twice giving two, at "
+        f"most {MAX_OBJECTS} (default {','.join(OBJECT_KINDS)}; also the YCB scans "
+        f"{','.join(YCB_KINDS)})",
+    )  # fmt: skip
+    common.add_argument(
+        "--min-gap", type=_gap, default=CLEARANCE, metavar="M",
+        help=f"least gap between a random scene's objects' footprints [m] (default {CLEARANCE:g}; "
+        "0.005 for a crowded table); the robot base keeps its own 0.02",
     )  # fmt: skip
     common.add_argument(
         "--seed", type=_non_negative, default=0, help="seed of the random fallen poses (>= 0)"

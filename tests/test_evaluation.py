@@ -11,9 +11,10 @@ from reorient.evaluation import runner
 from reorient.evaluation.report import format_summary
 from reorient.evaluation.runner import TrialsFileWarning, evaluate, folder_lock, read_rows
 from reorient.evaluation.stats import rate_text, summarize, wilson_interval
+from reorient.geometry.footprint import footprint, polygon_gap
 from reorient.rollout.recording import verify_recording
 from reorient.rollout.rows import PIVOT_KEYS, ROW_KEYS
-from reorient.sim.sampling import sample_scene, scene_rng
+from reorient.sim.sampling import BASE_FOOTPRINT, CLEARANCE, sample_scene, scene_rng
 from reorient.viz.evaluation import radial_angle_deg
 
 
@@ -38,6 +39,50 @@ def test_scene_draw_depends_only_on_seed_and_index():
     c = sample_scene(["cuboid", "cylinder"], scene_rng(7, 4))
     assert all((p.X_WO == q.X_WO).all() and p.spec == q.spec for p, q in zip(a, b, strict=True))
     assert not (a[0].X_WO == c[0].X_WO).all()
+
+
+def test_a_crowded_draw_keeps_min_gap_between_objects_and_clearance_from_the_base():
+    kinds = ["cuboid", "cylinder", "bottle", "cuboid", "sugar_box", "cylinder"]  # repeats: six
+    gaps = []
+    for index in range(6):
+        placed = sample_scene(kinds, scene_rng(11, index), min_gap=0.005)
+        assert [p.spec.kind for p in placed] == kinds
+        assert placed[0].spec != placed[3].spec  # each repeat drawn on its own
+        prints = [footprint(p.spec, p.X_WO) for p in placed]
+        assert all(polygon_gap(fp, BASE_FOOTPRINT) >= CLEARANCE for fp in prints)
+        gaps += [polygon_gap(a, b) for k, a in enumerate(prints) for b in prints[:k]]
+    assert min(gaps) >= 0.005
+    # The default gap draws the scenes of before the option, the same as asking for it.
+    a = sample_scene(["cuboid", "cylinder"], scene_rng(7, 3))
+    b = sample_scene(["cuboid", "cylinder"], scene_rng(7, 3), min_gap=CLEARANCE)
+    assert all((p.X_WO == q.X_WO).all() for p, q in zip(a, b, strict=True))
+
+
+@pytest.mark.parametrize(
+    ("kinds", "min_gap", "message"),
+    [
+        (["cuboid"] * 7, CLEARANCE, r"a scene holds 1 to 6 objects, got 7"),
+        ([], CLEARANCE, r"a scene holds 1 to 6 objects, got 0"),
+        (["cuboid"], -0.001, r"min_gap must be a gap >= 0 m between footprints, got -0\.001"),
+    ],
+)
+def test_the_sampler_refuses_what_it_cannot_draw(kinds, min_gap, message):
+    with pytest.raises(ValueError, match=message):
+        sample_scene(kinds, scene_rng(0, 0), min_gap=min_gap)
+
+
+def test_a_run_folder_records_a_crowded_gap_and_refuses_another(tmp_path, capsys):
+    out = tmp_path / "crowded"
+    with pytest.raises(ValueError, match=r"min_gap differ"):
+        evaluate(["slip"], ["cuboid"], 1, seed=0, out=out, progress=False, min_gap=0.005)
+        evaluate(["slip"], ["cuboid"], 1, seed=0, out=out, progress=False)
+    assert json.loads((out / "run.json").read_text())["min_gap"] == 0.005
+    seven = "--objects=" + ",".join(["cuboid"] * 7)
+    for bad, why in (("--min-gap=-1", "expected a gap >= 0"),
+                     (seven, "7 objects listed; a scene holds at most 6")):  # fmt: skip
+        with pytest.raises(SystemExit) as exit_info:
+            main(["evaluate", bad, "--trials", "1", "--out", str(tmp_path / "x")])
+        assert exit_info.value.code == 2 and why in capsys.readouterr().err
 
 
 def test_evaluate_writes_rows_and_summary_and_resumes(tmp_path):

@@ -11,6 +11,7 @@ from reorient.sim.sampling import sample_scene, scene_rng
 from reorient.sim.scene import TABLE_Z
 from reorient.sim.scene_file import (
     MAX_DROP,
+    MAX_OVERLAP,
     MAX_SINK,
     MIN_GAP,
     SceneFileError,
@@ -125,8 +126,8 @@ def test_a_valid_scene_at_the_limits_loads(tmp_path):
     assert heights[5] == pytest.approx(0.25, abs=1e-9)
 
 
-def test_placement_rules_are_five_mm_and_three_tenths_of_a_metre():
-    assert MIN_GAP == 0.005 and MAX_SINK == 0.005 and MAX_DROP == 0.3
+def test_placement_rules_are_five_mm_one_mm_and_three_tenths_of_a_metre():
+    assert MIN_GAP == 0.005 and MAX_SINK == 0.005 and MAX_DROP == 0.3 and MAX_OVERLAP == 0.001
 
 
 @pytest.mark.parametrize(
@@ -171,26 +172,27 @@ def test_objects_off_the_table_or_on_the_base_are_rejected(change, message):
         parse_scenes(_doc(**change), "f.json")
 
 
-def test_objects_too_close_together_are_rejected_naming_both(tmp_path):
-    near = _cuboid(position=[0.5, 0.1 + 0.15 + 0.0012])  # 1.2 mm beyond the first along y
-    doc = {"scenes": [{"objects": [_cuboid()]}, {"objects": [_cuboid(), near]}]}
+def test_objects_may_touch_but_not_overlap_and_an_overlap_names_both(tmp_path):
+    # The cuboid's footprint spans y 0.025..0.175 at x 0.5: a second one starting at y 0.175 + d
+    # is d apart (d < 0: overlapping by -d).
+    def beside(d):
+        return _cuboid(position=[0.5, 0.1 + 0.15 + d])
+
+    for d in (0.006, 0.0, -0.0005, -0.0009):  # apart, touching, lying against it
+        assert len(parse_scenes({"scenes": [{"objects": [_cuboid(), beside(d)]}]})[0]) == 2
+    doc = {"scenes": [{"objects": [_cuboid()]}, {"objects": [_cuboid(), beside(-0.0015)]}]}
     path = tmp_path / "scene.json"
     path.write_text(json.dumps(doc))
     with pytest.raises(
         SceneFileError,
-        match=r"^.*scene\.json: scenes\[1\]\.objects\[1\]: within 5 mm of objects\[0\] "
-        r"\(gap 1\.2 mm\); objects must not overlap$",
+        match=r"^.*scene\.json: scenes\[1\]\.objects\[1\]: overlaps objects\[0\] by 1\.5 mm "
+        r"\(footprints\); objects may touch, overlapping by at most 1 mm$",
     ):
         load_scene_file(path)
     # Overlapping, the later of the two named first: object 2 lies across object 0.
     across = _cuboid(position=[0.52, 0.1], orientation=[1.0, 0.0, 0.0, 0.0])
     far = _cuboid(position=[0.5, -0.3])
     with pytest.raises(
-        SceneFileError,
-        match=r"^f\.json: scenes\[0\]\.objects\[2\]: within 5 mm of objects\[0\] "
-        r"\(gap 0\.0 mm\); objects must not overlap$",
+        SceneFileError, match=r"^f\.json: scenes\[0\]\.objects\[2\]: overlaps objects\[0\] by "
     ):
         parse_scenes({"scenes": [{"objects": [_cuboid(), far, across]}]}, "f.json")
-    # The same pair 6 mm apart is fine.
-    apart = _cuboid(position=[0.5, 0.1 + 0.15 + 0.006])
-    assert len(parse_scenes({"scenes": [{"objects": [_cuboid(), apart]}]})[0]) == 2

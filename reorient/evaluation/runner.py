@@ -48,7 +48,14 @@ from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
 from reorient.rollout.rows import TrialRow, trial_row
 from reorient.sim.randomize import Randomization
-from reorient.sim.sampling import INITIAL_POSES, PlacedObject, sample_scene, scene_rng
+from reorient.sim.sampling import (
+    CLEARANCE,
+    INITIAL_POSES,
+    PlacedObject,
+    check_scene_args,
+    sample_scene,
+    scene_rng,
+)
 from reorient.sim.scene_file import file_digest, load_scene_file
 
 
@@ -76,6 +83,7 @@ def run_one_scene(
     perception: PerceptionConfig | None = None,
     initial: str = "lying",
     path_search: str = DEFAULT_PATH_SEARCH,
+    min_gap: float = CLEARANCE,
 ) -> list[TrialRow]:
     """Run scene ``index`` of a run with ``seed`` and return its rows (one per object).
 
@@ -91,13 +99,18 @@ def run_one_scene(
         initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`).
         path_search: How the planner searches a grasp's path
             (:data:`reorient.planning.ik.PATH_SEARCHES`).
+        min_gap: Least gap between a random scene's objects [m] (:func:`sample_scene`).
     """
     t0 = time.perf_counter()
     spec = randomization or Randomization()
     physics = spec.draw(seed, index)
     if placed is None:
         placed = sample_scene(
-            objects, scene_rng(seed, index), size_scale=physics.size_scale, initial=initial
+            objects,
+            scene_rng(seed, index),
+            size_scale=physics.size_scale,
+            initial=initial,
+            min_gap=min_gap,
         )
     result = run_scene(
         placed, mode=mode, ik=_ik(path_search), seed=seed * 100_003 + index, physics=physics,
@@ -375,6 +388,7 @@ def evaluate(
     perception: PerceptionConfig | None = None,
     initial: str = "lying",
     path_search: str = DEFAULT_PATH_SEARCH,
+    min_gap: float = CLEARANCE,
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
@@ -404,6 +418,8 @@ def evaluate(
         initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`).
         path_search: How the planner searches a grasp's path
             (:data:`reorient.planning.ik.PATH_SEARCHES`): ``grid`` (the default) or ``local``.
+        min_gap: Least gap between a random scene's objects' footprints [m]
+            (:func:`reorient.sim.sampling.sample_scene`; default ``CLEARANCE``, 20 mm).
 
     Returns:
         The summary (also in ``out/summary.json``): :func:`summarize` of this run's rows, with
@@ -415,7 +431,16 @@ def evaluate(
     """
     randomization = randomization or Randomization()
     run, explicit, trials = _run_record(
-        modes, objects, trials, seed, scene_file, randomization, perception, initial, path_search
+        modes,
+        objects,
+        trials,
+        seed,
+        scene_file,
+        randomization,
+        perception,
+        initial,
+        path_search,
+        min_gap,
     )
     _check_backend(workers, backend, address)
     folder = Path(out)
@@ -434,7 +459,7 @@ def evaluate(
         rows, done = _resume_rows(path, seed, modes, trials, size)
         jobs = [
             (m, kinds, seed, i, None if explicit is None else explicit[i], randomization,
-             perception, initial, path_search)
+             perception, initial, path_search, min_gap)
             for m, i in _pending(done, modes, trials)
         ]  # fmt: skip
         summary = _Summary(folder, rows, run, seed, trials, modes, bool(jobs))
@@ -462,12 +487,14 @@ def _run_record(
     perception: PerceptionConfig | None,
     initial: str,
     path_search: str,
+    min_gap: float = CLEARANCE,
 ) -> tuple[dict[str, Any], list[list[PlacedObject]] | None, int]:
     """The arguments checked and ``run.json``'s record of them: the seed, the object kinds or
     the scene file (its name and digest), ``randomize`` (every factor's distribution),
     ``path_search`` (a folder without it was made with ``local``, the default before the grid
-    search), ``initial`` when not ``lying`` and ``perception`` with the cameras (as the folders
-    made before each option existed have them); returns it with the scene file's scenes (None
+    search), ``initial`` when not ``lying``, ``min_gap`` when not ``CLEARANCE`` and
+    ``perception`` with the cameras (as the folders made before each option existed have them);
+    returns it with the scene file's scenes (None
     for random ones) and the number of scenes."""
     bad = [m for m in modes if m not in PIVOT_MODES]
     if bad or not modes:
@@ -488,6 +515,7 @@ def _run_record(
         bad = [k for k in objects or () if k not in ALL_KINDS]
         if bad or not objects:
             raise ValueError(f"Unknown object kind(s) {bad or objects}; valid kinds: {ALL_KINDS}")
+        check_scene_args(objects, initial, min_gap)
         if trials is None or trials < 1:
             raise ValueError(f"trials must be at least 1, got {trials}")
         run = {"seed": seed, "objects": list(objects), "scene_file": None,
@@ -499,6 +527,10 @@ def _run_record(
         if scene_file is not None:
             raise ValueError("initial poses are for random scenes; a scene file gives its own")
         run["initial"] = initial
+    if min_gap != CLEARANCE:
+        if scene_file is not None:
+            raise ValueError("min_gap is for random scenes; a scene file places its own objects")
+        run["min_gap"] = float(min_gap)
     if path_search not in PATH_SEARCHES:
         raise ValueError(f"Unknown path search {path_search!r}; valid: {PATH_SEARCHES}")
     run["path_search"] = path_search

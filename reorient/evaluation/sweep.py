@@ -27,6 +27,7 @@ from reorient.planning.ik import DEFAULT_PATH_SEARCH
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.sim.physics import FACTOR_UNITS, FACTORS
 from reorient.sim.randomize import Randomization
+from reorient.sim.sampling import CLEARANCE
 
 #: The success rate below which a grasp model is said to fall at a value (``below_90``).
 SWEEP_THRESHOLD = 0.9
@@ -66,6 +67,7 @@ def sweep(
     perception: PerceptionConfig | None = None,
     initial: str = "lying",
     path_search: str = DEFAULT_PATH_SEARCH,
+    min_gap: float = CLEARANCE,
 ) -> dict[str, Any]:
     """Evaluate every value of ``factor`` and write ``out/sweep.json``.
 
@@ -73,7 +75,8 @@ def sweep(
         factor: One of :data:`reorient.sim.physics.FACTORS`.
         values: Its values, each within its range; their order is kept.
         modes, objects, trials, seed, workers, progress, backend, address, perception, initial,
-            path_search: As for :func:`reorient.evaluation.runner.evaluate`, for each value.
+            path_search, min_gap: As for :func:`reorient.evaluation.runner.evaluate`, for each
+            value.
         out: The sweep's folder.
         randomization: The base spec of the other factors (None: nominal).
 
@@ -104,7 +107,7 @@ def sweep(
             summary = evaluate(
                 modes, objects, trials, seed, folder / name, workers=workers, progress=progress,
                 randomization=spec, backend=backend, address=address, perception=perception,
-                initial=initial, path_search=path_search,
+                initial=initial, path_search=path_search, min_gap=min_gap,
             )  # fmt: skip
             points.append({"value": value, "dir": name, "wall_s": summary["wall_s"],
                            "results": _point_results(summary)})  # fmt: skip

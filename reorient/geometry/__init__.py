@@ -21,6 +21,7 @@ from reorient.geometry.footprint import (
     footprint,
     inside,
     polygon_gap,
+    polygon_overlap,
     rectangle,
 )
 from reorient.geometry.mesh_object import (
@@ -130,6 +131,7 @@ __all__ = [
     "pivot_graph",
     "pivot_screw",
     "polygon_gap",
+    "polygon_overlap",
     "pose_to_dual_quaternion",
     "rectangle",
     "resting_pose_on_table",

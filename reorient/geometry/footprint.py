@@ -59,6 +59,24 @@ def polygon_gap(P: npt.ArrayLike, Q: npt.ArrayLike) -> float:
     return float(min(gaps))
 
 
+def polygon_overlap(P: npt.ArrayLike, Q: npt.ArrayLike) -> float:
+    """How deep two convex polygons (counter-clockwise vertices, (k, 2)) overlap [m]: the least
+    shift along one of their edges' normals that parts them (the separating axis theorem); 0
+    when they touch or are apart (then :func:`polygon_gap` says how far)."""
+    P, Q = np.asarray(P, dtype=float), np.asarray(Q, dtype=float)
+    depth = np.inf
+    for poly in (P, Q):
+        edges = np.roll(poly, -1, axis=0) - poly
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]])
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        p, q = P @ normals.T, Q @ normals.T  # (k, edges) projections
+        overlap = np.minimum(p.max(axis=0), q.max(axis=0)) - np.maximum(
+            p.min(axis=0), q.min(axis=0)
+        )
+        depth = min(depth, float(overlap.min()))
+    return max(0.0, depth)
+
+
 def inside(P: npt.ArrayLike, x: tuple[float, float], y: tuple[float, float]) -> bool:
     """Whether every vertex of the polygon ``P`` (k, 2) lies in the rectangle ``x`` by ``y``."""
     P = np.asarray(P, dtype=float)

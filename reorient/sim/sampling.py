@@ -19,7 +19,10 @@ Ranges (every grasp fits the 80 mm opening with a 10 mm margin):
 - position: the object's centre uniform by area over the annulus ``REGION_RADIUS`` (0.30-0.70 m
   from the robot base) at headings within ``REGION_HEADING_DEG`` (+-135 deg) of straight ahead
   (+x), the tables all around the robot; footprints (:func:`reorient.geometry.footprint.
-  footprint`) at least ``CLEARANCE`` (20 mm) apart and from the robot base (rejection sampling).
+  footprint`) at least ``min_gap`` apart (``CLEARANCE``, 20 mm, unless a crowded table asks for
+  less: ``--min-gap``) and ``CLEARANCE`` from the robot base (rejection sampling);
+- up to ``MAX_OBJECTS`` (6) objects per scene, a kind listed more than once giving that many
+  objects of it (each drawn on its own).
 """
 
 from __future__ import annotations
@@ -39,8 +42,11 @@ from reorient.sim.scene import BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y, TABLE_Z
 #: Object centres: distance from the robot base [m] and largest heading from +x [deg].
 REGION_RADIUS = (0.30, 0.70)
 REGION_HEADING_DEG = 135.0
-#: Minimum gap between object footprints, and between a footprint and the robot base [m].
+#: Minimum gap between object footprints (the default of ``min_gap``), and between a footprint
+#: and the robot base [m].
 CLEARANCE = 0.02
+#: Most objects in one scene: six fallen objects (the longest 0.26 m) still fit the region apart.
+MAX_OBJECTS = 6
 CUBOID_WIDTH = (0.030, 0.070)
 CUBOID_HEIGHT = (0.030, 0.110)
 CUBOID_LENGTH = (0.090, 0.260)
@@ -153,22 +159,37 @@ def sample_position(rng: np.random.Generator) -> np.ndarray:
 BASE_FOOTPRINT = rectangle(BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y)
 
 
+def check_scene_args(kinds: Sequence[str], initial: str, min_gap: float) -> None:
+    """Refuse what :func:`sample_scene` cannot draw, naming the valid choices."""
+    if initial not in INITIAL_POSES:
+        raise ValueError(f"Unknown initial poses {initial!r}; valid: {INITIAL_POSES}")
+    if not 1 <= len(kinds) <= MAX_OBJECTS:
+        raise ValueError(
+            f"a scene holds 1 to {MAX_OBJECTS} objects, got {len(kinds)} ({', '.join(kinds)})"
+        )
+    if not (np.isfinite(min_gap) and min_gap >= 0.0):
+        raise ValueError(f"min_gap must be a gap >= 0 m between footprints, got {min_gap}")
+
+
 def sample_scene(
     kinds: Sequence[str],
     rng: np.random.Generator,
     max_tries: int = 1000,
     size_scale: float = 1.0,
     initial: str = "lying",
+    min_gap: float = CLEARANCE,
 ) -> list[PlacedObject]:
-    """Draw one fallen scene holding one object of each of ``kinds``, apart from each other and
-    from the robot base by ``CLEARANCE``; ``size_scale`` scales the primitives (see
-    :func:`sample_object`), ``initial`` (``INITIAL_POSES``) says how they lie.
+    """Draw one fallen scene holding an object of each entry of ``kinds`` (a kind listed twice:
+    two of it), their footprints at least ``min_gap`` [m] apart and ``CLEARANCE`` from the robot
+    base; ``size_scale`` scales the primitives (see :func:`sample_object`), ``initial``
+    (``INITIAL_POSES``) says how they lie. ``min_gap`` only accepts or rejects a placement: with
+    ``CLEARANCE`` the scenes are those drawn before it was an option.
 
     Raises:
-        ValueError: For an unknown kind or ``initial``, or if the objects cannot be placed apart.
+        ValueError: For an unknown kind or ``initial``, no kinds or more than ``MAX_OBJECTS``, a
+            negative ``min_gap``, or if the objects cannot be placed apart.
     """
-    if initial not in INITIAL_POSES:
-        raise ValueError(f"Unknown initial poses {initial!r}; valid: {INITIAL_POSES}")
+    check_scene_args(kinds, initial, min_gap)
     specs = [sample_object(k, rng, size_scale) for k in kinds]
     turn = lying_rotation if initial == "lying" else stable_rotation
     rotations = [turn(spec, rng) for spec in specs]
@@ -178,7 +199,8 @@ def sample_scene(
         for spec, R in zip(specs, rotations, strict=True):
             X = resting_pose_on_table(spec, R, sample_position(rng), TABLE_Z)
             fp = footprint(spec, X)
-            if any(polygon_gap(fp, other) < CLEARANCE for other in prints):
+            gaps = [polygon_gap(fp, other) for other in prints]
+            if gaps[0] < CLEARANCE or any(g < min_gap for g in gaps[1:]):
                 break
             placed.append(PlacedObject(spec, X))
             prints.append(fp)

@@ -36,8 +36,11 @@ breaks one of these rules is refused, naming the scene, the object and the rule:
   ``MAX_DROP`` (0.3 m) above it;
 - clear of the robot base: its footprint is at least ``MIN_GAP`` (5 mm) from the base's footprint
   ``BASE_FOOTPRINT_X`` x ``BASE_FOOTPRINT_Y``;
-- clear of the other objects of its scene: the footprints of any two are at least ``MIN_GAP``
-  (5 mm) apart (random scenes keep 20 mm, :data:`reorient.sim.sampling.CLEARANCE`).
+- not overlapping the other objects of its scene: the footprints of any two may touch, or
+  overlap by at most ``MAX_OVERLAP`` (1 mm: objects lying against each other, whose outlines
+  meet to within a millimetre), but no deeper (:func:`reorient.geometry.footprint.
+  polygon_overlap`); random scenes keep ``--min-gap`` (by default 20 mm,
+  :data:`reorient.sim.sampling.CLEARANCE`).
 
 Each scene is settled under gravity before anything moves, as random scenes are, so a pose that is
 slightly above the table (up to ``MAX_DROP``), slightly in it (up to ``MAX_SINK``) or not at rest is
@@ -57,7 +60,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from reorient.geometry.footprint import footprint, inside, polygon_gap, rectangle
+from reorient.geometry.footprint import footprint, inside, polygon_gap, polygon_overlap, rectangle
 from reorient.geometry.objects import (
     ALL_KINDS,
     KINDS,
@@ -72,9 +75,11 @@ from reorient.sim.scene import BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y, TABLE_X, TABL
 OBJECT_KEYS = ("kind", "dimensions", "position", "orientation")
 #: How far a quaternion's norm may be from 1 before the file is rejected (it is then normalised).
 QUATERNION_NORM_TOL = 1e-3
-#: Smallest gap between the footprints of two objects of a scene, and between an object's
-#: footprint and the robot base's [m]: closer (or overlapping) is refused.
+#: Smallest gap between an object's footprint and the robot base's [m]: closer is refused.
 MIN_GAP = 0.005
+#: Deepest overlap of two objects' footprints accepted [m]: objects may touch (lie against each
+#: other), their outlines meeting to within this, but not overlap further.
+MAX_OVERLAP = 0.001
 #: How far an object's lowest point may start below the table top [m] (a pose given in 3-D; the
 #: settling pushes it out).
 MAX_SINK = 0.005
@@ -178,15 +183,16 @@ def _check_placement(spec: ObjectSpec, X_WO: np.ndarray, where: str) -> None:
 
 
 def _check_apart(placed: Sequence[PlacedObject], where: str) -> None:
-    """Refuse two objects of one scene whose footprints are closer than ``MIN_GAP``."""
+    """Refuse two objects of one scene whose footprints overlap by more than ``MAX_OVERLAP``."""
     prints = [footprint(p.spec, p.X_WO) for p in placed]
     for j in range(len(prints)):
         for k in range(j):
-            gap = polygon_gap(prints[j], prints[k])
-            if gap < MIN_GAP:
+            depth = polygon_overlap(prints[j], prints[k])
+            if depth > MAX_OVERLAP:
                 raise SceneFileError(
-                    f"{where}.objects[{j}]: within {1e3 * MIN_GAP:.0f} mm of objects[{k}] "
-                    f"(gap {1e3 * gap:.1f} mm); objects must not overlap"
+                    f"{where}.objects[{j}]: overlaps objects[{k}] by {1e3 * depth:.1f} mm "
+                    f"(footprints); objects may touch, overlapping by at most "
+                    f"{1e3 * MAX_OVERLAP:.0f} mm"
                 )
 
 
@@ -257,5 +263,6 @@ def write_scene_file(scenes: Sequence[Sequence[PlacedObject]], path: str | Path)
     Path(path).write_text(json.dumps(doc, indent=1) + "\n")
 
 
-__all__ = ["MAX_DROP", "MAX_SINK", "MIN_GAP", "OBJECT_KEYS", "SceneFileError", "file_digest",
+__all__ = ["MAX_DROP", "MAX_OVERLAP", "MAX_SINK", "MIN_GAP", "OBJECT_KEYS", "SceneFileError",
+           "file_digest",
            "load_scene_file", "parse_scenes", "scene_to_dict", "write_scene_file"]  # fmt: skip
