@@ -70,9 +70,8 @@ def polygon_overlap(P: npt.ArrayLike, Q: npt.ArrayLike) -> float:
         normals = np.column_stack([edges[:, 1], -edges[:, 0]])
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
         p, q = P @ normals.T, Q @ normals.T  # (k, edges) projections
-        overlap = np.minimum(p.max(axis=0), q.max(axis=0)) - np.maximum(
-            p.min(axis=0), q.min(axis=0)
-        )
+        # the shorter of the two shifts along the normal that part them
+        overlap = np.minimum(p.max(axis=0) - q.min(axis=0), q.max(axis=0) - p.min(axis=0))
         depth = min(depth, float(overlap.min()))
     return max(0.0, depth)
 

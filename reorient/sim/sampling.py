@@ -31,9 +31,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from scipy.spatial.transform import Rotation
 
-from reorient.geometry.footprint import footprint, polygon_gap, rectangle
+from reorient.geometry.footprint import footprint, polygon_gap, polygon_overlap, rectangle
 from reorient.geometry.mesh_object import mesh_object, ycb_object
 from reorient.geometry.objects import ObjectSpec, object_kind, resting_pose_on_table
 from reorient.geometry.stable import StablePose
@@ -141,7 +142,7 @@ def lying_rotation(spec: ObjectSpec, rng: np.random.Generator) -> np.ndarray:
     return (yaw * tip * spin).as_matrix()
 
 
-def lying_pose(spec: ObjectSpec, yaw_deg: float, xy: Sequence[float]) -> np.ndarray:
+def lying_pose(spec: ObjectSpec, yaw_deg: float, xy: npt.ArrayLike) -> np.ndarray:
     """Pose ``X_WO`` of an object tipped onto its side (body x turned 90 degrees), rotated by
     ``yaw_deg`` [deg] about world z, resting on the table at ``xy`` [m]: a hand-made fallen pose."""
     R = Rotation.from_euler("z", yaw_deg, degrees=True) * Rotation.from_euler("x", 90, degrees=True)
@@ -157,6 +158,56 @@ def sample_position(rng: np.random.Generator) -> np.ndarray:
 
 
 BASE_FOOTPRINT = rectangle(BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y)
+
+
+#: How two objects of :func:`sample_pair` lie: ``side`` (long sides parallel, one beside the
+#: other: each one's grasp beside the other's flank) or ``end`` (on one line, end to end).
+PAIR_LAYOUTS = ("side", "end")
+
+
+def sample_pair(
+    kinds: Sequence[str], rng: np.random.Generator, gap: float, layout: str = "side"
+) -> list[PlacedObject]:
+    """Two fallen objects lying ``gap`` [m] apart (their footprints' gap, 0: touching), parallel:
+    the first at a random place and heading of the region (:func:`sample_position`, its long
+    axis horizontal), the second beside it (``layout="side"``) or beyond its end (``"end"``),
+    on the side toward the middle of the region (``REGION_RADIUS``). A crowded table's
+    hardest case, which the sampler (random places, ``min_gap`` apart) seldom draws.
+
+    Raises:
+        ValueError: For other than two kinds, an unknown layout or a negative gap, or if no
+            placement clear of the robot base is found.
+    """
+    if len(kinds) != 2 or layout not in PAIR_LAYOUTS or not gap >= 0.0:
+        raise ValueError(
+            f"a pair is two kinds, a layout in {PAIR_LAYOUTS} and a gap >= 0 m; got {list(kinds)}, "
+            f"{layout!r}, {gap}"
+        )
+    specs = [sample_object(k, rng) for k in kinds]
+    mid_r = 0.5 * sum(REGION_RADIUS)
+    for _ in range(100):
+        yaw = rng.uniform(0.0, 360.0)
+        first = PlacedObject(specs[0], lying_pose(specs[0], yaw, sample_position(rng)))
+        up = specs[0].upright_axes_W(first.X_WO)[0]  # the long axis, horizontal
+        along = np.array([up[0], up[1]]) / np.linalg.norm(up[:2])
+        away = along if layout == "end" else np.array([-along[1], along[0]])
+        if (away @ first.X_WO[:2, 3]) * (np.linalg.norm(first.X_WO[:2, 3]) - mid_r) > 0.0:
+            away = -away  # toward the middle of the region
+        fp0 = footprint(first.spec, first.X_WO)
+        lo, hi = 0.0, 0.6  # centre distance: overlapping at lo, far apart at hi
+        for _ in range(40):  # bisection on the footprints' gap
+            mid = 0.5 * (lo + hi)
+            X = lying_pose(specs[1], yaw, first.X_WO[:2, 3] + mid * away)
+            fp = footprint(specs[1], X)
+            if polygon_overlap(fp0, fp) > 0.0 or polygon_gap(fp0, fp) < gap:
+                lo = mid
+            else:
+                hi = mid
+        second = PlacedObject(specs[1], lying_pose(specs[1], yaw, first.X_WO[:2, 3] + hi * away))
+        prints = [fp0, footprint(specs[1], second.X_WO)]
+        if all(polygon_gap(fp, BASE_FOOTPRINT) >= CLEARANCE for fp in prints):
+            return [first, second]
+    raise ValueError("could not place the pair clear of the robot base")
 
 
 def check_scene_args(kinds: Sequence[str], initial: str, min_gap: float) -> None:
