@@ -25,15 +25,14 @@ import ompl.util as ou
 import ruckig
 
 from reorient.geometry.objects import ObjectSpec
+from reorient.planning.limits import (  # the datasheet's limits, defined once there
+    PANDA_ACCELERATION_LIMITS,
+    PANDA_JERK_LIMITS,
+    PANDA_VELOCITY_LIMITS,
+)
 from reorient.sim.panda import FINGER_OPEN, arm_joint_limits, finger_qpos_adr
 from reorient.sim.scene import Scene
 
-#: Franka Panda joint velocity limits [rad/s] (datasheet).
-PANDA_VELOCITY_LIMITS = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
-#: Franka Panda joint acceleration limits [rad/s^2] (datasheet).
-PANDA_ACCELERATION_LIMITS = np.array([15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0])
-#: Franka Panda joint jerk limits [rad/s^3] (datasheet).
-PANDA_JERK_LIMITS = np.array([7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0])
 #: Fraction of the datasheet limits every joint trajectory is timed at: the safety factor
 #: between the planned motion and the limits at which the real robot's controller stops with a
 #: limit violation (tracking errors and the gripper's load push the executed motion past the
