@@ -25,8 +25,9 @@ from reorient.geometry.objects import ALL_KINDS, OBJECT_KINDS, YCB_KINDS
 from reorient.perception.estimate import SEGMENTERS
 from reorient.perception.perceive import PERCEPTION_SOURCES, PerceptionConfig
 from reorient.planning.ik import DEFAULT_PATH_SEARCH, PATH_SEARCHES, PandaIK
-from reorient.planning.pivot import PIVOT_MODES
+from reorient.planning.pivot import PIVOT_MODES, PlanningFailure
 from reorient.rollout.episode import run_scene
+from reorient.rollout.export import export_plan, load_plan, replay_plan, write_plan
 from reorient.rollout.progress import ProgressBar
 from reorient.rollout.recording import rerun_executable, verify_recording
 from reorient.rollout.video import VIDEO_FPS, VIDEO_SIZE
@@ -385,7 +386,68 @@ def build_parser() -> argparse.ArgumentParser:
         "--compare", action="store_true",
         help="also compare the grasp models pose for pose (a --mode both run)",
     )  # fmt: skip
+    ex = sub.add_parser(
+        "export", help="one object's motion at 1 kHz with its gripper commands, for a real arm"
+    )
+    ex.add_argument("--scene", default=None, metavar="FILE",
+                    help="a scene file (default: the random scene of --seed)")  # fmt: skip
+    ex.add_argument("--scene-index", type=_non_negative, default=0,
+                    help="which scene of the file, or which random scene (default 0)")  # fmt: skip
+    ex.add_argument("--object", type=_non_negative, default=0, help="object index (default 0)")
+    ex.add_argument("--objects", type=_objects, default=None,
+                    help=f"a random scene's kinds (default {','.join(OBJECT_KINDS)})")  # fmt: skip
+    ex.add_argument("--seed", type=_non_negative, default=0, help="seed of the random scene")
+    ex.add_argument("--mode", choices=PIVOT_MODES, default="slip", help="grasp model")
+    ex.add_argument("--out", default="runs/plan.json", help="the plan file to write")
+    rp = sub.add_parser(
+        "replay", help="execute an exported plan open-loop in simulation and judge its object"
+    )
+    rp.add_argument("plan", help="a plan written by export")
     return parser
+
+
+def _export(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    _check_writable(parser, "--out", args.out, folder=False)
+    if args.scene is not None:
+        if args.objects is not None:
+            parser.error("--objects and --scene exclude each other: a scene file names its objects")
+        try:
+            scenes = load_scene_file(args.scene)
+        except ValueError as err:
+            parser.error(str(err))
+        if args.scene_index >= len(scenes):
+            parser.error(f"--scene-index {args.scene_index}: {args.scene} holds {len(scenes)}")
+        placed = scenes[args.scene_index]
+    else:
+        placed = sample_scene(args.objects or list(OBJECT_KINDS),
+                              scene_rng(args.seed, args.scene_index))  # fmt: skip
+    try:
+        plan = export_plan(placed, args.object, args.mode, seed=args.seed)
+    except PlanningFailure as err:
+        print(f"no plan for object {args.object}: {err.reason}: {err.detail}", file=sys.stderr)
+        return 1
+    except ValueError as err:
+        parser.error(str(err))
+    write_plan(plan, args.out)
+    seg = plan["limits"]["segments"]
+    checks = ", ".join(f"{k} {'ok' if v['ok'] else 'BREAKS A LIMIT'} ({v['worst']})"
+                       for k, v in seg.items())  # fmt: skip
+    total = sum(s.get("duration_s", 0.0) for s in plan["segments"])
+    print(f"wrote {args.out}: object {args.object} ({placed[args.object].spec.label()}), "
+          f"{args.mode}, {total:.2f} s of joint motion at 1 kHz; limits: {checks}")  # fmt: skip
+    return 0
+
+
+def _replay(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    try:
+        plan = load_plan(args.plan)
+    except ValueError as err:
+        parser.error(str(err))
+    m = replay_plan(plan)
+    result = "ok" if m.success else m.failure
+    print(f"replayed {args.plan} open-loop: object {plan['object_index']} {result}, tilt "
+          f"{m.tilt_deg:.1f} deg, {1e3 * m.position_error_m:.1f} mm from its goal")  # fmt: skip
+    return 0 if m.success else 1
 
 
 def _common_options() -> _Parser:
@@ -470,7 +532,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m reorient`` and the ``reorient`` script."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    commands = {"demo": _demo, "evaluate": _evaluate, "sweep": _sweep, "report": _report}
+    commands = {"demo": _demo, "evaluate": _evaluate, "sweep": _sweep, "report": _report,
+                "export": _export, "replay": _replay}  # fmt: skip
     try:
         return commands[args.command](args, parser)
     except KeyboardInterrupt:

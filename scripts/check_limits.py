@@ -4,8 +4,9 @@ For each object of each scene (drawn as ``evaluate`` draws them, from ``--seed``
 planned from where the object lies after the scene settles (every object in turn, none moved),
 and its descent, pivot and retreat, timed as a rollout times them, are sampled at the robot's
 1 kHz command rate and validated (:func:`reorient.planning.limits.validate`: joint position,
-velocity, acceleration, jerk, torque and torque rate by MuJoCo's inverse dynamics of the scene's
-arm, and the flange's Cartesian velocity, acceleration and jerk). Each segment starts and ends at
+velocity, acceleration, jerk, torque and torque rate (as if sent as torque commands) by MuJoCo's
+inverse dynamics of the scene's arm, and the flange's Cartesian velocity, acceleration and
+jerk). Each segment starts and ends at
 rest. Prints, per segment, the worst ratio of each limit (1 is the limit) over every plan, and
 how many plans break one::
 
@@ -65,7 +66,7 @@ def main() -> int:
             }
             for name, traj in segments.items():
                 q = resample(traj.t, traj.q, traj.qd)
-                report = validate(q, scene.model, scene.arm_dof_adr)
+                report = validate(q, scene.model, scene.arm_dof_adr, torque_commands=True)
                 broken[name] += not report.ok
                 for limit, ratio in report.ratios.items():
                     where = f"scene {index} object {i}, {report.where[limit]}"

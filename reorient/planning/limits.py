@@ -2,8 +2,8 @@
 
 A real Panda's controller (the Franka Control Interface, FCI) takes commands at 1 kHz and rejects a
 command stream that breaks its joint position, velocity, acceleration or jerk limits, its joint
-torque or torque-rate limits, or the limits on the Cartesian motion of the flange (translation
-and rotation: velocity, acceleration, jerk). The values below are those of the Panda's "Robot and
+torque limits (and, for a stream of torque commands, their rate), or the limits on the Cartesian
+motion of the flange (translation and rotation: velocity, acceleration, jerk). The values below are those of the Panda's "Robot and
 interface specifications" in the FCI documentation, as libfranka's ``rate_limiting.h`` also
 states them (Franka Emika, libfranka 0.x, for the Panda, not the FR3).
 
@@ -124,6 +124,7 @@ def validate(
     arm_dofs: npt.ArrayLike | None = None,
     dt: float = COMMAND_DT,
     extra_torque: npt.ArrayLike | None = None,
+    torque_commands: bool = False,
 ) -> LimitReport:
     """Check joint positions ``q`` (n, 7) [rad] commanded every ``dt`` [s] against every limit.
 
@@ -136,6 +137,10 @@ def validate(
         dt: The command period [s].
         extra_torque: Joint torques the inverse dynamics does not know of (n, 7) [N m], e.g. a
             held object's contact forces mapped through the Jacobian; added to the torques.
+        torque_commands: Whether the stream is to be sent as joint torques (the torque
+            interface), whose rate the controller also limits (``torque rate``); a joint
+            position or velocity stream (the default) is checked for its torques, not their rate
+            (the robot's own joint controller makes them).
 
     Returns:
         The worst ratio of each limit and where it is reached.
@@ -167,9 +172,10 @@ def validate(
         if extra_torque is not None:
             tau = tau + np.asarray(extra_torque, dtype=float)
         record("torque", np.abs(tau) / PANDA_TORQUE_LIMITS)
-        (dtau,) = _differences(tau, dt, 1)
-        dtau[0] = 0.0  # the torque held before the first command is the first one's
-        record("torque rate", np.abs(dtau) / PANDA_TORQUE_RATE_LIMITS)
+        if torque_commands:
+            (dtau,) = _differences(tau, dt, 1)
+            dtau[0] = 0.0  # the torque held before the first command is the first one's
+            record("torque rate", np.abs(dtau) / PANDA_TORQUE_RATE_LIMITS)
     X = flange_fk(q)
     for kind, series, limits in (
         ("translation", X[:, :3, 3], CARTESIAN_TRANSLATION_LIMITS),
