@@ -2,7 +2,8 @@
 
 For each object of each scene (drawn as ``evaluate`` draws them, from ``--seed``), the pivot is
 planned from where the object lies after the scene settles (every object in turn, none moved),
-and its descent, pivot and retreat, timed as a rollout times them, are sampled at the robot's
+and its approach from the home posture (RRTConnect, timed by ruckig), descent, pivot and
+retreat, timed as a rollout times them, are sampled at the robot's
 1 kHz command rate and validated (:func:`reorient.planning.limits.validate`: joint position,
 velocity, acceleration, jerk, torque and torque rate (as if sent as torque commands) by MuJoCo's
 inverse dynamics of the scene's arm, and the flange's Cartesian velocity, acceleration and
@@ -12,8 +13,7 @@ how many plans break one::
 
     .venv/bin/python scripts/check_limits.py --trials 5 --seed 0 --mode slip
 
-Planned motions only: the approach (RRTConnect, timed by ruckig within the jerk limits) and the
-torques of the contacts of an executed pivot are not included.
+Planned motions only: the torques of the contacts of an executed pivot are not included.
 """
 
 from __future__ import annotations
@@ -26,9 +26,10 @@ import numpy as np
 from reorient.geometry.objects import OBJECT_KINDS
 from reorient.planning.ik import PandaIK
 from reorient.planning.limits import COMMAND_DT, LIMIT_NAMES, resample, validate
-from reorient.planning.motion import CollisionChecker
+from reorient.planning.motion import CollisionChecker, plan_rrtconnect, time_parameterize
 from reorient.planning.pivot import PlanningFailure, dense_trajectory, plan_pivot
 from reorient.rollout.controller import settle
+from reorient.rollout.moves import RRT_TIMEOUT
 from reorient.sim.panda import HOME_Q
 from reorient.sim.sampling import sample_scene, scene_rng
 from reorient.sim.scene import build_scene
@@ -59,7 +60,11 @@ def main() -> int:
             except (PlanningFailure, ValueError):
                 continue
             plans += 1
+            checker = CollisionChecker(scene, data)
+            path = plan_rrtconnect(checker, HOME_Q, plan.q_pregrasp, RRT_TIMEOUT, seed=index)
+            approach = {} if path is None else {"approach": time_parameterize(path, COMMAND_DT)}
             segments = {
+                **approach,
                 "descent": dense_trajectory(plan.descent, plan.descent_duration, COMMAND_DT),
                 "pivot": plan.pivot_trajectory(COMMAND_DT),
                 "retreat": dense_trajectory(plan.retreat, plan.retreat_duration, COMMAND_DT),
