@@ -431,32 +431,17 @@ def evaluate(
     """
     randomization = randomization or Randomization()
     run, explicit, trials = _run_record(
-        modes,
-        objects,
-        trials,
-        seed,
-        scene_file,
-        randomization,
-        perception,
-        initial,
-        path_search,
+        modes, objects, trials, seed, scene_file, randomization, perception, initial, path_search,
         min_gap,
-    )
+    )  # fmt: skip
     _check_backend(workers, backend, address)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     with folder_lock(folder):  # one run at a time per folder
         _check_run(folder, run)
         kinds = tuple(objects or ())
-
-        def size(index: int) -> int | None:
-            """Objects (rows) in scene ``index``."""
-            if explicit is None:
-                return len(kinds)
-            return len(explicit[index]) if 0 <= index < len(explicit) else None
-
         path = folder / "trials.jsonl"
-        rows, done = _resume_rows(path, seed, modes, trials, size)
+        rows, done = _resume_rows(path, seed, modes, trials, _sizes(kinds, explicit))
         jobs = [
             (m, kinds, seed, i, None if explicit is None else explicit[i], randomization,
              perception, initial, path_search, min_gap)
@@ -465,6 +450,20 @@ def evaluate(
         summary = _Summary(folder, rows, run, seed, trials, modes, bool(jobs))
         _collect(path, jobs, (workers, backend, address), summary, progress, trials * len(modes))
         return summary.write()
+
+
+def _sizes(
+    kinds: Sequence[str], explicit: list[list[PlacedObject]] | None
+) -> Callable[[int], int | None]:
+    """How many objects (rows) scene ``index`` holds: the random scenes' kinds, or the scene
+    file's scene (None past its end)."""
+
+    def size(index: int) -> int | None:
+        if explicit is None:
+            return len(kinds)
+        return len(explicit[index]) if 0 <= index < len(explicit) else None
+
+    return size
 
 
 def _check_backend(workers: int, backend: str, address: str | None) -> None:

@@ -3,9 +3,10 @@
 A real Panda's controller (the Franka Control Interface, FCI) takes commands at 1 kHz and rejects a
 command stream that breaks its joint position, velocity, acceleration or jerk limits, its joint
 torque limits (and, for a stream of torque commands, their rate), or the limits on the Cartesian
-motion of the flange (translation and rotation: velocity, acceleration, jerk). The values below are those of the Panda's "Robot and
-interface specifications" in the FCI documentation, as libfranka's ``rate_limiting.h`` also
-states them (Franka Emika, libfranka 0.x, for the Panda, not the FR3).
+motion of the flange (translation and rotation: velocity, acceleration, jerk). The values below
+are those of the Panda's "Robot and interface specifications" in the FCI documentation, as
+libfranka's ``rate_limiting.h`` also states them (Franka Emika, libfranka 0.x, for the Panda,
+not the FR3).
 
 :func:`validate` checks a trajectory sampled at the command rate (``COMMAND_DT``, 1 ms) the way
 the controller sees it: velocities, accelerations and jerks as backward differences of the

@@ -118,24 +118,7 @@ def export_plan(
         "retreat": dense_trajectory(plan.retreat, plan.retreat_duration, COMMAND_DT),
     }
     stream = {k: resample(m.t, m.q, m.qd) for k, m in motions.items()}
-    width = float(plan.grasp.width)
-    grip = {"type": "gripper", "width_m": round(width, 6),
-            "speed_m_s": round(2.0 * FINGER_OPEN / GRIPPER_RAMP, 4)}  # fmt: skip
-    segments: list[dict[str, Any]] = []
-    for name in ("approach", "descent", "close", "pivot", "open", "retreat"):
-        if name == "close":
-            # The simulated servo's pull with the pads on the object (its command closed).
-            segments.append({"name": name, **grip, "action": "grasp",
-                             "force_n": round(GRIPPER_GAIN * 0.5 * width, 2)})  # fmt: skip
-        elif name == "open":
-            segments.append({"name": name, **grip, "action": "open", "force_n": 0.0,
-                             "width_m": round(2.0 * FINGER_OPEN, 6)})  # fmt: skip
-        else:
-            q = stream[name]
-            segments.append({
-                "name": name, "type": "joint", "duration_s": round((len(q) - 1) * COMMAND_DT, 6),
-                "q": [[round(float(v), 7) for v in row] for row in q],
-            })  # fmt: skip
+    segments = _segments(stream, float(plan.grasp.width))
     t_path = np.linspace(0.0, plan.duration, len(plan.X_WO_path))
     return {
         "format": FORMAT,
@@ -173,6 +156,29 @@ def export_plan(
             "segments": {k: _limits_json(q, scene) for k, q in stream.items()},
         },
     }
+
+
+def _segments(stream: dict[str, np.ndarray], width: float) -> list[dict[str, Any]]:
+    """The file's segments: the joint motions at the command rate, the gripper's grasp of an
+    object ``width`` [m] wide after the descent and its opening after the pivot."""
+    grip = {"type": "gripper", "width_m": round(width, 6),
+            "speed_m_s": round(2.0 * FINGER_OPEN / GRIPPER_RAMP, 4)}  # fmt: skip
+    segments: list[dict[str, Any]] = []
+    for name in ("approach", "descent", "close", "pivot", "open", "retreat"):
+        if name == "close":
+            # The simulated servo's pull with the pads on the object (its command closed).
+            segments.append({"name": name, **grip, "action": "grasp",
+                             "force_n": round(GRIPPER_GAIN * 0.5 * width, 2)})  # fmt: skip
+        elif name == "open":
+            segments.append({"name": name, **grip, "action": "open", "force_n": 0.0,
+                             "width_m": round(2.0 * FINGER_OPEN, 6)})  # fmt: skip
+        else:
+            q = stream[name]
+            segments.append({
+                "name": name, "type": "joint", "duration_s": round((len(q) - 1) * COMMAND_DT, 6),
+                "q": [[round(float(v), 7) for v in row] for row in q],
+            })  # fmt: skip
+    return segments
 
 
 def write_plan(plan: dict[str, Any], path: str | Path) -> None:
