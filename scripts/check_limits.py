@@ -8,8 +8,9 @@ retreat, timed as a rollout times them, are sampled at the robot's
 velocity, acceleration, jerk, torque and torque rate (as if sent as torque commands) by MuJoCo's
 inverse dynamics of the scene's arm, and the flange's Cartesian velocity, acceleration and
 jerk). Each segment starts and ends at
-rest. Prints, per segment, the worst ratio of each limit (1 is the limit) over every plan, and
-how many plans break one::
+rest. Prints, per segment, the worst ratio of each limit (1 is the limit) over every plan, how
+many plans break one (the torque rate aside: it binds torque commands, and a plan is sent as
+joint positions) and the segments' median durations::
 
     .venv/bin/python scripts/check_limits.py --trials 5 --seed 0 --mode slip
 
@@ -44,6 +45,7 @@ def main() -> int:
     ik = PandaIK()
     worst: dict[str, dict[str, tuple[float, str]]] = defaultdict(dict)
     broken: dict[str, int] = defaultdict(int)
+    durations: dict[str, list[float]] = defaultdict(list)
     plans = 0
     for index in range(args.trials):
         placed = sample_scene(list(OBJECT_KINDS), scene_rng(args.seed, index))
@@ -72,7 +74,9 @@ def main() -> int:
             for name, traj in segments.items():
                 q = resample(traj.t, traj.q, traj.qd)
                 report = validate(q, scene.model, scene.arm_dof_adr, torque_commands=True)
-                broken[name] += not report.ok
+                # A joint position stream: the torque rate is the robot's own controller's.
+                broken[name] += any(r > 1.0 for k, r in report.ratios.items() if k != "torque rate")
+                durations[name].append(traj.duration)
                 for limit, ratio in report.ratios.items():
                     where = f"scene {index} object {i}, {report.where[limit]}"
                     if ratio > worst[name].get(limit, (-np.inf, ""))[0]:
@@ -82,7 +86,11 @@ def main() -> int:
     print(f"{'limit':26} " + " ".join(f"{s:>8}" for s in worst))
     for limit in LIMIT_NAMES:
         print(f"{limit:26} " + " ".join(f"{worst[s][limit][0]:8.3f}" for s in worst))
-    print("plans breaking a limit: " + ", ".join(f"{s} {broken[s]}" for s in worst))
+    print(
+        "plans breaking a limit (torque rate aside): "
+        + ", ".join(f"{s} {broken[s]}" for s in worst)
+    )
+    print("median duration [s]: " + ", ".join(f"{s} {np.median(durations[s]):.2f}" for s in worst))
     for s in worst:
         name = max(worst[s], key=lambda k: worst[s][k][0])
         print(f"{s}: worst {name} {worst[s][name][0]:.3f} ({worst[s][name][1]})")
