@@ -10,6 +10,7 @@ from reorient.planning.ik import PandaIK
 from reorient.planning.motion import (
     PANDA_ACCELERATION_LIMITS,
     PANDA_VELOCITY_LIMITS,
+    SPEED_SCALE,
     CollisionChecker,
     JointTrajectory,
     plan_rrtconnect,
@@ -170,6 +171,15 @@ def test_time_parameterize_respects_limits_and_ends_at_rest():
     fast = time_parameterize(waypoints, 0.002, speed_scale=1.0)
     assert fast.duration < traj.duration
     _check_limits_by_finite_differences(fast, 1.0)
+
+
+def test_a_segment_that_moves_one_joint_only_is_timed_by_that_joint():
+    # The joints that stay put set no bound (they once set a zero one, and ruckig refused).
+    step = np.zeros(7)
+    step[0] = 0.1
+    traj = time_parameterize([HOME_Q, HOME_Q + step], 0.002)
+    assert np.abs(traj.qd[:, 1:]).max() == 0.0 and traj.q[-1, 0] == pytest.approx(HOME_Q[0] + 0.1)
+    _check_limits_by_finite_differences(traj, SPEED_SCALE)
 
 
 def test_trajectories_concatenate_in_time():

@@ -412,12 +412,12 @@ def _segment(q0: np.ndarray, q1: np.ndarray, dt: float, scale: float) -> JointTr
     # exactly straight (ruckig's Phase synchronisation falls back to Time, off the line, when
     # another joint's scaled limit binds).
     d = np.abs(q1 - q0)
-    d = np.where(d > 0, d, np.inf)
+    d = np.where(d > 0, d, np.nan)  # a joint that does not move sets no bound (nanmin skips it)
     inp = ruckig.InputParameter(1)
     inp.current_position, inp.target_position = [0.0], [1.0]  # velocities default to 0
-    inp.max_velocity = [float(np.min(scale * PANDA_VELOCITY_LIMITS / d))]
-    inp.max_acceleration = [float(np.min(scale * PANDA_ACCELERATION_LIMITS / d))]
-    inp.max_jerk = [float(np.min(scale * PANDA_JERK_LIMITS / d))]
+    inp.max_velocity = [float(np.nanmin(scale * PANDA_VELOCITY_LIMITS / d))]
+    inp.max_acceleration = [float(np.nanmin(scale * PANDA_ACCELERATION_LIMITS / d))]
+    inp.max_jerk = [float(np.nanmin(scale * PANDA_JERK_LIMITS / d))]
     traj = ruckig.Trajectory(1)
     result = ruckig.Ruckig(1).calculate(inp, traj)
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
