@@ -139,7 +139,8 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
         perception.check_kinds([p.spec.kind for p in placed])
     except ValueError as err:
         parser.error(str(err))
-    head = (f"{'mode':5} {'object':8} {'edge':>4} {'upright':>7} {'tilt deg':>8} {'pos mm':>6} "
+    w = max(8, *(len(p.spec.kind) for p in placed))  # the object column, as wide as its names
+    head = (f"{'mode':5} {'object':{w}} {'edge':>4} {'upright':>7} {'tilt deg':>8} {'pos mm':>6} "
             f"{'yaw deg':>7} {'score':>5} {'cycle s':>7}  result")  # fmt: skip
     print(head)
     print("-" * len(head))
@@ -157,7 +158,7 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             moved = obj.pivot_trace is not None
             cycle = "-" if obj.cycle_s is None else f"{obj.cycle_s:.1f}"
             print(
-                f"{mode:5} {obj.kind:8} {obj.edge if obj.edge >= 0 else '-':>4} "
+                f"{mode:5} {obj.kind:{w}} {obj.edge if obj.edge >= 0 else '-':>4} "
                 f"{'yes' if m.success else 'no':>7} {_num(m.tilt_deg, 1.0, 2, moved):>8} "
                 f"{_num(m.position_error_m, 1e3, 1, moved):>6} "
                 f"{_num(m.yaw_error_deg, 1.0, 2, moved):>7} {_num(m.seed_score, 1.0, 1, moved):>5} "
