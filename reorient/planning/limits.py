@@ -19,7 +19,6 @@ reports each limit's worst ratio (1 is the limit) and the worst of all, e.g.
 
 from __future__ import annotations
 
-import copy
 from dataclasses import dataclass, field
 
 import mujoco
@@ -126,6 +125,7 @@ def validate(
     dt: float = COMMAND_DT,
     extra_torque: npt.ArrayLike | None = None,
     torque_commands: bool = False,
+    torque_every: int = 1,
 ) -> LimitReport:
     """Check joint positions ``q`` (n, 7) [rad] commanded every ``dt`` [s] against every limit.
 
@@ -142,6 +142,9 @@ def validate(
             interface), whose rate the controller also limits (``torque rate``); a joint
             position or velocity stream (the default) is checked for its torques, not their rate
             (the robot's own joint controller makes them).
+        torque_every: Compute the torques at every k-th sample only (the inverse dynamics is
+            the check's cost; the torques change smoothly between samples). Not with
+            ``torque_commands``, whose rate needs every sample.
 
     Returns:
         The worst ratio of each limit and where it is reached.
@@ -169,10 +172,11 @@ def validate(
     record("acceleration", np.abs(a) / PANDA_ACCELERATION_LIMITS)
     record("jerk", np.abs(j) / PANDA_JERK_LIMITS)
     if model is not None:
-        tau = joint_torques(model, q, v, a, arm_dofs)
+        k = 1 if torque_commands else max(1, int(torque_every))
+        tau = joint_torques(model, q[::k], v[::k], a[::k], arm_dofs)
         if extra_torque is not None:
-            tau = tau + np.asarray(extra_torque, dtype=float)
-        record("torque", np.abs(tau) / PANDA_TORQUE_LIMITS)
+            tau = tau + np.asarray(extra_torque, dtype=float)[::k]
+        record("torque", np.repeat(np.abs(tau) / PANDA_TORQUE_LIMITS, k, axis=0)[: len(q)])
         if torque_commands:
             (dtau,) = _differences(tau, dt, 1)
             dtau[0] = 0.0  # the torque held before the first command is the first one's
@@ -191,6 +195,20 @@ def validate(
     return LimitReport(ratios, where)
 
 
+#: Scratch data for the inverse dynamics, per model (a few scenes' models at most are alive in
+#: a process at once; building an ``MjData`` costs more than a motion's torques).
+_SCRATCH: dict[int, tuple[mujoco.MjModel, mujoco.MjData]] = {}
+
+
+def _scratch(model: mujoco.MjModel) -> mujoco.MjData:
+    entry = _SCRATCH.get(id(model))
+    if entry is None or entry[0] is not model:
+        if len(_SCRATCH) >= 4:
+            _SCRATCH.pop(next(iter(_SCRATCH)))
+        entry = _SCRATCH[id(model)] = (model, mujoco.MjData(model))
+    return entry[1]
+
+
 def joint_torques(
     model: mujoco.MjModel,
     q: np.ndarray,
@@ -199,21 +217,26 @@ def joint_torques(
     arm_dofs: npt.ArrayLike | None = None,
 ) -> np.ndarray:
     """The arm's joint torques (n, 7) [N m] that realise ``q, qd, qdd`` (n, 7): MuJoCo's inverse
-    dynamics (``mj_inverse``) of ``model`` without contacts, the other degrees of freedom at
-    their reference pose and at rest (the fingers, the objects). Passive forces (joint damping)
+    dynamics (``mj_inverse``) of ``model`` with its contacts switched off for the call (their
+    forces come in as ``validate``'s ``extra_torque``), the other degrees of freedom at their
+    reference pose and at rest (the fingers, the objects). Passive forces (joint damping)
     and the joints' armature are included as the model has them."""
     dofs = np.arange(7) if arm_dofs is None else np.asarray(arm_dofs, dtype=int)
-    model = copy.copy(model)  # contacts off: their forces come in as extra_torque
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONTACT
-    data = mujoco.MjData(model)
+    data = _scratch(model)
+    data.qpos[:] = model.qpos0
     qpos_adr = model.jnt_qposadr[model.dof_jntid[dofs]]
     out = np.empty_like(q)
-    for k in range(len(q)):
-        data.qpos[qpos_adr] = q[k]
-        data.qvel[:] = 0.0
-        data.qacc[:] = 0.0
-        data.qvel[dofs] = qd[k]
-        data.qacc[dofs] = qdd[k]
-        mujoco.mj_inverse(model, data)
-        out[k] = data.qfrc_inverse[dofs]
+    flags = model.opt.disableflags
+    model.opt.disableflags = flags | mujoco.mjtDisableBit.mjDSBL_CONTACT  # restored below
+    try:
+        for k in range(len(q)):
+            data.qpos[qpos_adr] = q[k]
+            data.qvel[:] = 0.0
+            data.qacc[:] = 0.0
+            data.qvel[dofs] = qd[k]
+            data.qacc[dofs] = qdd[k]
+            mujoco.mj_inverse(model, data)
+            out[k] = data.qfrc_inverse[dofs]
+    finally:
+        model.opt.disableflags = flags
     return out
