@@ -20,6 +20,7 @@ import pytest
 from reorient.evaluation.runner import read_rows, run_one_scene
 from reorient.perception.perceive import PerceptionConfig
 from reorient.sim.randomize import parse_randomization
+from reorient.sim.sampling import CLEARANCE
 
 RESULTS = Path(__file__).resolve().parents[1] / "data" / "results"
 #: The committed studies replayed (folder, grasp models of scene 0 to replay).
@@ -49,6 +50,7 @@ def _replay(folder: Path, mode: str) -> list[dict]:
         perception=None if perception is None else PerceptionConfig(**perception),
         initial=run.get("initial", "lying"),
         path_search=run.get("path_search", "local"),
+        min_gap=run.get("min_gap", CLEARANCE),
     )
     return [json.loads(json.dumps(r)) for r in rows]  # as written to trials.jsonl
 
