@@ -12,7 +12,7 @@ staging folder written as the folder the results were moved to, so it is the com
 them in place.
 
 After each study it prints ``name: wall time``, and at the end the total. All of it takes about
-three hours on 2 cores (the sweeps about one and a half); ``--only`` picks studies. A failed
+three and a half hours on 2 cores (the sweeps 1 h 40 min); ``--only`` picks studies. A failed
 study stops the run with its exit status; the studies before it are already in place.
 
 Usage::

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerate the committed one-factor sweeps (about 1.5 hours on 2 cores):
+# Regenerate the committed one-factor sweeps (about 1 h 40 min on 2 cores):
 #   data/results/sweeps/<factor>/  one-factor sweeps, 100 scenes per value, both grasp models
 # (the randomised study, data/results/randomized, is its own entry of scripts/studies.py).
 # Usage: bash scripts/sweeps.sh [OUT]   (OUT defaults to data/results; WORKERS=2 by default)
