@@ -27,15 +27,19 @@ def rectangle(x: tuple[float, float], y: tuple[float, float]) -> np.ndarray:
     return np.array([[x[0], y[0]], [x[1], y[0]], [x[1], y[1]], [x[0], y[1]]], dtype=float)
 
 
-def _separated(P: np.ndarray, Q: np.ndarray) -> bool:
-    """Separating axis test of two convex polygons (counter-clockwise vertices)."""
+def _sat_depth(P: np.ndarray, Q: np.ndarray) -> float:
+    """The separating axis test of two convex polygons (counter-clockwise vertices): the least,
+    over both polygons' edge normals, of the shorter shift along the normal that parts them [m];
+    negative when some axis separates them (by that much along it), 0 when they touch."""
+    depth = np.inf
     for poly in (P, Q):
         edges = np.roll(poly, -1, axis=0) - poly
         normals = np.column_stack([edges[:, 1], -edges[:, 0]])  # outward for CCW
-        for n, p0 in zip(normals, poly, strict=True):
-            if np.min((Q if poly is P else P) @ n - p0 @ n) > 0.0:
-                return True
-    return False
+        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+        p, q = P @ normals.T, Q @ normals.T  # (k, edges) projections
+        overlap = np.minimum(p.max(axis=0) - q.min(axis=0), q.max(axis=0) - p.min(axis=0))
+        depth = min(depth, float(overlap.min()))
+    return depth
 
 
 def _point_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -49,7 +53,7 @@ def polygon_gap(P: npt.ArrayLike, Q: npt.ArrayLike) -> float:
     """Smallest distance between two convex polygons (counter-clockwise vertices, (k, 2)) [m];
     0 when they touch or overlap."""
     P, Q = np.asarray(P, dtype=float), np.asarray(Q, dtype=float)
-    if not _separated(P, Q):
+    if _sat_depth(P, Q) >= 0.0:  # touching or overlapping
         return 0.0
     gaps = [
         _point_segment(pts, a, b).min()
@@ -63,17 +67,7 @@ def polygon_overlap(P: npt.ArrayLike, Q: npt.ArrayLike) -> float:
     """How deep two convex polygons (counter-clockwise vertices, (k, 2)) overlap [m]: the least
     shift along one of their edges' normals that parts them (the separating axis theorem); 0
     when they touch or are apart (then :func:`polygon_gap` says how far)."""
-    P, Q = np.asarray(P, dtype=float), np.asarray(Q, dtype=float)
-    depth = np.inf
-    for poly in (P, Q):
-        edges = np.roll(poly, -1, axis=0) - poly
-        normals = np.column_stack([edges[:, 1], -edges[:, 0]])
-        normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-        p, q = P @ normals.T, Q @ normals.T  # (k, edges) projections
-        # the shorter of the two shifts along the normal that part them
-        overlap = np.minimum(p.max(axis=0) - q.min(axis=0), q.max(axis=0) - p.min(axis=0))
-        depth = min(depth, float(overlap.min()))
-    return max(0.0, depth)
+    return max(0.0, _sat_depth(np.asarray(P, dtype=float), np.asarray(Q, dtype=float)))
 
 
 def inside(P: npt.ArrayLike, x: tuple[float, float], y: tuple[float, float]) -> bool:

@@ -250,8 +250,10 @@ def sample_scene(
         for spec, R in zip(specs, rotations, strict=True):
             X = resting_pose_on_table(spec, R, sample_position(rng), TABLE_Z)
             fp = footprint(spec, X)
-            gaps = [polygon_gap(fp, other) for other in prints]
-            if gaps[0] < CLEARANCE or any(g < min_gap for g in gaps[1:]):
+            base, others = prints[0], prints[1:]
+            if polygon_gap(fp, base) < CLEARANCE or any(
+                polygon_gap(fp, other) < min_gap for other in others
+            ):
                 break
             placed.append(PlacedObject(spec, X))
             prints.append(fp)

@@ -264,5 +264,5 @@ def write_scene_file(scenes: Sequence[Sequence[PlacedObject]], path: str | Path)
 
 
 __all__ = ["MAX_DROP", "MAX_OVERLAP", "MAX_SINK", "MIN_GAP", "OBJECT_KEYS", "SceneFileError",
-           "file_digest",
-           "load_scene_file", "parse_scenes", "scene_to_dict", "write_scene_file"]  # fmt: skip
+           "file_digest", "load_scene_file", "parse_scenes", "scene_to_dict",
+           "write_scene_file"]  # fmt: skip
