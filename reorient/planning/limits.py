@@ -64,10 +64,12 @@ class LimitReport:
             trajectory (and the joints); 1 is at the limit. A position's ratio is how far into its
             range from the middle (1: at an end).
         where: Per limit, where that ratio is reached, e.g. ``"joint 6 at 1.234 s"``.
+        joints: Per joint-space limit, the joint (1-7) that reaches it.
     """
 
     ratios: dict[str, float]
     where: dict[str, str] = field(default_factory=dict)
+    joints: dict[str, int] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -78,8 +80,8 @@ class LimitReport:
     def worst(self) -> str:
         """The limit nearest to (or furthest past) its bound, e.g. ``"jerk joint 6: 0.83"``."""
         name = max(self.ratios, key=lambda k: self.ratios[k])
-        joint = self.where.get(name, "").split(" at ")[0]
-        return f"{name}{' ' + joint if joint.startswith('joint') else ''}: {self.ratios[name]:.2f}"
+        joint = f" joint {self.joints[name]}" if name in self.joints else ""
+        return f"{name}{joint}: {self.ratios[name]:.2f}"
 
 
 def resample(t: npt.ArrayLike, q: npt.ArrayLike, qd: npt.ArrayLike, dt: float = COMMAND_DT):
@@ -157,11 +159,14 @@ def validate(
     times = np.arange(len(q)) * dt
     ratios: dict[str, float] = {}
     where: dict[str, str] = {}
+    joints: dict[str, int] = {}
 
     def record(name: str, ratio: np.ndarray) -> None:  # ratio (n, k)
         k = np.unravel_index(int(np.argmax(ratio)), ratio.shape)
         ratios[name] = float(ratio[k])
-        joint = f"joint {k[1] + 1} at " if ratio.shape[1] == 7 else "at "
+        if ratio.shape[1] == 7:
+            joints[name] = int(k[1]) + 1
+        joint = f"joint {joints[name]} at " if name in joints else "at "
         where[name] = f"{joint}{times[k[0]]:.3f} s"
 
     mid = 0.5 * (PANDA_POSITION_MAX + PANDA_POSITION_MIN)
@@ -192,7 +197,7 @@ def validate(
             ("velocity", "acceleration", "jerk"), rates, limits, strict=True
         ):
             record(f"{kind} {what}", np.linalg.norm(rate, axis=1, keepdims=True) / limit)
-    return LimitReport(ratios, where)
+    return LimitReport(ratios, where, joints)
 
 
 #: Scratch data for the inverse dynamics, per model (a few scenes' models at most are alive in
