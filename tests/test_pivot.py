@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 import reorient.planning.pivot as pivot_module
-from reorient.geometry.edges import GRIPPER_MAX_OPENING
+from reorient.geometry.edges import GRASP_MARGIN, GRIPPER_MAX_OPENING
 from reorient.geometry.objects import (
     ObjectSpec,
     bottle_mesh,
@@ -14,7 +14,7 @@ from reorient.geometry.objects import (
     resting_pose_on_table,
 )
 from reorient.geometry.screw import time_scaling
-from reorient.planning.grasp import GraspError, grasp_candidates
+from reorient.planning.grasp import GraspError, finger_opening, grasp_candidates
 from reorient.planning.ik import PandaIK
 from reorient.planning.motion import CollisionChecker
 from reorient.planning.pivot import (
@@ -28,10 +28,10 @@ from reorient.planning.pivot import (
     rigid_pitches,
     slip_press,
 )
-from reorient.rollout.controller import settle
+from reorient.rollout.controller import Controller, settle
 from reorient.rollout.episode import run_scene
 from reorient.rollout.judge import FAILURE_REASONS, tilt_deg
-from reorient.sim.panda import HOME_Q
+from reorient.sim.panda import FINGER_OPEN, HOME_Q
 from reorient.sim.sampling import PlacedObject, lying_pose, sample_scene, scene_rng
 from reorient.sim.scene import TABLE_Z, build_scene
 
@@ -245,3 +245,45 @@ def test_the_grid_search_plans_a_rigid_pivot_the_local_search_misses():
     X = np.array([grid_ik.fk(qk) for qk in q])
     np.testing.assert_allclose(X[:, :3, 3], plan.X_WG_path[:, :3, 3], atol=2e-4)
     assert all(grid_ik.clear_of_limits(qk) for qk in q)
+
+
+def test_the_fingers_open_only_as_wide_as_the_grasp_needs():
+    assert finger_opening(0.05) == pytest.approx(0.5 * (0.05 + GRASP_MARGIN))
+    assert finger_opening(0.075) == FINGER_OPEN  # at most the full stroke
+    assert finger_opening(0.05, None) == FINGER_OPEN
+    with pytest.raises(ValueError, match=r"the opening's margin must be >= 0 m"):
+        finger_opening(0.05, -0.001)
+
+
+def test_the_descent_is_checked_at_the_plans_opening_which_clears_a_neighbour():
+    """A neighbour lying 24 mm beside the grasped end: the fully open fingers' hull (the finger
+    widens up to 26 mm beyond its pad toward the knuckle) meets it on the way down; fingers
+    open only to the grasp's width plus the margin pass it, and the plan says how far."""
+    held, beside = ObjectSpec.cuboid(0.03, 0.04, 0.16), ObjectSpec.cuboid(0.04, 0.03, 0.12)
+    poses = [lying_pose(held, 0, [0.5, 0.0]), lying_pose(beside, 0, [0.5 + 0.035 + 0.024, 0.0])]
+    scene = build_scene([held, beside], poses, slip=True)
+    data = scene.make_data()
+    settle(scene, data)
+    ik = PandaIK()
+    args = (held, scene.object_pose(data, 0), 0, ik, HOME_Q, scene.table_z)
+    kwargs = {"mode": "slip", "checker": CollisionChecker(scene, data)}
+    with pytest.raises(PlanningFailure, match=r"descent collides .*object_1") as wide:
+        plan_pivot(*args, **kwargs, opening_margin=None)
+    plan = plan_pivot(*args, **kwargs)
+    assert wide.value.reason == "plan"
+    assert plan.opening == pytest.approx(finger_opening(plan.grasp.width))
+    assert plan.opening < FINGER_OPEN
+    with pytest.raises(ValueError, match=r"the opening's margin must be >= 0 m"):
+        plan_pivot(*args, **kwargs, opening_margin=-0.01)
+
+
+def test_the_gripper_opens_to_a_commanded_opening():
+    scene = build_scene([CUBOID], [lying_pose(CUBOID, 0, [0.5, 0.1])])
+    data = scene.make_data()
+    ctrl = Controller(scene, data)
+    assert ctrl.commanded_opening() == pytest.approx(FINGER_OPEN)  # open at the start
+    for opening in (0.03, 0.02, 0.035):  # narrowed, then opened again
+        ctrl.gripper(close=False, opening=opening)
+        ctrl.hold(0.5)
+        assert ctrl.commanded_opening() == pytest.approx(opening)
+        assert 0.5 * ctrl.finger_opening() == pytest.approx(opening, abs=2e-4)

@@ -37,7 +37,7 @@ from reorient.geometry.edges import (
     far_direction,
 )
 from reorient.geometry.obb import OrientedBox
-from reorient.sim.panda import palm_extent
+from reorient.sim.panda import FINGER_OPEN, palm_extent
 
 #: How far in from the object's far end face the tcp sits [m] (pads are 17 mm wide).
 GRASP_INSET = 0.015
@@ -78,6 +78,19 @@ class Grasp:
     X_OG: np.ndarray
     width: float
     closing_sign: int
+
+
+def finger_opening(width: float, margin: float | None = GRASP_MARGIN) -> float:
+    """How far each finger opens for a grasp of ``width`` [m]: the fingers open only as wide as
+    the grasp needs plus ``margin`` in all (half of it on either side of the object), at most
+    the full stroke ``FINGER_OPEN``; ``margin=None`` opens them fully. With the default margin
+    every grasp keeps the clearance the widest one (70 mm in the 80 mm hand) has always had, and
+    a neighbour lying beside the object meets no more finger than it must."""
+    if margin is None:
+        return FINGER_OPEN
+    if not (np.isfinite(margin) and margin >= 0.0):
+        raise ValueError(f"the opening's margin must be >= 0 m (or None: fully open), got {margin}")
+    return float(min(FINGER_OPEN, 0.5 * (width + margin)))
 
 
 class GraspError(ValueError):

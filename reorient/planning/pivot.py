@@ -24,6 +24,7 @@ import numpy.typing as npt
 from scipy.interpolate import CubicSpline
 
 from reorient.geometry.edges import (
+    GRASP_MARGIN,
     PivotScrew,
     candidate_edges,
     check_tilted,
@@ -39,7 +40,13 @@ from reorient.geometry.screw import (
     sclerp_path,
     time_scaling,
 )
-from reorient.planning.grasp import GRASP_PITCHES, Grasp, GraspError, grasp_candidates
+from reorient.planning.grasp import (
+    GRASP_PITCHES,
+    Grasp,
+    GraspError,
+    finger_opening,
+    grasp_candidates,
+)
 from reorient.planning.ik import IKResult, PandaIK, PathIKResult, seeds_toward
 from reorient.planning.motion import (
     PANDA_ACCELERATION_LIMITS,
@@ -126,6 +133,9 @@ class PivotPlan:
         timing: Time scaling of the pivot.
         tried_edges: Edges tried before this one succeeded (empty when the default worked).
         grasps_tried: Grasps planned, this one included, over every edge tried.
+        opening: How far each finger opens for the descent and after the release [m]
+            (:func:`reorient.planning.grasp.finger_opening`); the descent and retreat are
+            checked for collisions at it.
     """
 
     object_index: int
@@ -146,6 +156,7 @@ class PivotPlan:
     timing: str
     tried_edges: tuple[int, ...] = ()
     grasps_tried: int = 1
+    opening: float = FINGER_OPEN
 
     def pivot_trajectory(self, dt: float) -> JointTrajectory:
         """The pivot's joint trajectory sampled at ``dt`` [s]."""
@@ -541,7 +552,11 @@ def _pivot_local(
 
 
 def _finish(
-    stage: _PivotStage, ik: PandaIK, checker: CollisionChecker | None, object_index: int
+    stage: _PivotStage,
+    ik: PandaIK,
+    checker: CollisionChecker | None,
+    object_index: int,
+    opening: float = FINGER_OPEN,
 ) -> tuple[PathIKResult, np.ndarray, np.ndarray]:
     """The rest of a grasp's plan after its pivot: the descent to the grasp configuration (a
     straight line from the pregrasp), the retreat from the pivot's end, the collision checks;
@@ -558,7 +573,7 @@ def _finish(
     descent = down.q[::-1].copy()
     retreat = _retreat(ik, stage.X_WG_path[-1], stage.pivot.q[-1], grid=grid)
     pivot = _checked(
-        ik, checker, object_index, grasp, stage.pivot, descent, retreat, stage.X_WO_path
+        ik, checker, object_index, grasp, stage.pivot, descent, retreat, stage.X_WO_path, opening
     )
     return pivot, descent, retreat
 
@@ -572,14 +587,16 @@ def _checked(
     descent: np.ndarray,
     retreat: np.ndarray,
     X_WO_path: np.ndarray,
+    opening: float = FINGER_OPEN,
 ) -> PathIKResult:
     """The collision checks of a planned grasp (the pivot with the fingers closed on the
-    object, the descent and retreat open, the held object along ``X_WO_path``), raising
-    ``plan``; then the pivot with its manipulability, computed only for a plan that is kept."""
+    object, the descent and retreat open to ``opening``, the held object along ``X_WO_path``),
+    raising ``plan``; then the pivot with its manipulability, computed only for a plan that is
+    kept."""
     closed = max(0.0, 0.5 * grasp.width - 0.002)
     _check_free(checker, pivot.q, closed, object_index, "pivot path")
-    _check_free(checker, descent, FINGER_OPEN, object_index, "descent")
-    _check_free(checker, retreat, FINGER_OPEN, object_index, "retreat")
+    _check_free(checker, descent, opening, object_index, "descent")
+    _check_free(checker, retreat, opening, object_index, "retreat")
     _check_held(checker, pivot.q, 0.5 * grasp.width, object_index, X_WO_path)
     return ik.path_manipulability(pivot)
 
@@ -664,6 +681,7 @@ def plan_pivot(
     timing: str = "quintic",
     checker: CollisionChecker | None = None,
     up_axes_W: npt.ArrayLike | None = None,
+    opening_margin: float | None = GRASP_MARGIN,
 ) -> PivotPlan:
     """Plan the pivot of one object from its current pose.
 
@@ -685,6 +703,10 @@ def plan_pivot(
     object that no grasp plans with the local solver gets a second pass with the global search
     over the analytic IK grid (:func:`_pivot_grid`); the detail then gives the grid's verdicts.
 
+    The fingers open for the descent only as wide as the grasp needs plus ``opening_margin``
+    (:func:`reorient.planning.grasp.finger_opening`; None: fully), and the descent and the
+    retreat are checked at that opening (``PivotPlan.opening``).
+
     Raises:
         PlanningFailure: ``no_edge``, ``grasp`` or ``ik`` with the detail of the last attempt.
         ValueError: For an unknown mode, or an ``edge`` that is out of range or not admissible.
@@ -698,7 +720,10 @@ def plan_pivot(
     # The dip below the table is tested against the box's points where it has them (a scan's
     # mesh: its box is not its shape), else against the box's corners (a primitive's exact box).
     first, screws = _screws(box, ups, table_z, edge, dip_points=True)
-    search = _Search(obj, box, X_WO, object_index, ik, q_now, table_z, mode, timing, checker)
+    finger_opening(0.0, opening_margin)  # refuses a bad margin before anything is planned
+    search = _Search(
+        obj, box, X_WO, object_index, ik, q_now, table_z, mode, timing, checker, opening_margin
+    )
     passes = ("local", "grid") if ik.path_search == "grid" else ("local",)
     for how in passes:
         # The grid's pass only where the local one found no plan; its verdicts replace the
@@ -764,12 +789,14 @@ class _Search:
         mode: str,
         timing: str,
         checker: CollisionChecker | None,
+        opening_margin: float | None,
     ) -> None:
         self.obj, self.box, self.X_WO, self.index = obj, box, X_WO, object_index
         self.ik, self.q_now, self.table_z = ik, q_now, table_z
         self.mode, self.timing, self.checker = mode, timing, checker
         self.failures: list[PlanningFailure] = []
         self.tried = 0
+        self.opening_margin = opening_margin
         self._edges: dict[int, tuple[list[Grasp], np.ndarray, list[bool] | None]] = {}
 
     def _grasps(self, screw: PivotScrew) -> tuple[list[Grasp], np.ndarray, list[bool] | None]:
@@ -880,13 +907,14 @@ class _Search:
     def _finished(self, screw: PivotScrew, stage: _PivotStage, duration: float) -> PivotPlan | None:
         """The plan of a grasp whose pivot is solved (:func:`_finish`), or None with its
         failure recorded."""
+        grasp = stage.grasp
+        opening = finger_opening(grasp.width, self.opening_margin)
         try:
-            pivot, descent, retreat = _finish(stage, self.ik, self.checker, self.index)
+            pivot, descent, retreat = _finish(stage, self.ik, self.checker, self.index, opening)
         except PlanningFailure as err:
             detail = f"edge {screw.edge_index}: {err.detail}"
             self.failures.append(PlanningFailure(err.reason, detail, screw))
             return None
-        grasp = stage.grasp
         return PivotPlan(
             object_index=self.index,
             mode=self.mode,
@@ -906,4 +934,5 @@ class _Search:
             timing=self.timing,
             tried_edges=tuple(sorted({f.screw.edge_index for f in self.failures if f.screw})),
             grasps_tried=self.tried,
+            opening=opening,
         )

@@ -189,6 +189,9 @@ def reorient_one(
     t_cycle = data.time  # planning takes no simulated time: the cycle starts with the approach
     if run.eyes is not None:
         run.eyes.fresh = False  # the arm moves
+    # The fingers open only as wide as the grasp needs, for the approach (checked at the
+    # commanded opening) and the descent (checked at the plan's).
+    ctrl.gripper(close=False, opening=plan.opening)
     try:
         res.plan_s += approach(scene, ctrl, plan.q_pregrasp, seed, run.spans)
     except PlanningFailure:
@@ -205,7 +208,7 @@ def reorient_one(
             plan, X_WG, X_WO_trace, X_OG_closed, X_WO_start=None if run.eyes is None else X_true
         )
         add_pivot_stats(res.extras, {**stats, **hand_clearance(plan, scene.table_z)})
-    ctrl.gripper(close=False)
+    ctrl.gripper(close=False, opening=plan.opening)
     ctrl.follow(dense_trajectory(plan.retreat, plan.retreat_duration, ctrl.dt))
     res.cycle_s = (res.cycle_s or 0.0) + float(data.time - t_cycle)
     if failure and up_axes_W is None:

@@ -18,7 +18,14 @@ import numpy as np
 
 from reorient.planning.motion import JointTrajectory
 from reorient.rollout.judge import PLAN_REST_ANG_SPEED, PLAN_REST_SPEED
-from reorient.sim.panda import FINGER_OPEN, GRIPPER_CLOSED, GRIPPER_OPEN, finger_qpos_adr
+from reorient.sim.panda import (
+    FINGER_OPEN,
+    GRIPPER_CLOSED,
+    GRIPPER_OPEN,
+    commanded_opening,
+    finger_qpos_adr,
+    gripper_command,
+)
 from reorient.sim.scene import Scene
 
 #: Gripper ramp duration [s] (closing or opening the fingers over their full stroke, 0.1 m/s per
@@ -194,20 +201,21 @@ class Controller:
         self._run(self.q_hold[None], np.arange(n) % trace_every == 0, trace, watch)
         return trace
 
-    def gripper(self, close: bool, watch: int | None = None) -> Trace:
-        """Ramp the gripper command closed (or open) at the rate of a full stroke in
-        ``GRIPPER_RAMP``; after a close, let it settle.
+    def gripper(self, close: bool, watch: int | None = None, opening: float = FINGER_OPEN) -> Trace:
+        """Ramp the gripper command closed (or open to ``opening`` per finger [m]) at the rate
+        of a full stroke in ``GRIPPER_RAMP``; after a close, let it settle.
 
-        A close ramps from the current command (open) over the whole stroke, so the fingers
-        meet the object at that rate and the grip builds up gradually. An open starts from where
-        the fingers are, not from the closed command: the squeeze is released at once and no
-        time is spent ramping the command through the part of the stroke the object fills.
+        A close ramps from the current command (open) over the rest of the stroke, so the
+        fingers meet the object at that rate and the grip builds up gradually. An open starts
+        from where the fingers are, not from the closed command: the squeeze is released at once
+        and no time is spent ramping the command through the part of the stroke the object
+        fills. An open to less than the fingers' opening narrows them (before a descent, to the
+        plan's opening).
         """
-        end = GRIPPER_CLOSED if close else GRIPPER_OPEN
+        end = GRIPPER_CLOSED if close else gripper_command(opening)
         start = self.gripper_ctrl
         if not close:
-            stroke = self.finger_opening() / (2 * FINGER_OPEN)  # 0 closed .. 1 open
-            start = max(start, GRIPPER_CLOSED + stroke * (GRIPPER_OPEN - GRIPPER_CLOSED))
+            start = max(start, gripper_command(0.5 * self.finger_opening()))
         fraction = abs(end - start) / abs(GRIPPER_OPEN - GRIPPER_CLOSED)
         n = max(1, round(fraction * GRIPPER_RAMP / self.dt))
         trace = Trace()
@@ -217,6 +225,11 @@ class Controller:
         if close:
             self.hold(GRIPPER_SETTLE)
         return trace
+
+    def commanded_opening(self) -> float:
+        """Each finger's opening [m] the gripper command holds (what the fingers settle to with
+        nothing between them)."""
+        return commanded_opening(self.gripper_ctrl)
 
     def finger_opening(self) -> float:
         """Sum of the two finger joints' positions [m] (``2 * FINGER_OPEN`` fully open)."""

@@ -30,14 +30,18 @@ REST_STEP = 0.05
 
 
 def approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int, spans: Spans) -> float:
-    """RRTConnect from the current configuration to ``q_goal`` and execute it; returns the
-    planning wall time [s]."""
+    """RRTConnect from the current configuration to ``q_goal`` and execute it, checked for
+    collisions with the fingers as open as the gripper is commanded; returns the planning wall
+    time [s]."""
     t0 = time.perf_counter()
     with spans("plan_approach_s"):
         checker = CollisionChecker(scene, ctrl.data)
         q_now = scene.arm_q(ctrl.data)
         try:
-            path = plan_rrtconnect(checker, q_now, q_goal, timeout=RRT_TIMEOUT, seed=seed)
+            path = plan_rrtconnect(
+                checker, q_now, q_goal, timeout=RRT_TIMEOUT, seed=seed,
+                gripper_opening=ctrl.commanded_opening(),
+            )  # fmt: skip
         except ValueError as err:  # start or goal in collision
             raise PlanningFailure("plan", str(err)) from None
         if path is None:

@@ -47,6 +47,21 @@ GRIPPER_OPEN = 255.0
 GRIPPER_CLOSED = 0.0
 GRIPPER_GAIN = 1000.0  # [N/m] on the finger tendon (stock: 100)
 
+
+def gripper_command(opening: float) -> float:
+    """The gripper actuator's command that holds each finger ``opening`` [m] open (the position
+    servo on the finger tendon is linear: ``GRIPPER_CLOSED`` closed, ``GRIPPER_OPEN`` at
+    ``FINGER_OPEN``)."""
+    stroke = min(max(float(opening) / FINGER_OPEN, 0.0), 1.0)
+    return GRIPPER_CLOSED + stroke * (GRIPPER_OPEN - GRIPPER_CLOSED)
+
+
+def commanded_opening(command: float) -> float:
+    """Each finger's opening [m] that a gripper ``command`` holds (inverse of
+    :func:`gripper_command`)."""
+    return FINGER_OPEN * (float(command) - GRIPPER_CLOSED) / (GRIPPER_OPEN - GRIPPER_CLOSED)
+
+
 PAD_FRICTION = (1.5, 0.01, 0.0001)
 
 #: Passive slippage joints of the ``slip`` variant: damping [N m s/rad] and armature [kg m^2].
