@@ -191,6 +191,14 @@ class CollisionChecker:
         self._collide(_arm_q(q, "q"), gripper_opening)
         return [(self._label(a), self._label(b)) for a, b in self._colliding_pairs(ignore_objects)]
 
+    def objects_hit(
+        self, q: npt.ArrayLike, gripper_opening: float = FINGER_OPEN, ignore_objects: Ignore = None
+    ) -> frozenset[int]:
+        """The objects (scene indices) the robot at ``q`` collides with."""
+        self._collide(_arm_q(q, "q"), gripper_opening)
+        hit = self._object[self._colliding_pairs(ignore_objects).ravel()]
+        return frozenset(int(i) for i in hit[hit >= 0])
+
     def held_object_contacts(
         self,
         q: npt.ArrayLike,
@@ -217,6 +225,28 @@ class CollisionChecker:
             table_tol: Allowed penetration into the table [m].
             object_tol: Allowed penetration into another object [m].
         """
+        g1, g2 = self._held_bad(q, gripper_opening, index, X_WO, table_tol, object_tol)
+        return [(self._label(a), self._label(b)) for a, b in zip(g1, g2, strict=True)]
+
+    def held_object_hits(
+        self, q: npt.ArrayLike, gripper_opening: float, index: int, X_WO: npt.ArrayLike
+    ) -> frozenset[int]:
+        """The other objects (scene indices) that the held object at ``X_WO`` collides with
+        (:meth:`held_object_contacts`)."""
+        _, g2 = self._held_bad(q, gripper_opening, index, X_WO, 0.002, 0.001)
+        hit = self._object[g2]
+        return frozenset(int(i) for i in hit[hit >= 0])
+
+    def _held_bad(
+        self,
+        q: npt.ArrayLike,
+        gripper_opening: float,
+        index: int,
+        X_WO: npt.ArrayLike,
+        table_tol: float,
+        object_tol: float,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The geom pairs of :meth:`held_object_contacts`: the held object's, and what it hits."""
         X = np.asarray(X_WO, dtype=float)
         if index in self._frames:
             X = X @ self._frames[index]
@@ -237,7 +267,7 @@ class CollisionChecker:
                 | (self._table[g2] & (dist < -table_tol))
                 | (~self._robot[g2] & (self._object[g2] >= 0) & (dist < -object_tol))
             )  # the floor, far below, never
-            return [(self._label(a), self._label(b)) for a, b in zip(g1[bad], g2[bad], strict=True)]
+            return g1[bad], g2[bad]
         finally:
             d.qpos[a : a + 7] = saved
 

@@ -97,13 +97,20 @@ RIGID_SLOW_SEARCH = 12
 
 class PlanningFailure(Exception):
     """A labelled planning failure; ``reason`` is one of
-    :data:`reorient.rollout.judge.FAILURE_REASONS`."""
+    :data:`reorient.rollout.judge.FAILURE_REASONS`. ``blockers`` are the other objects a
+    collision check met (the neighbours in the way of some grasp, for a push to move)."""
 
     def __init__(
-        self, reason: str, detail: str, screw: PivotScrew | None = None, grasps_tried: int = 0
+        self,
+        reason: str,
+        detail: str,
+        screw: PivotScrew | None = None,
+        grasps_tried: int = 0,
+        blockers: frozenset[int] = frozenset(),
     ) -> None:
         super().__init__(f"{reason}: {detail}")
         self.reason = reason
+        self.blockers = frozenset(blockers)
         self.detail = detail
         self.screw = screw
         #: Grasps of the family planned (IK, collision checks) before giving up.
@@ -461,7 +468,8 @@ def _check_free(
     for k, qk in enumerate(q):
         if not checker.is_free(qk, opening, ignore_objects={ignore}):
             pairs = ", ".join(f"{a} - {b}" for a, b in checker.contacts(qk, opening, {ignore})[:2])
-            raise PlanningFailure("plan", f"{what} collides at waypoint {k}: {pairs}")
+            hit = checker.objects_hit(qk, opening, {ignore})
+            raise PlanningFailure("plan", f"{what} collides at waypoint {k}: {pairs}", blockers=hit)
 
 
 def _check_held(
@@ -479,7 +487,10 @@ def _check_held(
         bad = checker.held_object_contacts(qk, opening, index, X_WO)
         if bad:
             pairs = ", ".join(f"{a} - {b}" for a, b in bad[:2])
-            raise PlanningFailure("plan", f"held object collides at pivot waypoint {k}: {pairs}")
+            hit = checker.held_object_hits(qk, opening, index, X_WO)
+            raise PlanningFailure(
+                "plan", f"held object collides at pivot waypoint {k}: {pairs}", blockers=hit
+            )
 
 
 @dataclass(frozen=True, eq=False)
@@ -734,7 +745,8 @@ def plan_pivot(
             return dataclasses.replace(plan, grasps_tried=search.tried)
     last = search.failures[-1]
     detail = "; ".join(f.detail for f in search.failures)
-    raise PlanningFailure(last.reason, detail, first, grasps_tried=search.tried)
+    blockers = frozenset().union(*(f.blockers for f in search.failures))
+    raise PlanningFailure(last.reason, detail, first, search.tried, blockers)
 
 
 def _screws(
@@ -901,7 +913,8 @@ class _Search:
         try:
             return _pivot_grid(*args, D) if how == "grid" else _pivot_local(*args)
         except PlanningFailure as err:
-            self.failures.append(PlanningFailure(err.reason, f"edge {edge}: {err.detail}", screw))
+            detail = f"edge {edge}: {err.detail}"
+            self.failures.append(PlanningFailure(err.reason, detail, screw, blockers=err.blockers))
             return None
 
     def _finished(self, screw: PivotScrew, stage: _PivotStage, duration: float) -> PivotPlan | None:
@@ -913,7 +926,7 @@ class _Search:
             pivot, descent, retreat = _finish(stage, self.ik, self.checker, self.index, opening)
         except PlanningFailure as err:
             detail = f"edge {screw.edge_index}: {err.detail}"
-            self.failures.append(PlanningFailure(err.reason, detail, screw))
+            self.failures.append(PlanningFailure(err.reason, detail, screw, blockers=err.blockers))
             return None
         return PivotPlan(
             object_index=self.index,

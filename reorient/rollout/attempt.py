@@ -298,13 +298,14 @@ def attempt_object(run: Rollout, res: ObjectResult, edge: int | None, attempt: i
     res.attempts += 1
     res.plan_s = 0.0
     res.failure, res.detail, res.plan = "", "", None
-    res.belief, res.perceived_success = None, None
+    res.belief, res.perceived_success, res.blockers = None, None, frozenset()
     t_sim, t_wall = data.time, time.perf_counter()
     try:
         _attempted(run, res, edge, attempt)
     except PlanningFailure as err:
         res.failure, res.detail = err.reason, err.detail
         res.grasps_tried += err.grasps_tried
+        res.blockers = err.blockers - {res.index}
         if err.screw is not None:
             res.edge, res.theta_deg = err.screw.edge_index, np.degrees(err.screw.theta)
     except ValueError:

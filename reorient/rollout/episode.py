@@ -51,6 +51,7 @@ from reorient.rollout.look import Eyes, look, perceived_moved
 from reorient.rollout.moves import approach, wait_for_rest
 from reorient.rollout.order import handling_order
 from reorient.rollout.progress import ProgressBar
+from reorient.rollout.push import push_to_free, pushable
 from reorient.rollout.recording import RolloutRecorder
 from reorient.rollout.results import (
     HOME_MOVE,
@@ -69,7 +70,9 @@ from reorient.sim.scene import Scene, build_scene
 FINAL_HOLD = 1.0
 #: Rounds of planning again, after every object has been tried, for objects whose planning
 #: failed with one of ``RETRY_FAILURES`` when another object has moved since (a neighbour stood
-#: up can free a grasp or path).
+#: up can free a grasp or path). Then a round of pushes for those whose grasps are still blocked
+#: by a neighbour (:mod:`reorient.rollout.push`), each pushed free planned again at once, and a
+#: last round of planning again.
 RETRY_ROUNDS = 2
 RETRY_FAILURES = ("ik", "plan", "perception")
 
@@ -226,8 +229,11 @@ def _handle_all(
     progress: ProgressBar | None,
 ) -> None:
     """Every object in its handling order (:func:`handling_order`), then up to ``RETRY_ROUNDS``
-    rounds for those whose planning failed while another object has moved since; each object
-    moved by another's handling after it had passed its own check is marked ``disturbed_by``."""
+    rounds for those whose planning failed while another object has moved since, a round of
+    pushes for those still blocked by a neighbour (:mod:`reorient.rollout.push`) and a last
+    round of planning again; each object moved by another's handling after it had passed its
+    own check is marked ``disturbed_by``. An object whose grasps are blocked by a neighbour
+    still lying is pushed free at once, in the first round."""
     scene, data, eyes = run.scene, run.ctrl.data, run.eyes
     poses = None
     if eyes is not None:
@@ -236,29 +242,66 @@ def _handle_all(
     order = handling_order(scene, data, edges, poses)
     # The poses of all objects (with perception: the beliefs) when each was last planned.
     seen: dict[int, list[Any]] = {}
-    for attempt in range(1 + RETRY_ROUNDS):
+    push_round = 1 + RETRY_ROUNDS
+    for attempt in range(push_round + 2):
         if attempt == 0:
             todo = [i for i in order if results[i].failure not in EXCLUDED_LABELS]
             if progress is not None:
                 progress.start(len(todo), float(data.time))
+        elif attempt == push_round:  # no grasp plans for these with their neighbours in the way
+            todo = [i for i in order if pushable(results[i])]
         else:  # standing up a neighbour can free a grasp or a path: plan the failures again
             if eyes is not None:
                 look(scene, run.ctrl, eyes, run.spans)
             todo = [
                 i for i in order if i in seen and _retry(scene, data, results[i], seen[i], eyes)
             ]
-            if progress is not None:
-                progress.add_objects(len(todo))
+        if progress is not None and attempt:
+            progress.add_objects(len(todo))
         for i in todo:
             res = results[i]
             before = [scene.object_pose(data, k) for k in range(len(results))]
-            attempt_object(run, res, edges[i], attempt)
+            if attempt != push_round or _pushed(run, results, res, edges[i], attempt):
+                attempt_object(run, res, edges[i], attempt)
+            # Blocked by neighbours still lying: they block each other (flank to flank) as often
+            # as not, and a neighbour stood up would block it all the more; push one aside now.
+            early = attempt == 0 and pushable(res) and _lying_blockers(results, res)
+            if early and _pushed(run, results, res, edges[i], attempt):
+                attempt_object(run, res, edges[i], attempt)
             seen[i] = before if eyes is None else res.seen
             if progress is not None:
                 progress.object_done()
             for k, X in enumerate(before):  # those that had passed their own check, moved by it
                 if k != i and _moved_after_success(scene, data, results[k], X):
                     results[k].disturbed_by = i
+
+
+def _lying_blockers(results: list[ObjectResult], res: ObjectResult) -> bool:
+    """Whether any of the objects in the way of ``res``'s grasps is still lying (not handled, or
+    handled and failed)."""
+    return any(not results[k].interim_success for k in res.blockers)
+
+
+def _pushed(
+    run: Rollout, results: list[ObjectResult], res: ObjectResult, edge: int | None, attempt: int
+) -> bool:
+    """Push a neighbour (or the object itself) to free ``res``'s grasp
+    (:func:`reorient.rollout.push.push_to_free`); whether it is to be planned again. A push that
+    went wrong labels it ``push``; where no push frees it, it keeps its planning failure, the
+    detail saying so."""
+    seed = run.seed * 100 + res.index + 30 * attempt + 7
+    try:
+        push_to_free(run, results, res, edge, seed)
+    except PlanningFailure as err:
+        if err.reason == "push":
+            res.failure, res.detail = err.reason, err.detail
+        else:
+            res.detail = f"{res.detail} | {err.detail}"
+        return False
+    finally:
+        if run.eyes is not None:
+            run.eyes.fresh = False  # the arm moved
+    return True
 
 
 def _go_home(run: Rollout, results: list[ObjectResult]) -> None:

@@ -49,6 +49,8 @@ FAILURE_DESCRIPTIONS: dict[str, str] = {
     "ik": "IK fails or crosses a joint limit on the pivot, the descent or the retreat",
     "plan": "no collision-free motion: the approach (RRTConnect), or the descent, the pivot or the "
     "retreat would touch the table or another object, or the held object would hit the hand",
+    "push": "a push to free its grasp of a neighbour tipped the pushed object, pushed it off the "
+    "table or moved another object (reorient.rollout.push)",
     "perception": "depth perception did not see the object (occluded, off the image) when it was "
     "to be planned, or saw it upright when it was not",
     "slip": "the object slipped in or out of the grasp during the pivot",

@@ -73,6 +73,8 @@ class ObjectResult:
         disturbed_by: Index of the object being handled when this one, having passed its own
             check after its pivot, was moved (or knocked off the table) (``HOME_MOVE``, -1: by
             the arm's way home after the last object), None if it never was.
+        blockers: The other objects its last planning failure's collision checks met.
+        pushes: Pushes made to free its grasp (:mod:`reorient.rollout.push`).
         perception: Where the planner's poses came from: ``truth`` or ``depth``.
         belief: With depth perception, what the robot saw of it when it was last planned.
         est_errors: That belief's errors against the true pose then (``EST_KEYS``), empty if
@@ -103,6 +105,8 @@ class ObjectResult:
     grasps_tried: int = 0
     cycle_s: float | None = None
     disturbed_by: int | None = None
+    blockers: frozenset[int] = frozenset()
+    pushes: int = 0
     perception: str = "truth"
     belief: Belief | None = None
     est_errors: dict[str, float] = field(default_factory=dict)
