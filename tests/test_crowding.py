@@ -1,10 +1,30 @@
-"""Crowded tables: objects lying against each other (footprints touching), pairs at a gap."""
+"""Crowded tables: objects lying against each other, pairs at a gap, and the push that frees a
+grasp blocked by a neighbour (reorient.planning.push, reorient.rollout.push)."""
 
 import numpy as np
 import pytest
 
 from reorient.geometry.footprint import footprint, polygon_gap, polygon_overlap
-from reorient.sim.sampling import PAIR_LAYOUTS, sample_pair, scene_rng
+from reorient.geometry.objects import ObjectSpec
+from reorient.planning.ik import PandaIK
+from reorient.planning.motion import CollisionChecker
+from reorient.planning.pivot import PlanningFailure, plan_pivot
+from reorient.planning.push import (
+    PUSH_STANDOFF,
+    PUSH_TIP_HEIGHT,
+    PUSH_YAWS,
+    PUSHER_REACH,
+    TIP_BELOW_TCP,
+    push_start_pose,
+)
+from reorient.rollout.attempt import Rollout
+from reorient.rollout.controller import Controller, settle
+from reorient.rollout.judge import tilt_deg
+from reorient.rollout.moves import wait_for_rest
+from reorient.rollout.push import execute_push, plan_freeing_push
+from reorient.rollout.results import Spans
+from reorient.sim.sampling import PAIR_LAYOUTS, lying_pose, sample_pair, scene_rng
+from reorient.sim.scene import build_scene
 
 
 def test_polygon_overlap_is_the_depth_that_parts_two_outlines():
@@ -29,3 +49,54 @@ def test_a_pair_lies_parallel_at_the_gap_asked_for(layout, gap):
     assert along > 0.99 if layout == "end" else along < 1e-6
     with pytest.raises(ValueError, match=r"a pair is two kinds, a layout in"):
         sample_pair(["cuboid"], scene_rng(0, 0), gap, layout)
+
+
+@pytest.mark.parametrize("yaw", PUSH_YAWS)
+def test_the_pusher_starts_behind_the_object_low_on_its_flank(yaw):
+    box = ObjectSpec.cuboid(0.04, 0.06, 0.16)
+    X_WO = lying_pose(box, 0.0, [0.5, 0.0])
+    X = push_start_pose(box, X_WO, [0.0, 1.0], 0.0, yaw)
+    axis, sign = yaw
+    R = X[:3, :3]
+    np.testing.assert_allclose(R[:, 2], [0.0, 0.0, -1.0], atol=1e-12)  # fingers down
+    np.testing.assert_allclose(R[:, "xy".index(axis)], [0.0, sign, 0.0], atol=1e-12)
+    assert np.linalg.det(R) == pytest.approx(1.0)
+    rear = footprint(box, X_WO)[:, 1].min()
+    assert X[1, 3] == pytest.approx(rear - PUSH_STANDOFF - PUSHER_REACH[axis])
+    assert X[2, 3] - TIP_BELOW_TCP == pytest.approx(PUSH_TIP_HEIGHT)
+    assert X[0, 3] == pytest.approx(0.5)  # centred across the push
+
+
+def test_a_push_frees_a_grasp_blocked_by_a_neighbour_lying_against_it():
+    """Two cylinders lying flank to flank 10 mm apart: every grasp of the first meets the second
+    (a finger's hull reaches 15 to 26 mm beyond its pad); a push slides one of them along its
+    axis, neither tips, and then the first object's pivot plans."""
+    a, b = ObjectSpec.cylinder(0.023, 0.20), ObjectSpec.cylinder(0.033, 0.16)
+    X_a = lying_pose(a, 30.0, [0.0, -0.55])
+    up = a.upright_axes_W(X_a)[0][:2]
+    across = np.array([-up[1], up[0]]) / np.linalg.norm(up)
+    X_b = lying_pose(b, 30.0, X_a[:2, 3] + (0.023 + 0.033 + 0.010) * across)
+    scene = build_scene([a, b], [X_a, X_b], slip=True)
+    data = scene.make_data()
+    settle(scene, data)
+    ctrl, ik = Controller(scene, data), PandaIK()
+    run = Rollout(scene, ctrl, ik, "slip", "quintic", 0, Spans())
+
+    def plan():
+        checker = CollisionChecker(scene, data)
+        return plan_pivot(a, scene.object_pose(data, 0), 0, ik, scene.arm_q(data),
+                          scene.table_z, mode="slip", checker=checker)  # fmt: skip
+
+    with pytest.raises(PlanningFailure) as blocked:
+        plan()
+    assert blocked.value.blockers == {1}
+    before = [scene.object_pose(data, k) for k in range(2)]
+    push = plan_freeing_push(run, 0, [1], {0, 1}, None)
+    execute_push(run, push, seed=1)
+    wait_for_rest(scene, ctrl, [0, 1])
+    after = [scene.object_pose(data, k) for k in range(2)]
+    moved = np.linalg.norm(after[push.target][:2, 3] - before[push.target][:2, 3])
+    assert 0.5 * push.distance < moved < push.distance + 0.03
+    for spec, X in zip((a, b), after, strict=True):
+        assert tilt_deg(spec, X) == pytest.approx(90.0, abs=5.0)  # still lying: neither tipped
+    assert plan().object_index == 0

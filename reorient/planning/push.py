@@ -35,7 +35,6 @@ from reorient.planning.ik import PandaIK
 from reorient.planning.motion import CollisionChecker
 from reorient.planning.pivot import (
     DESCENT_DURATION,
-    LINE_WAYPOINTS,
     PlanningFailure,
     joint_limited_duration,
     straight_line,
@@ -53,9 +52,10 @@ PUSHER_REACH = {"x": 0.0105, "y": 0.029}
 #: object, the palm across the push) either way round, then along ``y_G`` (one finger's outer
 #: face, the palm along the push line: clear of a neighbour lying beside the pushed object).
 PUSH_YAWS = (("x", 1), ("x", -1), ("y", 1), ("y", -1))
-#: The fingers' forward leans tried for each yaw, in order [rad]: upright, then leaning so that
-#: the palm (about 60 mm above the fingertips, reaching 30 to 100 mm along the push) stays
-#: behind an object taller than that.
+#: The fingers' forward leans tried, in order [rad]: upright, then leaning so that the palm
+#: (its underside 46 mm above the fingertips, reaching 31 mm along the push with ``x_G`` along
+#: it) stays behind an object taller than that. Only upright with ``y_G`` along the push (the
+#: palm's 0.2 m length along it: leaning puts its end on the table).
 PUSH_PITCHES = tuple(np.deg2rad(a) for a in (0.0, 35.0))
 #: Where along the object's rear the pusher is placed, as fractions of the half-width across the
 #: push from the centre, tried in order: the centre (a straight slide), then off it either way,
@@ -67,8 +67,10 @@ PUSH_STANDOFF = 0.01
 PUSH_LIFT = 0.10
 #: Fingers' speed along the push [m/s]: slow, so the object slides rather than being struck.
 PUSH_SPEED = 0.05
-#: Waypoints of the push line.
-PUSH_WAYPOINTS = 30
+#: Waypoints of the push line, and of the descent and the lift (about 1 cm apart: the
+#: collision checks' resolution, finer than a finger's 10 mm thickness).
+PUSH_WAYPOINTS = 15
+PUSH_LINE_WAYPOINTS = 11
 #: Each finger's opening while pushing [m]: nearly closed, the pads not pressed on each other.
 PUSH_OPENING = 0.002
 
@@ -171,6 +173,8 @@ def plan_push(
     d = d / np.linalg.norm(d)
     reasons = []
     for offset, yaw, pitch in itertools.product(PUSH_OFFSETS, PUSH_YAWS, PUSH_PITCHES):
+        if yaw[0] == "y" and pitch:  # leaning along the palm's length puts its end on the table
+            continue
         X0 = push_start_pose(obj, X_WO, d, table_z, yaw, pitch, offset)
         how = f"{yaw[1]:+d}{yaw[0]} {np.degrees(pitch):.0f} deg at {offset:+.1f}"
         X_pre, X1 = X0.copy(), X0.copy()
@@ -178,15 +182,15 @@ def plan_push(
         X1[:2, 3] += (PUSH_STANDOFF + distance) * d
         X_up = X1.copy()
         X_up[2, 3] += PUSH_LIFT
-        down = straight_line(X_pre, X0, LINE_WAYPOINTS)
+        down = straight_line(X_pre, X0, PUSH_LINE_WAYPOINTS)
         along = straight_line(X0, X1, PUSH_WAYPOINTS, timing="cubic")
-        up = straight_line(X1, X_up, LINE_WAYPOINTS)
+        up = straight_line(X1, X_up, PUSH_LINE_WAYPOINTS)
         path = np.concatenate([down, along[1:], up[1:]])
         res = ik.solve_path_grid(path, q_ref=q_now)
         if not res.success:
             reasons.append(f"{how}: {res.reason}")
             continue
-        k0, k1 = LINE_WAYPOINTS, LINE_WAYPOINTS + PUSH_WAYPOINTS - 1
+        k0, k1 = PUSH_LINE_WAYPOINTS, PUSH_LINE_WAYPOINTS + PUSH_WAYPOINTS - 1
         descent, push, lift = res.q[:k0], res.q[k0 - 1 : k1], res.q[k1 - 1 :]
         if checker is not None:
             hit = _first_contact(checker, descent, ())

@@ -162,7 +162,8 @@ def plan_freeing_push(
     poses = _poses(run)
     world = believed(scene, data, run.eyes.last) if run.eyes is not None else None
     checker = CollisionChecker(scene, data, believed=world)
-    tried, planned = 0, []
+    tried, feasible = 0, 0
+    failures = []
     for target, d, distance in _candidates(poses, i, blockers, movable):
         seen = poses[target]
         assert seen is not None
@@ -170,18 +171,23 @@ def plan_freeing_push(
         if not _clear(poses, target, X_new):
             continue
         tried += 1
-        if not _frees(run, poses, i, target, X_new, edge):
-            continue
+        # The push's own plan first: it fails more often, and costs less than the prediction.
         try:
-            return plan_push(
+            push = plan_push(
                 seen[0], seen[1], target, d, distance, run.ik, scene.arm_q(data), scene.table_z,
                 checker,
             )  # fmt: skip
         except PlanningFailure as err:
-            planned.append(err.detail)
-    why = f"; the freeing ones do not plan: {'; '.join(planned[:2])}" if planned else ""
+            failures.append(err.detail)
+            continue
+        feasible += 1
+        if _frees(run, poses, i, target, X_new, edge):
+            return push
+    why = f"; e.g. {failures[0]}" if failures else ""
     raise PlanningFailure(
-        "plan", f"no push frees its grasp ({tried} predicted-clear pushes tried{why})"
+        "plan",
+        f"no push frees its grasp ({tried} pushes clear of the others tried, {feasible} planned, "
+        f"none predicted to free it{why})",
     )
 
 
