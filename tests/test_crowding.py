@@ -19,12 +19,15 @@ from reorient.planning.push import (
 )
 from reorient.rollout.attempt import Rollout
 from reorient.rollout.controller import Controller, settle
+from reorient.rollout.episode import run_scene
 from reorient.rollout.judge import tilt_deg
 from reorient.rollout.moves import wait_for_rest
+from reorient.rollout.order import handling_order, searched_order
 from reorient.rollout.push import execute_push, plan_freeing_push
-from reorient.rollout.results import Spans
+from reorient.rollout.results import ObjectResult, Spans
 from reorient.sim.sampling import PAIR_LAYOUTS, lying_pose, sample_pair, scene_rng
 from reorient.sim.scene import build_scene
+from reorient.sim.scene_file import parse_scenes
 
 
 def test_polygon_overlap_is_the_depth_that_parts_two_outlines():
@@ -100,3 +103,46 @@ def test_a_push_frees_a_grasp_blocked_by_a_neighbour_lying_against_it():
     for spec, X in zip((a, b), after, strict=True):
         assert tilt_deg(spec, X) == pytest.approx(90.0, abs=5.0)  # still lying: neither tipped
     assert plan().object_index == 0
+
+
+#: A bottle and a tall cuboid lying flank to flank 10 mm apart (scripts/crowded_pairs.py,
+#: side by side, seed 1, scene 6).
+SIDE_BY_SIDE = [
+    {"kind": "bottle", "position": [-0.430249, -0.54493, 0.033311],
+     "orientation": [0.66598391, 0.66598391, -0.23762456, -0.23762456]},
+    {"kind": "cuboid", "dimensions": [0.035765, 0.103169, 0.233688],
+     "position": [-0.489457, -0.496516, 0.051585],
+     "orientation": [0.66598391, 0.66598391, -0.23762456, -0.23762456]},
+]  # fmt: skip
+
+
+def test_the_order_search_stands_up_first_the_neighbour_whose_removal_frees_a_grasp():
+    """The fixed rule handles the bottle first, but the tall cuboid lying beside it blocks its
+    every grasp (the palm meets the cuboid); standing at its goal, the cuboid frees it. The
+    search hands the cuboid first, and both stand up."""
+    placed = parse_scenes({"scenes": [{"objects": SIDE_BY_SIDE}]})[0]
+    scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed], slip=True)
+    data = scene.make_data()
+    settle(scene, data)
+    ik = PandaIK()
+    run = Rollout(scene, Controller(scene, data), ik, "slip", "quintic", 0, Spans())
+    results = [
+        ObjectResult(i, p.spec.kind, p.spec.label(), "slip", scene.object_pose(data, i))
+        for i, p in enumerate(placed)
+    ]
+    first = handling_order(scene, data, [None, None])
+    assert first == [0, 1] and searched_order(run, results, [None, None], first) == [1, 0]
+
+    def plan(i, believed=None):
+        checker = CollisionChecker(scene, data, believed=believed)
+        return plan_pivot(placed[i].spec, scene.object_pose(data, i), i, ik, scene.arm_q(data),
+                          scene.table_z, mode="slip", checker=checker)  # fmt: skip
+
+    with pytest.raises(PlanningFailure) as blocked:
+        plan(0)
+    assert blocked.value.blockers == {1}
+    cuboid = plan(1)
+    assert plan(0, {1: (cuboid.X_WO_goal, np.eye(4), placed[1].spec)}).object_index == 0
+    result = run_scene(placed, mode="slip", ik=ik, seed=6)
+    assert [o.metrics.success for o in result.objects] == [True, True]
+    assert [o.pushes for o in result.objects] == [0, 0]

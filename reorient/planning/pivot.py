@@ -612,6 +612,19 @@ def _checked(
     return ik.path_manipulability(pivot)
 
 
+def check_plan(plan: PivotPlan, checker: CollisionChecker) -> None:
+    """Check a plan's motions against ``checker``'s world (another scene than the one it was
+    planned in: a neighbour moved, or where it will stand after its own pivot): the pivot with
+    the fingers closed, the descent and retreat at the plan's opening, the held object along
+    its path; raises ``plan`` (with its ``blockers``) at the first collision."""
+    closed = max(0.0, 0.5 * plan.grasp.width - 0.002)
+    i = plan.object_index
+    _check_free(checker, plan.pivot_ik.q, closed, i, "pivot path")
+    _check_free(checker, plan.descent, plan.opening, i, "descent")
+    _check_free(checker, plan.retreat, plan.opening, i, "retreat")
+    _check_held(checker, plan.pivot_ik.q, 0.5 * plan.grasp.width, i, plan.X_WO_path)
+
+
 def _pivot_grid(
     mode: str,
     ik: PandaIK,

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from reorient.geometry.objects import UPRIGHT_TOL_DEG
+from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec
 from reorient.perception.perceive import (
     belief_errors,
     body_frame_to_true,
@@ -46,6 +46,23 @@ from reorient.sim.scene import Scene
 #: Hold after each retreat before the interim check [s] (the object has come to rest by then in
 #: the slip and rigid rollouts alike; the next object's plan waits for rest anyway).
 OBJECT_HOLD = 0.5
+
+
+def planner_poses(run: Rollout) -> list[tuple[ObjectSpec, np.ndarray] | None]:
+    """Each object as the planner knows it: its spec and the simulator's pose, or with
+    perception the last look's belief (None: not seen)."""
+    scene, data = run.scene, run.ctrl.data
+    if run.eyes is None:
+        return [(scene.objects[k], scene.object_pose(data, k)) for k in range(len(scene.objects))]
+    return [None if b is None else (b.spec, b.X_WO) for b in run.eyes.last]
+
+
+def planner_world(run: Rollout) -> dict[int, tuple[np.ndarray, np.ndarray, ObjectSpec]]:
+    """The collision checker's objects as the planner knows them (:func:`believed` with
+    perception; empty, the simulator's poses, without)."""
+    if run.eyes is None:
+        return {}
+    return believed(run.scene, run.ctrl.data, run.eyes.last)
 
 
 def hand_clearance(plan: PivotPlan, table_z: float) -> dict[str, float]:

@@ -49,7 +49,7 @@ from reorient.rollout.judge import (
 )
 from reorient.rollout.look import Eyes, look, perceived_moved
 from reorient.rollout.moves import approach, wait_for_rest
-from reorient.rollout.order import handling_order
+from reorient.rollout.order import handling_order, searched_order
 from reorient.rollout.progress import ProgressBar
 from reorient.rollout.push import push_to_free, pushable
 from reorient.rollout.recording import RolloutRecorder
@@ -228,7 +228,8 @@ def _handle_all(
     edges: list[int | None],
     progress: ProgressBar | None,
 ) -> None:
-    """Every object in its handling order (:func:`handling_order`), then up to ``RETRY_ROUNDS``
+    """Every object in its handling order (:func:`searched_order` from the first guess
+    :func:`handling_order`), then up to ``RETRY_ROUNDS``
     rounds for those whose planning failed while another object has moved since, a round of
     pushes for those still blocked by a neighbour (:mod:`reorient.rollout.push`) and a last
     round of planning again; each object moved by another's handling after it had passed its
@@ -239,7 +240,8 @@ def _handle_all(
     if eyes is not None:
         beliefs = look(scene, run.ctrl, eyes, run.spans)
         poses = [None if b is None else (b.spec, b.X_WO) for b in beliefs]
-    order = handling_order(scene, data, edges, poses)
+    with run.spans("plan_pivot_s"):
+        order = searched_order(run, results, edges, handling_order(scene, data, edges, poses))
     # The poses of all objects (with perception: the beliefs) when each was last planned.
     seen: dict[int, list[Any]] = {}
     push_round = 1 + RETRY_ROUNDS

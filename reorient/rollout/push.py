@@ -30,9 +30,8 @@ from reorient.geometry.objects import ObjectSpec, lowest_point_height
 from reorient.planning.motion import CollisionChecker
 from reorient.planning.pivot import PlanningFailure, dense_trajectory, plan_pivot
 from reorient.planning.push import PUSH_OPENING, PushPlan, plan_push
-from reorient.rollout.attempt import Rollout
+from reorient.rollout.attempt import Rollout, planner_poses, planner_world
 from reorient.rollout.judge import TABLE_TOL_M, disturbed, tilt_deg
-from reorient.rollout.look import believed
 from reorient.rollout.moves import approach, wait_for_rest
 from reorient.rollout.results import ObjectResult
 from reorient.sim.sampling import REGION_RADIUS
@@ -45,15 +44,6 @@ PUSH_CLEARANCE = 0.003
 PUSH_TIP_DEG = 15.0
 #: Pushes tried per blocked object, at most (each costs a pivot plan on the predicted scene).
 MAX_PUSH_CANDIDATES = 12
-
-
-def _poses(run: Rollout) -> list[tuple[ObjectSpec, np.ndarray] | None]:
-    """Each object as the planner knows it: the simulator's pose, or with perception the last
-    look's belief (None: not seen)."""
-    scene, data = run.scene, run.ctrl.data
-    if run.eyes is None:
-        return [(scene.objects[k], scene.object_pose(data, k)) for k in range(len(scene.objects))]
-    return [None if b is None else (b.spec, b.X_WO) for b in run.eyes.last]
 
 
 def _long_axis(spec: ObjectSpec, X_WO: np.ndarray) -> np.ndarray:
@@ -130,7 +120,7 @@ def _frees(
 ) -> bool:
     """Whether object ``i``'s pivot plans with ``target`` moved to ``X_new`` (predicted)."""
     scene, data = run.scene, run.ctrl.data
-    world = believed(scene, data, run.eyes.last) if run.eyes is not None else {}
+    world = planner_world(run)
     spec_t = poses[target]
     assert spec_t is not None
     T = world[target][1] if target in world else np.eye(4)
@@ -159,8 +149,8 @@ def plan_freeing_push(
         PlanningFailure: ``plan`` naming how many pushes were tried, when none does.
     """
     scene, data = run.scene, run.ctrl.data
-    poses = _poses(run)
-    world = believed(scene, data, run.eyes.last) if run.eyes is not None else None
+    poses = planner_poses(run)
+    world = planner_world(run)
     checker = CollisionChecker(scene, data, believed=world)
     tried, feasible = 0, 0
     failures = []
