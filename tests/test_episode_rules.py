@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+import reorient.rollout.episode as episode
 from reorient.evaluation.stats import summarize
 from reorient.geometry.edges import choose_pivot_edge
 from reorient.geometry.objects import OBJECT_KINDS, ObjectSpec, object_box, resting_pose_on_table
@@ -138,14 +139,21 @@ def _blocked_scene():
     return [PlacedObject(a, X_a), PlacedObject(b, X_b)]
 
 
-def test_a_grasp_blocked_by_a_neighbour_succeeds_once_it_is_stood_up(ik):
+@pytest.mark.parametrize("search", [False, True])
+def test_a_grasp_blocked_by_a_neighbour_succeeds_once_it_is_stood_up(ik, monkeypatch, search):
+    """In the fixed order object 0 is blocked at first and planned again (after a push of its
+    neighbour still lying, or once object 1 stood up); the order search hands object 1 first,
+    whose removal frees object 0."""
+    if not search:
+        monkeypatch.setattr(episode, "searched_order", lambda run, res, edges, first: list(first))
     placed = _blocked_scene()
     box = object_box(placed[0].spec, placed[0].X_WO)
     far = choose_pivot_edge(box, placed[0].spec.upright_axes_W(placed[0].X_WO), TABLE_Z)
     result = run_scene(placed, mode="slip", ik=ik, edges=[far.edge_index, None])
     a, b = result.objects
     assert b.metrics is not None and b.metrics.success, b.detail
-    assert a.attempts >= 2  # blocked at first, planned again after object 1 stood up
+    # Fixed order: blocked at first, then pushed or planned again once object 1 stood up.
+    assert (a.attempts == 1 and a.pushes == 0) if search else a.attempts >= 2
     assert a.metrics is not None and a.metrics.success, a.detail
     assert a.cycle_s is not None and a.cycle_s > 0.0
     assert _rows(result)[0]["attempts"] == a.attempts

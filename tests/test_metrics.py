@@ -157,8 +157,9 @@ def test_failure_reasons_are_fixed():
         "disturbed",
         "error",
         "perception",
+        "push",
     } <= set(FAILURE_REASONS)
-    assert len(set(FAILURE_REASONS)) == len(FAILURE_REASONS) == 15
+    assert len(set(FAILURE_REASONS)) == len(FAILURE_REASONS) == 16
     assert set(EXCLUDED_LABELS) == {"already_upright", "unreachable"}
     assert set(EXCLUDED_LABELS) <= set(FAILURE_REASONS)
     assert "failure" in TrialMetrics.__dataclass_fields__
