@@ -146,3 +146,26 @@ def test_the_order_search_stands_up_first_the_neighbour_whose_removal_frees_a_gr
     result = run_scene(placed, mode="slip", ik=ik, seed=6)
     assert [o.metrics.success for o in result.objects] == [True, True]
     assert [o.pushes for o in result.objects] == [0, 0]
+
+
+def test_the_fingers_clearance_to_a_neighbour_grows_with_the_gap():
+    from reorient.geometry.edges import choose_pivot_edge
+    from reorient.geometry.objects import object_box
+    from reorient.planning.grasp import FINGER_HULL, finger_clearance, grasp_candidates
+
+    held = ObjectSpec.cuboid(0.04, 0.06, 0.16)
+    X = lying_pose(held, 0.0, [0.5, 0.0])
+    box = object_box(held, X)
+    screw = choose_pivot_edge(box, held.upright_axes_W(X), 0.0)
+    grasp = grasp_candidates(box, screw, X, 0.0)[0]
+    assert finger_clearance(grasp, 0.025, []) == float("inf")
+    u = screw.u / np.linalg.norm(screw.u)  # the closing axis: a neighbour beside the flank
+    clearances = []
+    for gap in (0.005, 0.02, 0.04, 0.08):
+        X_n = X.copy()
+        X_n[:3, 3] += u * (0.04 + gap)  # an equal box, ``gap`` beyond the held one's flank
+        clearances.append(finger_clearance(grasp, 0.025, [object_box(held, X_n)]))
+    assert clearances == sorted(clearances) and clearances[0] < 0.0 < clearances[-1]
+    # The hull reaches 0.005 + 0.026 beyond the face at an opening of 0.025 on a 0.04 wide box.
+    outer = 0.025 - 0.02 + FINGER_HULL[1][1]
+    assert clearances[-1] == pytest.approx(0.08 - outer, abs=1e-6)

@@ -93,6 +93,38 @@ def finger_opening(width: float, margin: float | None = GRASP_MARGIN) -> float:
     return float(min(FINGER_OPEN, 0.5 * (width + margin)))
 
 
+#: The open fingers' hull in the tool frame G, per finger, beyond its pad [m]: across the
+#: fingers (x_G), outward from the pad's face (y_G; 15 mm at the tip, 26 mm toward the knuckle)
+#: and along the fingers (z_G, from the knuckle to the tip).
+FINGER_HULL = ((-0.0105, 0.0105), (0.0, 0.026), (-0.045, 0.009))
+
+
+def _box_distance(points: np.ndarray, box: OrientedBox) -> np.ndarray:
+    """Signed distances of ``points`` (k, 3) to ``box`` (negative inside) [m]."""
+    local = (points - box.X_WB[:3, 3]) @ box.X_WB[:3, :3]
+    q = np.abs(local) - 0.5 * box.extents
+    outside = np.linalg.norm(np.maximum(q, 0.0), axis=1)
+    return outside + np.minimum(q.max(axis=1), 0.0)
+
+
+def finger_clearance(grasp: Grasp, opening: float, boxes: Sequence[OrientedBox]) -> float:
+    """How far the open fingers at ``grasp`` (each ``opening`` from the tcp) stay from the
+    nearest of ``boxes`` (the neighbours' planning boxes) [m], from a grid of points over each
+    finger's hull (``FINGER_HULL``); inf without neighbours. A cost for ranking grasps, not a
+    collision check (the planner's checker decides)."""
+    if not boxes:
+        return float("inf")
+    (x0, x1), (y0, y1), (z0, z1) = FINGER_HULL
+    g = np.stack(np.meshgrid(np.linspace(x0, x1, 3), np.linspace(y0, y1, 3),
+                             np.linspace(z0, z1, 5), indexing="ij"), -1).reshape(-1, 3)  # fmt: skip
+    pts = []
+    for side in (1.0, -1.0):
+        local = g * [1.0, side, 1.0] + [0.0, side * opening, 0.0]
+        pts.append(local @ grasp.X_WG[:3, :3].T + grasp.X_WG[:3, 3])
+    P = np.concatenate(pts)
+    return float(min(_box_distance(P, b).min() for b in boxes))
+
+
 class GraspError(ValueError):
     """No grasp fits this object and edge (the reason is the message)."""
 

@@ -24,7 +24,8 @@ import ompl.geometric as og
 import ompl.util as ou
 import ruckig
 
-from reorient.geometry.objects import ObjectSpec
+from reorient.geometry.obb import OrientedBox
+from reorient.geometry.objects import ObjectSpec, object_box
 from reorient.planning.limits import (  # the datasheet's limits, defined once there
     PANDA_ACCELERATION_LIMITS,
     PANDA_JERK_LIMITS,
@@ -190,6 +191,24 @@ class CollisionChecker:
         """The colliding pairs at ``q`` as ``("body/geom", "body/geom")`` labels, for debugging."""
         self._collide(_arm_q(q, "q"), gripper_opening)
         return [(self._label(a), self._label(b)) for a, b in self._colliding_pairs(ignore_objects)]
+
+    def object_boxes(self, exclude: int) -> list[OrientedBox]:
+        """The planning boxes of every object but ``exclude`` where this checker holds them
+        (their perceived poses, with perception)."""
+        out = []
+        for i, spec in enumerate(self.scene.objects):
+            if i == exclude:
+                continue
+            a = self.scene.qpos_adr[i]
+            X = np.eye(4)
+            X[:3, 3] = self.data.qpos[a : a + 3]
+            mat = np.empty(9)
+            mujoco.mju_quat2Mat(mat, self.data.qpos[a + 3 : a + 7])
+            X[:3, :3] = mat.reshape(3, 3)
+            if i in self._frames:  # the checker's body frame back to the object's own
+                X = X @ np.linalg.inv(self._frames[i])
+            out.append(object_box(spec, X))
+        return out
 
     def objects_hit(
         self, q: npt.ArrayLike, gripper_opening: float = FINGER_OPEN, ignore_objects: Ignore = None

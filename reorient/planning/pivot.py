@@ -44,6 +44,7 @@ from reorient.planning.grasp import (
     GRASP_PITCHES,
     Grasp,
     GraspError,
+    finger_clearance,
     finger_opening,
     grasp_candidates,
 )
@@ -668,6 +669,10 @@ def _pivot_grid(
     return _PivotStage("grid", grasp, pivot, q_grasp, X_WG_path, X_WO_path, line[::-1])
 
 
+#: A grasp whose open fingers come nearer a neighbour than this is tried after those that do not
+#: (:meth:`_Search._ranked`) [m].
+NEIGHBOUR_CLEARANCE = 0.01
+
 #: Every how many waypoints a grasp's path is screened for IK solutions before it is solved.
 SCREEN_EVERY = 6
 
@@ -839,6 +844,7 @@ class _Search:
                 turn_in_hand=screw.theta if mode == "slip" else 0.0, max_raise=raise_limit,
                 pitches=pitches, raises=raises,
             )  # fmt: skip
+            grasps = self._ranked(grasps)
             screened = None
             D = np.empty(0)
             if self.ik.path_search == "grid":
@@ -846,6 +852,28 @@ class _Search:
                 screened = reachable_grasps(self.ik, mode, screw, grasps, D, self.timing)
             self._edges[screw.edge_index] = (grasps, D, screened)
         return self._edges[screw.edge_index]
+
+    def _ranked(self, grasps: list[Grasp]) -> list[Grasp]:
+        """``grasps`` with those whose open fingers come within ``NEIGHBOUR_CLEARANCE`` of a
+        neighbour after the others, the nearest last; otherwise in their order. With nothing
+        near, the order is the family's."""
+        if self.checker is None or not grasps:
+            return grasps
+        boxes = self.checker.object_boxes(self.index)
+        if not boxes:
+            return grasps
+        c = [
+            finger_clearance(g, finger_opening(g.width, self.opening_margin), boxes) for g in grasps
+        ]
+        order = sorted(
+            range(len(grasps)),
+            key=lambda k: (
+                c[k] < NEIGHBOUR_CLEARANCE,
+                -c[k] if c[k] < NEIGHBOUR_CLEARANCE else 0,
+                k,
+            ),
+        )
+        return [grasps[k] for k in order]
 
     def run(self, how: str, screws: Iterable[PivotScrew]) -> PivotPlan | None:
         """The first plan of this pass over ``screws``, or the fastest of the slow rigid ones
