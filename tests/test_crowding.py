@@ -169,3 +169,19 @@ def test_the_fingers_clearance_to_a_neighbour_grows_with_the_gap():
     # The hull reaches 0.005 + 0.026 beyond the face at an opening of 0.025 on a 0.04 wide box.
     outer = 0.025 - 0.02 + FINGER_HULL[1][1]
     assert clearances[-1] == pytest.approx(0.08 - outer, abs=1e-6)
+
+
+def test_an_object_off_the_table_before_its_turn_is_labelled_so():
+    """A cuboid laid over the table's edge falls to the floor as the scene settles: it is
+    `not_on_table` (not `no_edge`, as when its box was asked for a pivot edge on the table)."""
+    from reorient.geometry.objects import resting_pose_on_table
+    from reorient.sim.sampling import PlacedObject
+    from reorient.sim.scene import TABLE_X
+
+    spec = ObjectSpec.cuboid(0.05, 0.05, 0.2)
+    R = lying_pose(spec, 0.0, [0.0, 0.0])[:3, :3]
+    over = resting_pose_on_table(spec, R, [TABLE_X[1] + 0.05, 0.3], 0.0)
+    result = run_scene([PlacedObject(spec, over)], mode="slip")
+    (obj,) = result.objects
+    assert obj.metrics is not None and obj.metrics.failure == "not_on_table", obj.detail
+    assert "off the table before its turn" in obj.detail

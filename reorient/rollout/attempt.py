@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec
+from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, lowest_point_height
 from reorient.perception.perceive import (
     belief_errors,
     body_frame_to_true,
@@ -30,6 +30,7 @@ from reorient.rollout.controller import Controller
 from reorient.rollout.judge import (
     GOAL_DISTANCE,
     PLAN_REST_WINDOW,
+    TABLE_TOL_M,
     judge,
     judge_pivot,
     tilt_deg,
@@ -292,9 +293,16 @@ def _attempted(run: Rollout, res: ObjectResult, edge: int | None, attempt: int) 
     if run.recorder is not None:
         with run.spans("record_s"):
             run.recorder.log_plan_inputs(run.ctrl.data, i)
+    X_now = scene.object_pose(run.ctrl.data, i)
+    drop = lowest_point_height(scene.objects[i], X_now, scene.table_z)
+    if drop < -TABLE_TOL_M:  # off the table before its turn: nothing to plan on
+        raise PlanningFailure(
+            "not_on_table",
+            f"off the table before its turn (its lowest point {-drop:.3f} m below the table top): "
+            "moved by the scene's settling or another object's handling",
+        )
     if run.eyes is not None:
         _seen(run, res)
-    X_now = scene.object_pose(run.ctrl.data, i)
     tilt_now = tilt_deg(scene.objects[i], X_now)
     upright = tilt_now <= UPRIGHT_TOL_DEG
     if res.belief is not None:
