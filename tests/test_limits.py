@@ -113,3 +113,16 @@ def test_resample_follows_a_trajectory_at_the_command_rate():
     np.testing.assert_allclose(out[:, 0], np.sin(np.linspace(0.0, 1.0, 1001)), atol=1e-7)
     with pytest.raises(ValueError, match=r"expected joint positions of shape"):
         validate(np.zeros((5, 6)))
+
+
+def test_an_approach_is_timed_within_the_flanges_limits_too():
+    """A path that spins the wrist's three joints together: each joint within 0.8 of its
+    limits would turn the flange past its 2.5 rad/s; the timing keeps the flange within 0.8."""
+    from reorient.planning.motion import SPEED_SCALE, time_parameterize
+
+    q1 = HOME_Q + np.array([0.0, 0.0, 0.0, 0.0, 1.5, 1.5, 1.5])
+    traj = time_parameterize(np.stack([HOME_Q, q1]), COMMAND_DT)
+    report = validate(resample(traj.t, traj.q, traj.qd))
+    assert report.ok
+    assert report.ratios["rotation velocity"] == pytest.approx(SPEED_SCALE, abs=0.02)
+    assert report.ratios["velocity"] < SPEED_SCALE  # the flange's limit binds, not a joint's

@@ -25,7 +25,10 @@ import ompl.util as ou
 import ruckig
 
 from reorient.geometry.objects import ObjectSpec
+from reorient.planning.analytic_ik import flange_fk
 from reorient.planning.limits import (  # the datasheet's limits, defined once there
+    CARTESIAN_ROTATION_LIMITS,
+    CARTESIAN_TRANSLATION_LIMITS,
     PANDA_ACCELERATION_LIMITS,
     PANDA_JERK_LIMITS,
     PANDA_VELOCITY_LIMITS,
@@ -407,17 +410,44 @@ class JointTrajectory:
         )
 
 
+#: Points along a segment at which the flange's motion per unit of the path parameter is
+#: measured (the Cartesian bounds of :func:`_segment`).
+CARTESIAN_SAMPLES = 17
+
+
+def _flange_rates(q0: np.ndarray, q1: np.ndarray) -> tuple[float, float]:
+    """The flange's largest translation [m] and rotation [rad] per unit of ``s`` along the
+    straight joint segment ``q0 + s (q1 - q0)``, from its forward kinematics at
+    ``CARTESIAN_SAMPLES`` points (finite differences)."""
+    s = np.linspace(0.0, 1.0, CARTESIAN_SAMPLES)
+    X = flange_fk(q0 + s[:, None] * (q1 - q0))
+    ds = s[1] - s[0]
+    dp = np.linalg.norm(np.diff(X[:, :3, 3], axis=0), axis=1) / ds
+    R = np.einsum("nji,njk->nik", X[:-1, :3, :3], X[1:, :3, :3])
+    dtheta = np.arccos(np.clip(0.5 * (np.trace(R, axis1=1, axis2=2) - 1.0), -1.0, 1.0)) / ds
+    return float(dp.max()), float(dtheta.max())
+
+
 def _segment(q0: np.ndarray, q1: np.ndarray, dt: float, scale: float) -> JointTrajectory:
-    # Ruckig on s in [0, 1], q = q0 + s (q1 - q0), with the tightest joint limits mapped onto s:
+    # Ruckig on s in [0, 1], q = q0 + s (q1 - q0), with the tightest limits mapped onto s:
     # exactly straight (ruckig's Phase synchronisation falls back to Time, off the line, when
-    # another joint's scaled limit binds).
+    # another joint's scaled limit binds). The joints' limits, and the flange's: its translation
+    # and rotation per unit of s bound s's velocity, acceleration and jerk (the terms of the
+    # path's curvature left out, which the margin of ``scale`` covers; see docs/history.md).
     d = np.abs(q1 - q0)
     d = np.where(d > 0, d, np.nan)  # a joint that does not move sets no bound (nanmin skips it)
+    dp, dtheta = _flange_rates(q0, q1)
+    cart = [
+        min(lim_p / max(dp, 1e-12), lim_r / max(dtheta, 1e-12))
+        for lim_p, lim_r in zip(
+            CARTESIAN_TRANSLATION_LIMITS, CARTESIAN_ROTATION_LIMITS, strict=True
+        )
+    ]
     inp = ruckig.InputParameter(1)
     inp.current_position, inp.target_position = [0.0], [1.0]  # velocities default to 0
-    inp.max_velocity = [float(np.nanmin(scale * PANDA_VELOCITY_LIMITS / d))]
-    inp.max_acceleration = [float(np.nanmin(scale * PANDA_ACCELERATION_LIMITS / d))]
-    inp.max_jerk = [float(np.nanmin(scale * PANDA_JERK_LIMITS / d))]
+    inp.max_velocity = [scale * float(min(np.nanmin(PANDA_VELOCITY_LIMITS / d), cart[0]))]
+    inp.max_acceleration = [scale * float(min(np.nanmin(PANDA_ACCELERATION_LIMITS / d), cart[1]))]
+    inp.max_jerk = [scale * float(min(np.nanmin(PANDA_JERK_LIMITS / d), cart[2]))]
     traj = ruckig.Trajectory(1)
     result = ruckig.Ruckig(1).calculate(inp, traj)
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
@@ -437,7 +467,8 @@ def time_parameterize(
     Args:
         waypoints: Joint-space waypoints, shape (k, 7) [rad], k >= 1.
         dt: Sample timestep [s] (the simulation timestep).
-        speed_scale: Fraction of the datasheet velocity, acceleration and jerk limits, in (0, 1].
+        speed_scale: Fraction of the datasheet velocity, acceleration and jerk limits, in (0, 1],
+            of the joints and of the flange's translation and rotation.
 
     Returns:
         A trajectory at rest at both ends, through every waypoint along straight segments.
