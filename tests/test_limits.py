@@ -126,3 +126,17 @@ def test_an_approach_is_timed_within_the_flanges_limits_too():
     assert report.ok
     assert report.ratios["rotation velocity"] == pytest.approx(SPEED_SCALE, abs=0.02)
     assert report.ratios["velocity"] < SPEED_SCALE  # the flange's limit binds, not a joint's
+
+
+def test_every_rollout_checks_its_executed_motions():
+    from reorient.rollout.episode import run_scene
+    from reorient.rollout.rows import trial_row
+    from reorient.sim.sampling import PlacedObject
+
+    spec = ObjectSpec.cuboid(0.05, 0.06, 0.16)
+    result = run_scene([PlacedObject(spec, lying_pose(spec, 30.0, [0.5, 0.1]))], mode="slip")
+    row = trial_row(result.objects[0], 0, 0, result.wall_s)
+    assert row["limits_ok"] is True
+    name, ratio = row["limit_worst"].rsplit(": ", 1)
+    assert name.split()[0] in {n.split()[0] for n in LIMIT_NAMES}
+    assert 0.5 < float(ratio.split()[0]) <= 1.0 and ratio.endswith(")")

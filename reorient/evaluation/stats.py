@@ -60,7 +60,8 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
     before anything moved) are not trials: ``excluded`` counts them by label, and they are in no
     other number. ``cycle_s_median`` is the median robot time per object over the executed ones;
     ``position_error_m_median`` and ``yaw_error_deg_median`` are over the objects the robot moved
-    (an executed pivot), ``tilt_deg_median`` over every trial.
+    (an executed pivot), ``tilt_deg_median`` over every trial. ``limit_violations`` counts the
+    trials whose executed motions broke one of the Panda's published limits (``limits_ok``).
 
     With depth perception (rows with ``est_*`` values) each class also gets the medians of the
     estimate errors (``est_center_error_m_median``, ...), ``est_up_right_rate`` (the fraction of
@@ -96,6 +97,7 @@ def summarize(rows: Sequence[TrialRow], wall_s: float | None = None) -> dict[str
                 "yaw_error_deg_median": med("yaw_error_deg", moved),
                 "failures": dict(Counter(r["failure"] for r in sel if not r["success"])),
                 "cycle_s_median": med("cycle_s"),
+                "limit_violations": sum(r.get("limits_ok") is False for r in sel),
                 "excluded": dict(Counter(r["failure"] for r in mine if r not in sel)),
             }
             ups = [v for r in sel if (v := r.get("est_up_error_deg")) is not None]

@@ -19,7 +19,8 @@ from reorient.perception.perceive import (
     perceived_tilt_ok,
 )
 from reorient.planning.ik import PandaIK
-from reorient.planning.motion import CollisionChecker
+from reorient.planning.limits import resample, validate
+from reorient.planning.motion import CollisionChecker, JointTrajectory
 from reorient.planning.pivot import (
     PivotPlan,
     PlanningFailure,
@@ -159,6 +160,31 @@ def _planned(
     return plan, X_true, frame
 
 
+#: Every how many 1 kHz samples of an executed motion its torques are computed (the inverse
+#: dynamics is the check's cost; its other limits are checked at every sample).
+LIMIT_TORQUE_EVERY = 10
+
+
+def check_limits(run: Rollout, res: ObjectResult, name: str, traj: JointTrajectory) -> None:
+    """Check a motion the object's handling executes against the Panda's published limits, its
+    command stream resampled at 1 kHz (:func:`reorient.planning.limits.validate`), and keep the
+    object's worst ratio (``res.limit_ratio``, ``res.limit_worst`` naming the limit and motion)."""
+    with run.spans("judge_s"):
+        q = resample(traj.t, traj.q, traj.qd)
+        report = validate(
+            q, run.scene.model, run.scene.arm_dof_adr, torque_every=LIMIT_TORQUE_EVERY
+        )
+    ratio = max(report.ratios.values())
+    if res.limit_ratio is None or ratio > res.limit_ratio:
+        res.limit_ratio, res.limit_worst = ratio, f"{report.worst} ({name})"
+
+
+def checked(run: Rollout, res: ObjectResult, name: str, traj: JointTrajectory) -> JointTrajectory:
+    """``traj``, after :func:`check_limits`."""
+    check_limits(run, res, name, traj)
+    return traj
+
+
 def reorient_one(
     run: Rollout,
     res: ObjectResult,
@@ -190,14 +216,25 @@ def reorient_one(
     if run.eyes is not None:
         run.eyes.fresh = False  # the arm moves
     try:
-        res.plan_s += approach(scene, ctrl, plan.q_pregrasp, seed, run.spans)
+        res.plan_s += approach(
+            scene,
+            ctrl,
+            plan.q_pregrasp,
+            seed,
+            run.spans,
+            lambda n, tr: check_limits(run, res, n, tr),
+        )
     except PlanningFailure:
         res.plan_s += time.perf_counter() - t1  # planning alone: nothing was executed
         raise
-    ctrl.follow(dense_trajectory(plan.descent, plan.descent_duration, ctrl.dt))
+    ctrl.follow(
+        checked(run, res, "descent", dense_trajectory(plan.descent, plan.descent_duration, ctrl.dt))
+    )
     ctrl.gripper(close=True)
     X_OG_closed = np.linalg.inv(scene.object_pose(data, i)) @ scene.tcp_pose(data)
-    res.pivot_trace = ctrl.follow(plan.pivot_trajectory(ctrl.dt), watch=i)
+    res.pivot_trace = ctrl.follow(
+        checked(run, res, "pivot", plan.pivot_trajectory(ctrl.dt)), watch=i
+    )
     res.pivots += 1
     with run.spans("judge_s"):
         _, X_WG, X_WO_trace = res.pivot_trace.arrays()
@@ -206,7 +243,9 @@ def reorient_one(
         )
         add_pivot_stats(res.extras, {**stats, **hand_clearance(plan, scene.table_z)})
     ctrl.gripper(close=False)
-    ctrl.follow(dense_trajectory(plan.retreat, plan.retreat_duration, ctrl.dt))
+    ctrl.follow(
+        checked(run, res, "retreat", dense_trajectory(plan.retreat, plan.retreat_duration, ctrl.dt))
+    )
     res.cycle_s = (res.cycle_s or 0.0) + float(data.time - t_cycle)
     if failure and up_axes_W is None:
         res.failure, res.detail = failure, detail

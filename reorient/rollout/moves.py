@@ -4,11 +4,16 @@ limits) and the waits until objects are at rest."""
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from reorient.planning.motion import CollisionChecker, plan_rrtconnect, time_parameterize
+from reorient.planning.motion import (
+    CollisionChecker,
+    JointTrajectory,
+    plan_rrtconnect,
+    time_parameterize,
+)
 from reorient.planning.pivot import (
     PlanningFailure,
 )
@@ -29,9 +34,16 @@ RRT_TIMEOUT = 2.0
 REST_STEP = 0.05
 
 
-def approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int, spans: Spans) -> float:
-    """RRTConnect from the current configuration to ``q_goal`` and execute it; returns the
-    planning wall time [s]."""
+def approach(
+    scene: Scene,
+    ctrl: Controller,
+    q_goal: np.ndarray,
+    seed: int,
+    spans: Spans,
+    check: Callable[[str, JointTrajectory], None] | None = None,
+) -> float:
+    """RRTConnect from the current configuration to ``q_goal`` and execute it (``check`` sees
+    its timed trajectory first, as ``"approach"``); returns the planning wall time [s]."""
     t0 = time.perf_counter()
     with spans("plan_approach_s"):
         checker = CollisionChecker(scene, ctrl.data)
@@ -44,6 +56,8 @@ def approach(scene: Scene, ctrl: Controller, q_goal: np.ndarray, seed: int, span
             raise PlanningFailure("plan", f"RRTConnect found no path in {RRT_TIMEOUT} s")
         traj = time_parameterize(path, ctrl.dt)
     planned = time.perf_counter() - t0
+    if check is not None:
+        check("approach", traj)
     ctrl.follow(traj)
     return planned
 

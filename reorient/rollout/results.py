@@ -73,6 +73,9 @@ class ObjectResult:
         disturbed_by: Index of the object being handled when this one, having passed its own
             check after its pivot, was moved (or knocked off the table) (``HOME_MOVE``, -1: by
             the arm's way home after the last object), None if it never was.
+        limit_ratio: The worst ratio to one of the Panda's published limits over the motions
+            executed for it (1 is the limit), None if none was.
+        limit_worst: That limit, joint and motion, e.g. ``"jerk joint 6: 0.83 (pivot)"``.
         perception: Where the planner's poses came from: ``truth`` or ``depth``.
         belief: With depth perception, what the robot saw of it when it was last planned.
         est_errors: That belief's errors against the true pose then (``EST_KEYS``), empty if
@@ -103,6 +106,8 @@ class ObjectResult:
     grasps_tried: int = 0
     cycle_s: float | None = None
     disturbed_by: int | None = None
+    limit_ratio: float | None = None
+    limit_worst: str | None = None
     perception: str = "truth"
     belief: Belief | None = None
     est_errors: dict[str, float] = field(default_factory=dict)

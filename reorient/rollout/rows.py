@@ -36,6 +36,8 @@ class _RequiredRow(TypedDict):
     wall_s: float  # wall time spent on this object [s]
     attempts: int  # times it was planned: 1 + retries after the other objects (0: not tried)
     grasps_tried: int  # grasps planned over all attempts (closing direction x pitch x edge)
+    limits_ok: bool | None  # every executed motion within the Panda's limits (null: none)
+    limit_worst: str | None  # the nearest limit, e.g. "jerk joint 6: 0.83 (pivot)"
     cycle_s: float | None  # the robot's simulated time, approach to retreat [s]; null if none
     disturbed_by: int | None  # handled when it moved after its check passed (-1: way home) or null
     initial_x_m: float  # object origin before anything moved, world x [m]
@@ -150,6 +152,8 @@ def trial_row(
         "wall_s": round(res.wall_s, 4),
         "attempts": res.attempts,
         "grasps_tried": res.grasps_tried,
+        "limits_ok": None if res.limit_ratio is None else bool(res.limit_ratio <= 1.0),
+        "limit_worst": res.limit_worst,
         "cycle_s": None if res.cycle_s is None else round(res.cycle_s, 4),
         "disturbed_by": res.disturbed_by,
         **{k: _num(v) for k, v in res.extras.items() if k not in STABLE_KEYS},
