@@ -75,6 +75,9 @@ class ObjectResult:
             the arm's way home after the last object), None if it never was.
         blockers: The other objects its last planning failure's collision checks met.
         pushes: Pushes made to free its grasp (:mod:`reorient.rollout.push`).
+        limit_ratio: The worst ratio to one of the Panda's published limits over the motions
+            executed for it (1 is the limit), None if none was.
+        limit_worst: That limit, joint and motion, e.g. ``"jerk joint 6: 0.83 (pivot)"``.
         perception: Where the planner's poses came from: ``truth`` or ``depth``.
         belief: With depth perception, what the robot saw of it when it was last planned.
         est_errors: That belief's errors against the true pose then (``EST_KEYS``), empty if
@@ -107,6 +110,8 @@ class ObjectResult:
     disturbed_by: int | None = None
     blockers: frozenset[int] = frozenset()
     pushes: int = 0
+    limit_ratio: float | None = None
+    limit_worst: str | None = None
     perception: str = "truth"
     belief: Belief | None = None
     est_errors: dict[str, float] = field(default_factory=dict)
