@@ -95,7 +95,11 @@ def test_a_push_frees_a_grasp_blocked_by_a_neighbour_lying_against_it():
     assert blocked.value.blockers == {1}
     before = [scene.object_pose(data, k) for k in range(2)]
     push = plan_freeing_push(run, 0, [1], {0, 1}, None)
-    execute_push(run, push, seed=1)
+    res = ObjectResult(0, a.kind, a.label(), "slip", before[0])
+    execute_push(run, res, push, seed=1)
+    # Its motions were checked against the Panda's limits like a pivot's, and named.
+    assert res.limit_ratio is not None and res.limit_worst.endswith(")")
+    assert "(push" in res.limit_worst
     wait_for_rest(scene, ctrl, [0, 1])
     after = [scene.object_pose(data, k) for k in range(2)]
     moved = np.linalg.norm(after[push.target][:2, 3] - before[push.target][:2, 3])

@@ -30,7 +30,7 @@ from reorient.geometry.objects import ObjectSpec, lowest_point_height
 from reorient.planning.motion import CollisionChecker
 from reorient.planning.pivot import PlanningFailure, dense_trajectory, plan_pivot
 from reorient.planning.push import PUSH_OPENING, PushPlan, plan_push
-from reorient.rollout.attempt import Rollout, planner_poses, planner_world
+from reorient.rollout.attempt import Rollout, check_limits, checked, planner_poses, planner_world
 from reorient.rollout.judge import TABLE_TOL_M, disturbed, tilt_deg
 from reorient.rollout.moves import approach, wait_for_rest
 from reorient.rollout.results import ObjectResult
@@ -181,15 +181,22 @@ def plan_freeing_push(
     )
 
 
-def execute_push(run: Rollout, push: PushPlan, seed: int) -> None:
+def execute_push(run: Rollout, res: ObjectResult, push: PushPlan, seed: int) -> None:
     """Close the fingers (to ``PUSH_OPENING``), approach the pre-push pose, descend, push,
-    lift."""
+    lift; each motion checked against the Panda's limits as the pivot's are (``res``'s worst
+    ratio, the motion named ``push approach``, ``push descent``, ``push``, ``push lift``)."""
     ctrl = run.ctrl
     ctrl.gripper(close=False, opening=PUSH_OPENING)
-    approach(run.scene, ctrl, push.q_pre, seed, run.spans)
-    ctrl.follow(dense_trajectory(push.descent, push.descent_duration, ctrl.dt))
-    ctrl.follow(dense_trajectory(push.push, push.push_duration, ctrl.dt))
-    ctrl.follow(dense_trajectory(push.lift, push.descent_duration, ctrl.dt))
+    approach(
+        run.scene, ctrl, push.q_pre, seed, run.spans,
+        lambda n, tr: check_limits(run, res, f"push {n}", tr),
+    )  # fmt: skip
+    for name, path, duration in (
+        ("push descent", push.descent, push.descent_duration),
+        ("push", push.push, push.push_duration),
+        ("push lift", push.lift, push.descent_duration),
+    ):
+        ctrl.follow(checked(run, res, name, dense_trajectory(path, duration, ctrl.dt)))
 
 
 def push_to_free(
@@ -207,7 +214,7 @@ def push_to_free(
     push = plan_freeing_push(run, i, sorted(res.blockers), movable, edge)
     before = [scene.object_pose(data, k) for k in range(len(results))]
     tilt0 = tilt_deg(scene.objects[push.target], before[push.target])
-    execute_push(run, push, seed)
+    execute_push(run, res, push, seed)
     res.pushes += 1
     wait_for_rest(scene, run.ctrl, range(len(results)))
     X_t = scene.object_pose(data, push.target)
