@@ -173,14 +173,18 @@ def sweep_clearances(
     o_G = p_WG @ R_WG  # (k, 3): the tcp in the same axes
     a_G = R_WG.T @ (axis_W / np.linalg.norm(axis_W))
     reach = gap + half + 0.02  # farther points cannot reach the palm
-    d = np.linalg.norm(p_G[None, :, :] - o_G[:, None, :], axis=2)  # (k, P)
-    near = (d < reach).any(axis=0)
+    close = np.linalg.norm(p_G[None, :, :] - o_G[:, None, :], axis=2) < reach  # (k, P)
+    near = close.any(axis=0)
     phi = np.linspace(0.0, theta, 2 + int(theta / SWEEP_ANGLE_STEP))
     R = Rotation.from_rotvec(phi[:, None] * a_G).as_matrix()  # every angle at once, (A, 3, 3)
     rel = p_G[None, near, :] - o_G[:, None, :]  # (k, P', 3)
-    q = np.einsum("aij,kpj->kapi", R, rel)  # (k, A, P', 3)
-    mask = (np.abs(q[..., 0]) <= half) & (d[:, None, near] < reach)
-    z = np.where(mask, q[..., 2], np.inf)  # points over the palm
+    # Only the turned points' x (over the palm's length?) and z (its height) are needed: two
+    # contractions of one row each cost a quarter of the full (k, A, P', 3) one, and give the
+    # same values bit for bit (the same three products summed in the same order).
+    x = np.einsum("aj,kpj->kap", R[:, 0], rel)  # (k, A, P')
+    z = np.einsum("aj,kpj->kap", R[:, 2], rel)
+    mask = (np.abs(x) <= half) & close[:, None, near]
+    z = np.where(mask, z, np.inf)  # points over the palm
     return z.reshape(len(p_WG), -1).min(axis=1, initial=np.inf) + gap  # z_G of the palm: -gap
 
 
