@@ -189,3 +189,18 @@ def test_an_object_off_the_table_before_its_turn_is_labelled_so():
     (obj,) = result.objects
     assert obj.metrics is not None and obj.metrics.failure == "not_on_table", obj.detail
     assert "off the table before its turn" in obj.detail
+    assert obj.extras["initial_gap_m"] is None  # alone on the table
+
+
+@pytest.mark.parametrize("gap", [0.0, 0.01])
+def test_rows_record_each_objects_gap_to_its_nearest_neighbour_as_the_scene_starts(gap):
+    from reorient.perception.perceive import PerceptionConfig
+    from reorient.rollout.episode import _starting_results
+
+    placed = sample_pair(["cuboid", "cuboid"], scene_rng(3, 2), gap, "side")
+    scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed], slip=True)
+    data = scene.make_data()
+    settle(scene, data)
+    results = _starting_results(scene, data, placed, "slip", PerceptionConfig())
+    gaps = [r.extras["initial_gap_m"] for r in results]
+    assert gaps[0] == gaps[1] == pytest.approx(gap, abs=1e-3)  # as placed, once settled

@@ -13,7 +13,7 @@ METRICS = TrialMetrics(
     seed_score=50.0, lowest_point_m=0.0, speed_m_s=0.0, angular_speed_rad_s=0.0,
 )  # fmt: skip
 INITIAL = {"initial_x_m": 0.5, "initial_y_m": 0.1, "initial_heading_deg": 30.0,
-           "initial_tilt_deg": 90.0, "initial_height_m": 0.05}  # fmt: skip
+           "initial_tilt_deg": 90.0, "initial_height_m": 0.05, "initial_gap_m": 0.01}  # fmt: skip
 
 
 def _result(**extras):

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from reorient.geometry.footprint import footprint, polygon_gap
 from reorient.geometry.objects import UPRIGHT_TOL_DEG
 from reorient.perception.perceive import (
     Perceiver,
@@ -211,8 +212,13 @@ def _starting_results(
         )
         for i, p in enumerate(placed)
     ]
+    outlines = [footprint(scene.objects[r.index], r.X_WO_initial) for r in results]
     for res in results:
         res.extras.update(initial_pose_stats(scene.objects[res.index], res.X_WO_initial))
+        gaps = [
+            polygon_gap(outlines[res.index], o) for k, o in enumerate(outlines) if k != res.index
+        ]
+        res.extras["initial_gap_m"] = min(gaps) if gaps else None
         if res.extras["initial_tilt_deg"] <= UPRIGHT_TOL_DEG:
             res.failure, res.detail = "already_upright", "upright before anything moved"
         elif "initial_pose_index" in res.extras and res.extras["planned_pivots"] is None:

@@ -46,6 +46,9 @@ class _RequiredRow(TypedDict):
     initial_heading_deg: float  # direction of its first upright axis in the table plane [deg]
     initial_tilt_deg: float  # its tilt from upright then [deg]
     initial_height_m: float  # its height as it lay then (vertical extent of its box) [m]
+    # The smallest gap between its outline on the table and another object's then [m] (0:
+    # touching; null: alone), outlines as the sampler's (reorient.geometry.footprint).
+    initial_gap_m: float | None
     # Its resting pose in its pivot graph (reorient.geometry.stable), for the YCB scans beyond the
     # bottle (null for the others): index, resting probability, and the pivots its plan needs
     # (null: unreachable).
