@@ -335,7 +335,7 @@ def test_scene_file_evaluation_plots_and_report(tmp_path, capsys):
     assert row["initial_tilt_deg"] == pytest.approx(90.0, abs=1.0)
     assert sorted(p.name for p in (out / "plots").iterdir()) == [
         "errors.png", "failure_map.png", "radial_angle.png", "reach_map.png", "success.png",
-        "success_by_height.png", "success_by_position.png"]  # fmt: skip
+        "success_by_gap.png", "success_by_height.png", "success_by_position.png"]  # fmt: skip
     assert json.loads((out / "run.json").read_text())["scene_file"] == "scenes.json"
     # The same folder refuses another run; report reprints the table from the rows.
     with pytest.raises(ValueError, match="holds results of a different run"):

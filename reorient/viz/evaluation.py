@@ -420,27 +420,32 @@ def plot_success_by_position(
     return fig
 
 
-def plot_success_by_height(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) -> Figure:
-    """Success rate against the object's height as it lies (``initial_height_m``), per class,
-    one panel per grasp model, Wilson 95% intervals per 10 mm bin."""
+def _plot_success_by_key(
+    rows: Sequence[Mapping[str, Any]],
+    key: str,
+    edges_m: np.ndarray,
+    xlabel: str,
+    fig: Figure | None,
+) -> Figure:
+    """Success rate against a row's length ``key`` [m] (shown in mm), per class, one panel per
+    grasp model, Wilson 95% intervals per bin of ``edges_m`` (the last bin holds all beyond)."""
     rows = trials_only(rows)
     modes = _modes(rows)
     fig = fig or Figure(figsize=(5.2 * len(modes), 3.4), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(modes), sharey=True))
-    edges = np.arange(0.020, 0.1201, 0.010)
     for ax, mode in zip(axes, modes, strict=True):
         for kind in _kinds(rows):
             sel = [r for r in rows if r["mode"] == mode and r["object"] == kind
-                   and r.get("initial_height_m") is not None]  # fmt: skip
+                   and r.get(key) is not None]  # fmt: skip
             if not sel:
                 continue
-            vals = np.array([r["initial_height_m"] for r in sel])
+            vals = np.array([r[key] for r in sel])
             ok = np.array([bool(r["success"]) for r in sel])
-            c, rate, lo, hi, _ = _binned(vals, ok, edges)
+            c, rate, lo, hi, _ = _binned(vals, ok, edges_m)
             mm = 1e3 * np.array(c)
             ax.errorbar(mm, rate, yerr=[lo, hi], marker=KIND_MARKERS[kind], ms=4, capsize=2,
                         color=KIND_COLORS[kind], label=f"{kind} ({len(sel)})")  # fmt: skip
-        ax.set_xlabel("height as it lies [mm]")
+        ax.set_xlabel(xlabel)
         ax.set_title(mode, fontsize=9)
         ax.set_ylim(-0.03, 1.05)
         ax.grid(alpha=0.3)
@@ -448,6 +453,26 @@ def plot_success_by_height(rows: Sequence[Mapping[str, Any]], fig: Figure | None
     if axes[-1].get_legend_handles_labels()[0]:
         axes[-1].legend(fontsize=7, loc="lower left")
     return fig
+
+
+def plot_success_by_height(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) -> Figure:
+    """Success rate against the object's height as it lies (``initial_height_m``), per class,
+    one panel per grasp model, Wilson 95% intervals per 10 mm bin."""
+    edges = np.arange(0.020, 0.1201, 0.010)
+    return _plot_success_by_key(rows, "initial_height_m", edges, "height as it lies [mm]", fig)
+
+
+#: Bins of the gap to the nearest neighbour [m] (the last holds every gap beyond 50 mm).
+GAP_EDGES_M = np.array([0.0, 0.005, 0.010, 0.015, 0.020, 0.030, 0.050, 0.080])
+
+
+def plot_success_by_gap(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) -> Figure:
+    """Success rate against the gap between the object's outline and its nearest neighbour's as
+    the scene starts (``initial_gap_m``; rows of objects alone have none), per class, one panel
+    per grasp model, Wilson 95% intervals per bin of :data:`GAP_EDGES_M`, the last bin every
+    gap beyond 50 mm."""
+    label = "gap to the nearest neighbour as it lies [mm] (last bin: beyond 50)"
+    return _plot_success_by_key(rows, "initial_gap_m", GAP_EDGES_M, label, fig)
 
 
 def plot_reach_map(rows: Sequence[Mapping[str, Any]], fig: Figure | None = None) -> Figure:
@@ -501,7 +526,8 @@ def write_plots(
     rows: Sequence[Mapping[str, Any]], summary: dict[str, Any], folder: str | Path
 ) -> list[Path]:
     """Write ``success.png``, ``errors.png``, ``failure_map.png``, ``radial_angle.png``,
-    ``reach_map.png``, ``success_by_position.png`` and ``success_by_height.png`` into ``folder``.
+    ``reach_map.png``, ``success_by_position.png``, ``success_by_height.png`` and
+    ``success_by_gap.png`` into ``folder``.
 
     Returns:
         The paths written.
@@ -517,6 +543,7 @@ def write_plots(
         ("reach_map", plot_reach_map(rows)),
         ("success_by_position", plot_success_by_position(rows)),
         ("success_by_height", plot_success_by_height(rows)),
+        ("success_by_gap", plot_success_by_gap(rows)),
     ):
         path = folder / f"{name}.png"
         fig.savefig(path, dpi=120)
