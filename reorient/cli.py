@@ -12,11 +12,15 @@ import math
 import os
 import sys
 import textwrap
+from collections import Counter
 from collections.abc import Sequence
 from importlib.util import find_spec
 from pathlib import Path
 
+import numpy as np
+
 from reorient.evaluation.compare import compare_modes
+from reorient.evaluation.dataset import CANDIDATES_FILE, load_columns, write_npz
 from reorient.evaluation.report import format_comparison, format_summary
 from reorient.evaluation.runner import BACKENDS, evaluate, read_rows, select_rows
 from reorient.evaluation.stats import summarize
@@ -238,7 +242,11 @@ def _interrupted(folder: Path, seed: int) -> int:
     return 130
 
 
-def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+def _evaluated(
+    args: argparse.Namespace, parser: argparse.ArgumentParser, candidates: bool = False
+) -> tuple[dict, int | None] | int:
+    """``evaluate`` with the command line's arguments: its summary and the number of scenes, or
+    the exit status of an interrupted run."""
     if args.scene is not None and args.objects is not None:
         parser.error("--objects and --scene exclude each other: a scene file names its objects")
     objects = None if args.scene is not None else (args.objects or list(OBJECT_KINDS))
@@ -251,11 +259,38 @@ def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             progress=not args.no_progress, scene_file=args.scene, randomization=randomization,
             backend=args.backend, address=args.address, perception=_perception(args, parser),
             initial=args.initial, path_search=args.path_search, min_gap=args.min_gap,
+            candidates=candidates,
         )  # fmt: skip
     except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
         parser.error(str(err))
     except KeyboardInterrupt:
         return _interrupted(Path(args.out), args.seed)
+    return summary, trials
+
+
+def _dataset(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    done = _evaluated(args, parser, candidates=True)
+    if isinstance(done, int):
+        return done
+    summary, _ = done
+    npz = write_npz(args.out)
+    cols = load_columns(args.out)
+    verdicts = Counter(cols["verdict"].tolist())
+    executed = cols["executed"]
+    ok = int(np.sum(cols["success"][executed]))
+    print(format_summary(summary))
+    print(f"{len(cols['verdict'])} candidates over {summary['scenes']} scene rollouts: "
+          + ", ".join(f"{v} {n}" for v, n in sorted(verdicts.items()))
+          + f"; {int(executed.sum())} executed, {ok} of them stood their object up")  # fmt: skip
+    print(f"wrote {args.out}/{CANDIDATES_FILE}, {npz}, {args.out}/trials.jsonl")
+    return 0
+
+
+def _evaluate(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    done = _evaluated(args, parser)
+    if isinstance(done, int):
+        return done
+    summary, trials = done
     if not args.no_plots:
         out = Path(args.out)
         n = trials if trials is not None else len(load_scene_file(args.scene))
@@ -330,7 +365,8 @@ def _report(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser (subcommands ``demo``, ``evaluate``, ``sweep`` and ``report``)."""
+    """The argument parser (subcommands ``demo``, ``evaluate``, ``dataset``, ``sweep``,
+    ``report``, ``export`` and ``replay``)."""
     parser = _Parser(
         prog="python -m reorient",
         description="Reorient fallen objects upright with a simulated Franka Panda by pivoting.",
@@ -365,6 +401,20 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", default="runs/evaluate", help="output folder")
     ev.add_argument("--no-plots", action="store_true", help="do not write DIR/plots/*.png")
     ev.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    ds = sub.add_parser(
+        "dataset", parents=[common, run_opts],
+        help="evaluate's scenes, with a learning record of every grasp candidate considered",
+    )  # fmt: skip
+    ds.add_argument(
+        "--trials", type=_positive, default=None,
+        help="number of scenes (default 50; with --scene, all scenes of the file)",
+    )  # fmt: skip
+    ds.add_argument("--scene", default=None, metavar="FILE",
+                    help="run the explicit scenes of this JSON file")  # fmt: skip
+    ds.add_argument(
+        "--out", default="runs/dataset",
+        help="output folder: candidates.jsonl and candidates.npz beside evaluate's files",
+    )  # fmt: skip
     sw = sub.add_parser(
         "sweep", parents=[common, run_opts],
         help="one physics factor over its values: an evaluation per value, success curves",
@@ -533,8 +583,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m reorient`` and the ``reorient`` script."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    commands = {"demo": _demo, "evaluate": _evaluate, "sweep": _sweep, "report": _report,
-                "export": _export, "replay": _replay}  # fmt: skip
+    commands = {"demo": _demo, "evaluate": _evaluate, "dataset": _dataset, "sweep": _sweep,
+                "report": _report, "export": _export, "replay": _replay}  # fmt: skip
     try:
         return commands[args.command](args, parser)
     except KeyboardInterrupt:

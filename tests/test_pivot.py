@@ -225,6 +225,27 @@ def test_a_slow_rigid_plan_starts_a_search_for_a_faster_one(ik, monkeypatch):
     assert searched.duration <= first.duration
 
 
+def test_the_candidates_collected_are_every_grasp_considered_and_change_no_plan(ik, monkeypatch):
+    """``plan_pivot(candidates=...)`` logs each grasp with its verdict; the plan is the same as
+    without, its grasp the one entry marked chosen. In the rigid search for a faster plan the
+    slow pivots never finished are logged as such."""
+    X = lying_pose(CUBOID, 30, [0.5, 0.1])
+    monkeypatch.setattr(pivot_module, "RIGID_SLOW_PIVOT", 0.0)  # every rigid plan counts slow
+    plain = plan_pivot(CUBOID, X, 0, ik, HOME_Q, TABLE_Z)
+    log: list[pivot_module.Candidate] = []
+    logged = plan_pivot(CUBOID, X, 0, ik, HOME_Q, TABLE_Z, candidates=log)
+    np.testing.assert_array_equal(plain.pivot_ik.q, logged.pivot_ik.q)
+    (chosen,) = [c for c in log if c.chosen]
+    assert chosen.verdict == "feasible" and chosen.edge == logged.screw.edge_index
+    assert chosen.duration_s == pytest.approx(logged.duration)
+    assert chosen.width_m == pytest.approx(logged.grasp.width)
+    assert chosen.branch >= 0 and chosen.height_m > 0.0 and 0.0 <= chosen.pitch_deg <= 180.0
+    tried = [c for c in log if c.verdict != "screened"]
+    assert len(tried) == logged.grasps_tried  # every grasp whose path was solved, once
+    assert {c.verdict for c in log} <= {"feasible", "not_finished", "screened", *FAILURE_REASONS}
+    assert all(c.duration_s is not None for c in log if c.verdict in ("feasible", "not_finished"))
+
+
 def test_the_grid_search_plans_a_rigid_pivot_the_local_search_misses():
     """The study's scene 8 cuboid, alone on the table: no grasp of the rigid family plans with
     the warm-started local solver; the second pass over the analytic IK grid finds one, whose

@@ -24,6 +24,7 @@ import contextlib
 import fcntl
 import gzip
 import importlib
+import inspect
 import json
 import multiprocessing as mp
 import os
@@ -40,13 +41,16 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
+from reorient.evaluation.dataset import CANDIDATES_FILE, CandidateRecord, candidate_records
 from reorient.evaluation.stats import summarize
 from reorient.geometry.objects import ALL_KINDS
 from reorient.perception.perceive import PerceptionConfig
 from reorient.planning.ik import DEFAULT_PATH_SEARCH, PATH_SEARCHES, PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
+from reorient.rollout.results import SceneResult
 from reorient.rollout.rows import TrialRow, trial_row
+from reorient.sim.physics import Physics
 from reorient.sim.randomize import Randomization
 from reorient.sim.sampling import (
     CLEARANCE,
@@ -101,6 +105,26 @@ def run_one_scene(
             (:data:`reorient.planning.ik.PATH_SEARCHES`).
         min_gap: Least gap between a random scene's objects [m] (:func:`sample_scene`).
     """
+    result, physics, wall = _scene(
+        mode, objects, seed, index, placed, randomization, perception, initial, path_search,
+        min_gap,
+    )  # fmt: skip
+    return [trial_row(obj, index, seed, wall, physics) for obj in result.objects]
+
+
+def _scene(
+    mode: str,
+    objects: Sequence[str],
+    seed: int,
+    index: int,
+    placed: Sequence[PlacedObject] | None,
+    randomization: Randomization | None,
+    perception: PerceptionConfig | None,
+    initial: str,
+    path_search: str,
+    min_gap: float,
+) -> tuple[SceneResult, Physics, float]:
+    """:func:`run_one_scene`'s scene, run: its result, physics factors and wall time [s]."""
     t0 = time.perf_counter()
     spec = randomization or Randomization()
     physics = spec.draw(seed, index)
@@ -116,12 +140,29 @@ def run_one_scene(
         placed, mode=mode, ik=_ik(path_search), seed=seed * 100_003 + index, physics=physics,
         pose_noise=spec.pose_noise(physics, seed, index), perception=perception,
     )  # fmt: skip
-    wall = time.perf_counter() - t0
-    return [trial_row(obj, index, seed, wall, physics) for obj in result.objects]
+    return result, physics, time.perf_counter() - t0
+
+
+def run_one_scene_with_candidates(
+    *args: Any, **kwargs: Any
+) -> tuple[list[TrialRow], list[CandidateRecord]]:
+    """:func:`run_one_scene` (the same arguments), with the scene's learning records
+    (:func:`reorient.evaluation.dataset.candidate_records`) beside its rows."""
+    bound = inspect.signature(run_one_scene).bind(*args, **kwargs)
+    bound.apply_defaults()
+    a = bound.arguments
+    result, physics, wall = _scene(**a)
+    index, seed = a["index"], a["seed"]
+    rows = [trial_row(obj, index, seed, wall, physics) for obj in result.objects]
+    return rows, candidate_records(result, index, seed, physics)
 
 
 def _star(args: tuple) -> list[TrialRow]:
     return run_one_scene(*args)
+
+
+def _star_candidates(args: tuple) -> tuple[list[TrialRow], list[CandidateRecord]]:
+    return run_one_scene_with_candidates(*args)
 
 
 class TrialsFileWarning(UserWarning):
@@ -389,6 +430,7 @@ def evaluate(
     initial: str = "lying",
     path_search: str = DEFAULT_PATH_SEARCH,
     min_gap: float = CLEARANCE,
+    candidates: bool = False,
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
@@ -420,6 +462,8 @@ def evaluate(
             (:data:`reorient.planning.ik.PATH_SEARCHES`): ``grid`` (the default) or ``local``.
         min_gap: Least gap between a random scene's objects' footprints [m]
             (:func:`reorient.sim.sampling.sample_scene`; default ``CLEARANCE``, 20 mm).
+        candidates: Also write the learning records of every grasp considered to
+            ``candidates.jsonl`` (:mod:`reorient.evaluation.dataset`; the rows are the same).
 
     Returns:
         The summary (also in ``out/summary.json``): :func:`summarize` of this run's rows, with
@@ -434,6 +478,8 @@ def evaluate(
         modes, objects, trials, seed, scene_file, randomization, perception, initial, path_search,
         min_gap,
     )  # fmt: skip
+    if candidates:
+        run["candidates"] = True  # a folder with records is not resumed without them
     _check_backend(workers, backend, address)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -442,14 +488,33 @@ def evaluate(
         kinds = tuple(objects or ())
         path = folder / "trials.jsonl"
         rows, done = _resume_rows(path, seed, modes, trials, _sizes(kinds, explicit))
+        records = folder / CANDIDATES_FILE if candidates else None
+        if records is not None:
+            _resume_records(records, done)
         jobs = [
             (m, kinds, seed, i, None if explicit is None else explicit[i], randomization,
              perception, initial, path_search, min_gap)
             for m, i in _pending(done, modes, trials)
         ]  # fmt: skip
         summary = _Summary(folder, rows, run, seed, trials, modes, bool(jobs))
-        _collect(path, jobs, (workers, backend, address), summary, progress, trials * len(modes))
+        _collect(
+            path, jobs, (workers, backend, address), summary, progress, trials * len(modes),
+            records,
+        )  # fmt: skip
         return summary.write()
+
+
+def _resume_records(path: Path, done: set[tuple[str, int]]) -> None:
+    """Keep in ``candidates.jsonl`` the records of the finished ``(mode, scene)`` s only (a kill
+    can leave those of a scene whose rows were not all written, or a line cut short)."""
+    if not path.exists():
+        return
+    keep = []
+    for line in path.read_bytes().splitlines():
+        r = _parse_row(line)
+        if r is not None and (r.get("mode"), r.get("scene")) in done:
+            keep.append(line + b"\n")
+    _write_atomic(path, b"".join(keep))
 
 
 def _sizes(
@@ -595,18 +660,30 @@ def _collect(
     summary: _Summary,
     progress: bool,
     total: int,
+    records: Path | None = None,
 ) -> None:
     """Run ``jobs`` where ``(workers, backend, address)`` say and append each scene's rows to
     ``path`` (and to ``summary.rows``) as it finishes, with a progress bar over ``total`` scenes
     if ``progress``; on Ctrl-C or an error the summary of the scenes finished so far is
-    written."""
+    written. With ``records`` each scene's learning records are appended there first (a scene
+    is finished when its rows are: a resume drops the records of one that is not)."""
     bar = None
     if progress:
         bar = tqdm(total=total, initial=total - len(jobs), unit="scene", file=sys.stderr,
                    desc="evaluate", smoothing=0.1)  # fmt: skip
-    with path.open("a") as fh, _scene_results(jobs, *where) as results:
+    fn = _star if records is None else _star_candidates
+    with (
+        path.open("a") as fh,
+        contextlib.ExitStack() as stack,
+        _scene_results(jobs, *where, fn=fn) as results,
+    ):
+        rec = None if records is None else stack.enter_context(records.open("a"))
         try:
-            for scene_rows in results:
+            for result in results:
+                scene_rows = result if rec is None else result[0]
+                if rec is not None:
+                    rec.write("".join(json.dumps(r) + "\n" for r in result[1]))
+                    rec.flush()
                 for row in scene_rows:
                     fh.write(json.dumps(row) + "\n")
                 fh.flush()
@@ -641,23 +718,28 @@ def load_ray_backend() -> Any:
 
 @contextlib.contextmanager
 def _scene_results(
-    jobs: Sequence[tuple], workers: int, backend: str, address: str | None
-) -> Iterator[Iterator[list[TrialRow]]]:
-    """The rows of each job's scene, in the order they finish, from the chosen backend; the
-    workers are stopped on leaving (a Ctrl-C, an error, or the end)."""
+    jobs: Sequence[tuple],
+    workers: int,
+    backend: str,
+    address: str | None,
+    fn: Callable[[tuple], Any] = _star,
+) -> Iterator[Iterator[Any]]:
+    """``fn`` of each job (its scene's rows; with :func:`_star_candidates` its rows and
+    records), in the order they finish, from the chosen backend; the workers are stopped on
+    leaving (a Ctrl-C, an error, or the end)."""
     if backend == "ray":
         ray_backend = load_ray_backend()
-        with ray_backend.scene_results(_star, jobs, workers, address) as results:
+        with ray_backend.scene_results(fn, jobs, workers, address) as results:
             yield results
         return
     if workers == 1 or not jobs:
-        yield map(_star, jobs)
+        yield map(fn, jobs)
         return
     # Workers ignore Ctrl-C: the parent stops them and says what was saved.
     pool = mp.get_context("spawn").Pool(
         workers, initializer=signal.signal, initargs=(signal.SIGINT, signal.SIG_IGN)
     )
     try:
-        yield pool.imap_unordered(_star, jobs)
+        yield pool.imap_unordered(fn, jobs)
     finally:
         pool.terminate()

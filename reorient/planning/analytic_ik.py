@@ -495,3 +495,18 @@ def solve_tcp_paired(
     if len(q7) != len(X):
         raise ValueError(f"Expected one q7 per pose, got {len(q7)} for {len(X)} poses")
     return _solved(X, q7[:, None], 1, lower, upper, limit_margin)
+
+
+def branch_of(q: npt.ArrayLike | None, tol: float = 1e-6) -> int:
+    """The branch (:class:`AnalyticIKResult`) of configuration ``q`` (7,) [rad]: the one of the
+    closed form at its own tcp pose and joint 7 that reproduces it; -1 for None, or where none
+    does within ``tol`` [rad] (a configuration on a branch boundary, within rounding)."""
+    if q is None:
+        return -1
+    q = _joint_array(q)
+    res = solve_tcp(tcp_fk(q), q[6], limit_margin=0.0)
+    with np.errstate(invalid="ignore"):
+        err = np.abs(res.q[0, 0] - q).max(axis=1)  # (8,), NaN where the branch has no solution
+    err = np.where(np.isnan(err), np.inf, err)
+    b = int(np.argmin(err))
+    return b if err[b] <= tol else -1

@@ -40,6 +40,7 @@ from reorient.geometry.screw import (
     sclerp_path,
     time_scaling,
 )
+from reorient.planning.analytic_ik import branch_of
 from reorient.planning.grasp import (
     GRASP_PITCHES,
     Grasp,
@@ -116,6 +117,85 @@ class PlanningFailure(Exception):
         self.screw = screw
         #: Grasps of the family planned (IK, collision checks) before giving up.
         self.grasps_tried = grasps_tried
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One grasp the pivot planner considered for an object, and its verdict: the planner's side
+    of a record of the learning data (``plan_pivot(candidates=...)`` collects them).
+
+    Attributes:
+        edge: The OBB edge pivoted about.
+        theta_deg: The pivot angle [deg].
+        edge_distance_m: Horizontal distance of the edge's midpoint from the robot base [m].
+        rolling: Whether the object rolls on a rounded rim (not about the edge itself).
+        rank: The grasp's place in its edge's order (0: tried first).
+        closing_sign: +1 when the fingers close along the edge axis, -1 against it.
+        width_m: Object width between the pads [m].
+        height_m: Height of the tcp at the grasp above the table [m].
+        pitch_deg: Angle of the hand's approach axis (tcp z) from straight down [deg].
+        lever_m: Distance of the grasp point from the pivot axis [m].
+        search: The pass that considered it, ``"local"`` or ``"grid"``.
+        verdict: ``"feasible"``, ``"screened"`` (the closed form found no configuration at its
+            pregrasp or along its pivot: never tried), or the failure label of its planning
+            (``ik``, ``plan``, ...).
+        detail: Why it failed, in words ("" if feasible).
+        blockers: How many other objects its collision checks met.
+        duration_s: The pivot's duration if feasible [s] (None otherwise).
+        branch: The arm branch of its grasp configuration
+            (:func:`reorient.planning.analytic_ik.branch_of`; -1: none solved).
+        chosen: Whether it is the grasp of the plan returned.
+    """
+
+    edge: int
+    theta_deg: float
+    edge_distance_m: float
+    rolling: bool
+    rank: int
+    closing_sign: int
+    width_m: float
+    height_m: float
+    pitch_deg: float
+    lever_m: float
+    search: str
+    verdict: str
+    detail: str = ""
+    blockers: int = 0
+    duration_s: float | None = None
+    branch: int = -1
+    chosen: bool = False
+
+
+def candidate(
+    screw: PivotScrew,
+    grasp: Grasp,
+    rank: int,
+    table_z: float,
+    search: str,
+    verdict: str,
+    **outcome: object,
+) -> Candidate:
+    """The :class:`Candidate` of ``grasp`` (the ``rank``-th of ``screw``'s edge) with its
+    verdict; ``outcome`` fills the remaining fields (``detail``, ``blockers``, ...)."""
+    p = grasp.X_WG[:3, 3]
+    r = p - screw.point
+    lever = float(np.linalg.norm(r - (r @ screw.u) * screw.u))
+    down = float(np.clip(-grasp.X_WG[2, 2], -1.0, 1.0))  # tcp z against world -z
+    return Candidate(
+        edge=screw.edge_index,
+        theta_deg=float(np.degrees(screw.theta)),
+        edge_distance_m=float(screw.base_distance),
+        rolling=screw.rolling is not None,
+        rank=rank,
+        closing_sign=int(grasp.closing_sign),
+        width_m=float(grasp.width),
+        height_m=float(p[2] - table_z),
+        pitch_deg=float(np.degrees(np.arccos(down))),
+        lever_m=lever,
+        search=search,
+        verdict=verdict,
+        **outcome,  # type: ignore[arg-type]
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -711,6 +791,7 @@ def plan_pivot(
     checker: CollisionChecker | None = None,
     up_axes_W: npt.ArrayLike | None = None,
     opening_margin: float | None = GRASP_MARGIN,
+    candidates: list[Candidate] | None = None,
 ) -> PivotPlan:
     """Plan the pivot of one object from its current pose.
 
@@ -736,6 +817,10 @@ def plan_pivot(
     (:func:`reorient.planning.grasp.finger_opening`; None: fully), and the descent and the
     retreat are checked at that opening (``PivotPlan.opening``).
 
+    With ``candidates`` (a list) every grasp considered is appended to it as a
+    :class:`Candidate` with its verdict, the returned plan's marked ``chosen``; what is planned
+    does not change.
+
     Raises:
         PlanningFailure: ``no_edge``, ``grasp`` or ``ik`` with the detail of the last attempt.
         ValueError: For an unknown mode, or an ``edge`` that is out of range or not admissible.
@@ -753,6 +838,7 @@ def plan_pivot(
     search = _Search(
         obj, box, X_WO, object_index, ik, q_now, table_z, mode, timing, checker, opening_margin
     )
+    search.log = candidates
     passes = ("local", "grid") if ik.path_search == "grid" else ("local",)
     for how in passes:
         # The grid's pass only where the local one found no plan; its verdicts replace the
@@ -760,6 +846,7 @@ def plan_pivot(
         search.failures = []
         plan = search.run(how, screws())
         if plan is not None:
+            search.chosen(plan)
             return dataclasses.replace(plan, grasps_tried=search.tried)
     last = search.failures[-1]
     detail = "; ".join(f.detail for f in search.failures)
@@ -828,6 +915,10 @@ class _Search:
         self.tried = 0
         self.opening_margin = opening_margin
         self._edges: dict[int, tuple[list[Grasp], np.ndarray, list[bool] | None]] = {}
+        #: Every grasp considered, with its verdict (None: not collected); ``_feasible`` maps a
+        #: feasible grasp (by identity) to its entry, for the plan's to be marked chosen.
+        self.log: list[Candidate] | None = None
+        self._feasible: dict[int, int] = {}
 
     def _grasps(self, screw: PivotScrew) -> tuple[list[Grasp], np.ndarray, list[bool] | None]:
         """The edge's grasps (:func:`grasp_candidates`), its displacements and, for the grid
@@ -889,7 +980,7 @@ class _Search:
         best: PivotPlan | None = None  # the fastest of the slow rigid plans found so far
         best_key = (np.inf, 0)  # its (duration, order): the earliest of equals is kept
         slow_since = 0  # grasps tried when the first slow plan was found
-        waiting: list[tuple[float, int, PivotScrew, _PivotStage]] = []
+        waiting: list[tuple[float, int, PivotScrew, _PivotStage, int]] = []
         order = 0
         for screw in screws:
             try:
@@ -900,19 +991,23 @@ class _Search:
             nominal = pivot_duration(screw.theta, self.mode)
             for k, grasp in enumerate(grasps):
                 order += 1
-                stage = self._pivot(how, screw, grasp, D, screened is None or screened[k])
+                stage = self._pivot(how, screw, grasp, D, screened is None or screened[k], k)
                 if stage is None:
                     continue
                 duration = pivot_duration(screw.theta, self.mode, stage.pivot.q)
                 fast = self.mode == "slip" or duration <= RIGID_SLOW_PIVOT * nominal
                 if best is not None and not fast and self.tried < slow_since + RIGID_SLOW_SEARCH:
                     if (duration, order) < best_key:
-                        waiting.append((duration, order, screw, stage))
+                        waiting.append((duration, order, screw, stage, k))
+                    else:
+                        self._note(screw, stage, k, "not_finished", duration)
                     continue
-                plan = self._finished(screw, stage, duration)
+                plan = self._finished(screw, stage, duration, k)
                 if plan is None:
                     continue
                 if fast:
+                    for slow in waiting:  # the slow pivots left unfinished
+                        self._note(slow[2], slow[3], slow[4], "not_finished", slow[0])
                     return plan
                 # A rigid path through a near-singular stretch is feasible but slow (its joints'
                 # speed limits stretch the pivot): the next RIGID_SLOW_SEARCH grasps are tried
@@ -925,21 +1020,61 @@ class _Search:
                     break
             if best is not None and self.tried >= slow_since + RIGID_SLOW_SEARCH:
                 break
-        for duration, order, screw, stage in sorted(waiting, key=lambda w: w[:2]):
-            if (duration, order) >= best_key:
-                break
-            plan = self._finished(screw, stage, duration)
-            if plan is not None:
-                return plan
-        return best
+        found: PivotPlan | None = None
+        for duration, order, screw, stage, k in sorted(waiting, key=lambda w: w[:2]):
+            if found is None and (duration, order) < best_key:
+                found = self._finished(screw, stage, duration, k)
+            else:  # sorted: none after the first as slow as the best is finished either
+                self._note(screw, stage, k, "not_finished", duration)
+        return found if found is not None else best
+
+    def _note(
+        self,
+        screw: PivotScrew,
+        stage: _PivotStage,
+        rank: int,
+        verdict: str,
+        duration: float | None = None,
+        err: PlanningFailure | None = None,
+    ) -> None:
+        """Log a grasp whose pivot was solved (``stage``): ``feasible``, ``not_finished`` (a
+        slow rigid pivot the search for a faster plan never finished, slower than the plan
+        kept), or the failure ``err`` of its finishing."""
+        if self.log is None:
+            return
+        if verdict == "feasible":
+            self._feasible[id(stage.grasp)] = len(self.log)
+        self.log.append(
+            candidate(
+                screw, stage.grasp, rank, self.table_z, stage.how, verdict,
+                detail="" if err is None else err.detail,
+                blockers=0 if err is None else len(err.blockers),
+                duration_s=duration, branch=branch_of(stage.q_grasp),
+            )
+        )  # fmt: skip
+
+    def chosen(self, plan: PivotPlan) -> None:
+        """Mark the logged entry of ``plan``'s grasp as the one chosen."""
+        k = self._feasible.get(id(plan.grasp))
+        if self.log is not None and k is not None:
+            self.log[k] = dataclasses.replace(self.log[k], chosen=True)
 
     def _pivot(
-        self, how: str, screw: PivotScrew, grasp: Grasp, D: np.ndarray, screened_in: bool
+        self,
+        how: str,
+        screw: PivotScrew,
+        grasp: Grasp,
+        D: np.ndarray,
+        screened_in: bool,
+        rank: int,
     ) -> _PivotStage | None:
         """One grasp's pivot (:func:`_pivot_local` or :func:`_pivot_grid`), or None with its
-        failure recorded; counts the grasp as tried unless the screen ruled it out."""
+        failure recorded (and logged); counts the grasp as tried unless the screen ruled it
+        out."""
         edge = screw.edge_index
         if not screened_in:
+            if self.log is not None:
+                self.log.append(candidate(screw, grasp, rank, self.table_z, how, "screened"))
             self.failures.append(
                 PlanningFailure(
                     "ik",
@@ -956,11 +1091,20 @@ class _Search:
         except PlanningFailure as err:
             detail = f"edge {edge}: {err.detail}"
             self.failures.append(PlanningFailure(err.reason, detail, screw, blockers=err.blockers))
+            if self.log is not None:
+                self.log.append(
+                    candidate(
+                        screw, grasp, rank, self.table_z, how, err.reason,
+                        detail=err.detail, blockers=len(err.blockers),
+                    )
+                )  # fmt: skip
             return None
 
-    def _finished(self, screw: PivotScrew, stage: _PivotStage, duration: float) -> PivotPlan | None:
+    def _finished(
+        self, screw: PivotScrew, stage: _PivotStage, duration: float, rank: int
+    ) -> PivotPlan | None:
         """The plan of a grasp whose pivot is solved (:func:`_finish`), or None with its
-        failure recorded."""
+        failure recorded; either way logged."""
         grasp = stage.grasp
         opening = finger_opening(grasp.width, self.opening_margin)
         try:
@@ -968,7 +1112,9 @@ class _Search:
         except PlanningFailure as err:
             detail = f"edge {screw.edge_index}: {err.detail}"
             self.failures.append(PlanningFailure(err.reason, detail, screw, blockers=err.blockers))
+            self._note(screw, stage, rank, err.reason, err=err)
             return None
+        self._note(screw, stage, rank, "feasible", duration)
         return PivotPlan(
             object_index=self.index,
             mode=self.mode,

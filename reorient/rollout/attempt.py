@@ -4,6 +4,7 @@ label in its :class:`~reorient.rollout.results.ObjectResult`, never an exception
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import traceback
 from dataclasses import dataclass
@@ -22,6 +23,7 @@ from reorient.planning.ik import PandaIK
 from reorient.planning.limits import resample, validate
 from reorient.planning.motion import CollisionChecker, JointTrajectory
 from reorient.planning.pivot import (
+    Candidate,
     PivotPlan,
     PlanningFailure,
     dense_trajectory,
@@ -40,7 +42,7 @@ from reorient.rollout.look import Eyes, believed, look
 from reorient.rollout.moves import REST_STEP, approach, wait_for_rest
 from reorient.rollout.multipivot import MAX_PIVOTS, UPRIGHT, next_pivot
 from reorient.rollout.recording import RolloutRecorder
-from reorient.rollout.results import ObjectResult, Spans
+from reorient.rollout.results import Considered, ObjectResult, Spans
 from reorient.sim.clearance import CLEARANCE_EVERY
 from reorient.sim.physics import PoseNoise
 from reorient.sim.scene import Scene
@@ -166,16 +168,26 @@ def _planned(
         if run.pose_noise is not None:  # the planner is given a noisy pose (a randomisation)
             X_WO = run.pose_noise(X_WO)
         checker = CollisionChecker(scene, data)
+    log: list[Candidate] = []
     try:
         with run.spans("plan_pivot_s"):
             plan = plan_pivot(
                 spec, X_WO, i, run.ik, scene.arm_q(data) if eyes is None else eyes.q_work,
                 scene.table_z, mode=run.mode, edge=edge, timing=run.timing, checker=checker,
-                up_axes_W=up_axes_W,
+                up_axes_W=up_axes_W, candidates=log,
             )  # fmt: skip
     finally:
         res.plan_s += time.perf_counter() - t0
+        res.candidates.extend(Considered(res.attempts, res.pivots, c) for c in log)
     return plan, X_true, frame
+
+
+def _executed(res: ObjectResult) -> None:
+    """Mark the chosen grasp of the plan just executed (the last chosen one considered)."""
+    for k in range(len(res.candidates) - 1, -1, -1):
+        if res.candidates[k].candidate.chosen:
+            res.candidates[k] = dataclasses.replace(res.candidates[k], executed=True)
+            return
 
 
 #: Every how many 1 kHz samples of an executed motion its torques are computed (the inverse
@@ -256,6 +268,7 @@ def reorient_one(
     res.pivot_trace = ctrl.follow(
         checked(run, res, "pivot", plan.pivot_trajectory(ctrl.dt)), watch=i
     )
+    _executed(res)
     res.pivots += 1
     with run.spans("judge_s"):
         _, X_WG, X_WO_trace = res.pivot_trace.arrays()

@@ -18,6 +18,7 @@ from reorient.perception.perceive import (
     Belief,
 )
 from reorient.planning.pivot import (
+    Candidate,
     PivotPlan,
 )
 from reorient.rollout.controller import Trace
@@ -39,6 +40,25 @@ EST_KEYS = (
     "est_extent_error_m",
     "est_turn_error_deg",
 )
+
+
+@dataclass(frozen=True)
+class Considered:
+    """A grasp the planner considered for an object during its handling (the learning data's
+    unit, :mod:`reorient.evaluation.dataset`).
+
+    Attributes:
+        attempt: The object's attempt it was planned in (1: the first; retries count on).
+        pivot: Pivots of its plan executed before it (0: the first pivot).
+        candidate: The grasp and the planner's verdict.
+        executed: Whether its pivot was executed (the chosen grasp of a plan whose approach
+            found a path).
+    """
+
+    attempt: int
+    pivot: int
+    candidate: Candidate
+    executed: bool = False
 
 
 @dataclass
@@ -120,6 +140,8 @@ class ObjectResult:
     seen: list[Belief | None] = field(default_factory=list)
     #: Pivots executed (a YCB scan's plan through its pivot graph may take several).
     pivots: int = 0
+    #: Every grasp its planning considered, in order, with the verdicts (:class:`Considered`).
+    candidates: list[Considered] = field(default_factory=list)
 
 
 #: The spans of :attr:`SceneResult.timings`, in the order of a scene.
