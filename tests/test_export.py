@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from reorient.cli import main
+from reorient.geometry.edges import GRASP_MARGIN
 from reorient.geometry.objects import ObjectSpec
 from reorient.planning.ik import PandaIK
 from reorient.planning.limits import COMMAND_DT
@@ -29,7 +30,7 @@ def test_an_exported_plan_replays_open_loop_to_the_rollouts_result(scene, tmp_pa
     plan = export_plan(scene, 0, "slip", ik=ik)
     assert plan["format"] == FORMAT and plan["command_dt_s"] == COMMAND_DT
     names = [s["name"] for s in plan["segments"]]
-    assert names == ["approach", "descent", "close", "pivot", "open", "retreat"]
+    assert names == ["open", "approach", "descent", "close", "pivot", "release", "retreat"]
     for seg in plan["segments"]:
         if seg["type"] == "joint":
             q = np.asarray(seg["q"])
@@ -37,8 +38,11 @@ def test_an_exported_plan_replays_open_loop_to_the_rollouts_result(scene, tmp_pa
             assert seg["duration_s"] == pytest.approx((len(q) - 1) * COMMAND_DT)
             assert np.abs(np.diff(q, axis=0)).max() < 2.61 * COMMAND_DT  # within the speed limit
     assert all(v["ok"] for v in plan["limits"]["segments"].values())
-    close = plan["segments"][2]
+    opened, close, release = (plan["segments"][k] for k in (0, 3, 5))
     assert close["action"] == "grasp" and close["width_m"] == pytest.approx(0.05, abs=1e-3)
+    # The fingers open only as wide as the grasp needs (plus its margin), as in a rollout.
+    assert opened["action"] == release["action"] == "open"
+    assert opened["width_m"] == release["width_m"] == pytest.approx(0.05 + GRASP_MARGIN, abs=1e-3)
     path = tmp_path / "plan.json"
     write_plan(plan, path)
     replayed = replay_plan(load_plan(path))

@@ -108,7 +108,11 @@ def export_plan(
         scene.objects[index], scene.object_pose(data, index), index, ik, scene.arm_q(data),
         scene.table_z, mode=mode, checker=checker,
     )  # fmt: skip
-    path = plan_rrtconnect(checker, scene.arm_q(data), plan.q_pregrasp, RRT_TIMEOUT, seed)
+    # As a rollout: the fingers open only as wide as the grasp needs, the approach checked so.
+    path = plan_rrtconnect(
+        checker, scene.arm_q(data), plan.q_pregrasp, RRT_TIMEOUT, seed,
+        gripper_opening=plan.opening,
+    )  # fmt: skip
     if path is None:
         raise PlanningFailure("plan", f"approach: RRTConnect found no path in {RRT_TIMEOUT} s")
     motions = {
@@ -118,7 +122,7 @@ def export_plan(
         "retreat": dense_trajectory(plan.retreat, plan.retreat_duration, COMMAND_DT),
     }
     stream = {k: resample(m.t, m.q, m.qd) for k, m in motions.items()}
-    segments = _segments(stream, float(plan.grasp.width))
+    segments = _segments(stream, float(plan.grasp.width), float(plan.opening))
     t_path = np.linspace(0.0, plan.duration, len(plan.X_WO_path))
     return {
         "format": FORMAT,
@@ -158,20 +162,21 @@ def export_plan(
     }
 
 
-def _segments(stream: dict[str, np.ndarray], width: float) -> list[dict[str, Any]]:
-    """The file's segments: the joint motions at the command rate, the gripper's grasp of an
-    object ``width`` [m] wide after the descent and its opening after the pivot."""
+def _segments(stream: dict[str, np.ndarray], width: float, opening: float) -> list[dict[str, Any]]:
+    """The file's segments: the gripper opened to the plan's ``opening`` per finger [m], the
+    joint motions at the command rate, the grasp of an object ``width`` [m] wide after the
+    descent and the opening to the plan's again after the pivot."""
     grip = {"type": "gripper", "width_m": round(width, 6),
             "speed_m_s": round(2.0 * FINGER_OPEN / GRIPPER_RAMP, 4)}  # fmt: skip
     segments: list[dict[str, Any]] = []
-    for name in ("approach", "descent", "close", "pivot", "open", "retreat"):
+    for name in ("open", "approach", "descent", "close", "pivot", "release", "retreat"):
         if name == "close":
             # The simulated servo's pull with the pads on the object (its command closed).
             segments.append({"name": name, **grip, "action": "grasp",
                              "force_n": round(GRIPPER_GAIN * 0.5 * width, 2)})  # fmt: skip
-        elif name == "open":
+        elif name in ("open", "release"):
             segments.append({"name": name, **grip, "action": "open", "force_n": 0.0,
-                             "width_m": round(2.0 * FINGER_OPEN, 6)})  # fmt: skip
+                             "width_m": round(2.0 * opening, 6)})  # fmt: skip
         else:
             q = stream[name]
             segments.append({
@@ -225,7 +230,9 @@ def replay_plan(plan: dict[str, Any]) -> TrialMetrics:
     for seg in plan["segments"]:
         if seg["type"] == "joint":
             ctrl.follow(_at_physics_rate(np.asarray(seg["q"], dtype=float), dt, ctrl.dt))
-        else:
-            ctrl.gripper(close=seg["action"] == "grasp")
+        elif seg["action"] == "grasp":
+            ctrl.gripper(close=True)
+        else:  # opened to the file's width (both fingers)
+            ctrl.gripper(close=False, opening=0.5 * float(seg["width_m"]))
     ctrl.hold(FINAL_HOLD)
     return judge(scene, data, i, np.asarray(plan["expected"]["X_WO_goal"]), X_initial)
