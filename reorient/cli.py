@@ -16,6 +16,7 @@ from collections import Counter
 from collections.abc import Sequence
 from importlib.util import find_spec
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -401,20 +402,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--out", default="runs/evaluate", help="output folder")
     ev.add_argument("--no-plots", action="store_true", help="do not write DIR/plots/*.png")
     ev.add_argument("--markdown", action="store_true", help="print the table as Markdown")
-    ds = sub.add_parser(
-        "dataset", parents=[common, run_opts],
-        help="evaluate's scenes, with a learning record of every grasp candidate considered",
-    )  # fmt: skip
-    ds.add_argument(
-        "--trials", type=_positive, default=None,
-        help="number of scenes (default 50; with --scene, all scenes of the file)",
-    )  # fmt: skip
-    ds.add_argument("--scene", default=None, metavar="FILE",
-                    help="run the explicit scenes of this JSON file")  # fmt: skip
-    ds.add_argument(
-        "--out", default="runs/dataset",
-        help="output folder: candidates.jsonl and candidates.npz beside evaluate's files",
-    )  # fmt: skip
+    _add_dataset(sub, common, run_opts)
     sw = sub.add_parser(
         "sweep", parents=[common, run_opts],
         help="one physics factor over its values: an evaluation per value, success curves",
@@ -455,6 +443,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     rp.add_argument("plan", help="a plan written by export")
     return parser
+
+
+def _add_dataset(sub: Any, common: _Parser, run_opts: _Parser) -> None:
+    """The ``dataset`` subcommand: evaluate's options, its own output folder."""
+    ds = sub.add_parser(
+        "dataset", parents=[common, run_opts],
+        help="evaluate's scenes, with a learning record of every grasp candidate considered",
+    )  # fmt: skip
+    ds.add_argument(
+        "--trials", type=_positive, default=None,
+        help="number of scenes (default 50; with --scene, all scenes of the file)",
+    )  # fmt: skip
+    ds.add_argument("--scene", default=None, metavar="FILE",
+                    help="run the explicit scenes of this JSON file")  # fmt: skip
+    ds.add_argument(
+        "--out", default="runs/dataset",
+        help="output folder: candidates.jsonl and candidates.npz beside evaluate's files",
+    )  # fmt: skip
 
 
 def _export(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:

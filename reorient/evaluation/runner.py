@@ -455,15 +455,12 @@ def evaluate(
         backend: ``"local"`` (a process pool) or ``"ray"`` (a Ray task per scene, joining the
             cluster at ``address``, e.g. ``"auto"``, or a local instance): the same rows.
         address: With ``backend="ray"``, the Ray cluster to join (None: a local instance).
-        perception: Where the planner's poses come from (:mod:`reorient.perception.perceive`;
-            None: the simulator's).
+        perception: Where the planner's poses come from (None: the simulator's).
         initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`).
         path_search: How the planner searches a grasp's path
             (:data:`reorient.planning.ik.PATH_SEARCHES`): ``grid`` (the default) or ``local``.
-        min_gap: Least gap between a random scene's objects' footprints [m]
-            (:func:`reorient.sim.sampling.sample_scene`; default ``CLEARANCE``, 20 mm).
-        candidates: Also write the learning records of every grasp considered to
-            ``candidates.jsonl`` (:mod:`reorient.evaluation.dataset`; the rows are the same).
+        min_gap: Least gap between a random scene's footprints [m] (default 20 mm).
+        candidates: Also write ``candidates.jsonl`` (:mod:`reorient.evaluation.dataset`).
 
     Returns:
         The summary (also in ``out/summary.json``): :func:`summarize` of this run's rows, with
@@ -478,8 +475,7 @@ def evaluate(
         modes, objects, trials, seed, scene_file, randomization, perception, initial, path_search,
         min_gap,
     )  # fmt: skip
-    if candidates:
-        run["candidates"] = True  # a folder with records is not resumed without them
+    run.update({"candidates": True} if candidates else {})  # records resume only with records
     _check_backend(workers, backend, address)
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -488,33 +484,31 @@ def evaluate(
         kinds = tuple(objects or ())
         path = folder / "trials.jsonl"
         rows, done = _resume_rows(path, seed, modes, trials, _sizes(kinds, explicit))
-        records = folder / CANDIDATES_FILE if candidates else None
-        if records is not None:
-            _resume_records(records, done)
+        records = _resume_records(folder / CANDIDATES_FILE, done) if candidates else None
         jobs = [
             (m, kinds, seed, i, None if explicit is None else explicit[i], randomization,
              perception, initial, path_search, min_gap)
             for m, i in _pending(done, modes, trials)
         ]  # fmt: skip
         summary = _Summary(folder, rows, run, seed, trials, modes, bool(jobs))
-        _collect(
-            path, jobs, (workers, backend, address), summary, progress, trials * len(modes),
-            records,
-        )  # fmt: skip
+        where = (workers, backend, address)
+        _collect(path, jobs, where, summary, progress, trials * len(modes), records)
         return summary.write()
 
 
-def _resume_records(path: Path, done: set[tuple[str, int]]) -> None:
+def _resume_records(path: Path, done: set[tuple[str, int]]) -> Path:
     """Keep in ``candidates.jsonl`` the records of the finished ``(mode, scene)`` s only (a kill
-    can leave those of a scene whose rows were not all written, or a line cut short)."""
+    can leave those of a scene whose rows were not all written, or a line cut short); returns
+    ``path``."""
     if not path.exists():
-        return
+        return path
     keep = []
     for line in path.read_bytes().splitlines():
         r = _parse_row(line)
         if r is not None and (r.get("mode"), r.get("scene")) in done:
             keep.append(line + b"\n")
     _write_atomic(path, b"".join(keep))
+    return path
 
 
 def _sizes(
