@@ -14,6 +14,7 @@ from reorient.geometry.objects import (
     resting_pose_on_table,
 )
 from reorient.geometry.screw import time_scaling
+from reorient.planning.analytic_ik import branch_of
 from reorient.planning.grasp import GraspError, finger_opening, grasp_candidates
 from reorient.planning.ik import PandaIK
 from reorient.planning.motion import CollisionChecker
@@ -239,7 +240,8 @@ def test_the_candidates_collected_are_every_grasp_considered_and_change_no_plan(
     assert chosen.verdict == "feasible" and chosen.edge == logged.screw.edge_index
     assert chosen.duration_s == pytest.approx(logged.duration)
     assert chosen.width_m == pytest.approx(logged.grasp.width)
-    assert chosen.branch >= 0 and chosen.height_m > 0.0 and 0.0 <= chosen.pitch_deg <= 180.0
+    assert branch_of(chosen.q_grasp) >= 0  # its grasp configuration is on an arm branch
+    assert chosen.height_m > 0.0 and 0.0 <= chosen.pitch_deg <= 180.0
     tried = [c for c in log if c.verdict != "screened"]
     assert len(tried) == logged.grasps_tried  # every grasp whose path was solved, once
     assert {c.verdict for c in log} <= {"feasible", "not_finished", "screened", *FAILURE_REASONS}

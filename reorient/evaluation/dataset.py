@@ -24,6 +24,7 @@ from typing import Any, TypedDict, get_args, get_type_hints
 
 import numpy as np
 
+from reorient.planning.analytic_ik import branch_of
 from reorient.planning.pivot import Candidate
 from reorient.rollout.results import Considered, ObjectResult, SceneResult
 from reorient.sim.physics import Physics
@@ -100,7 +101,6 @@ class CandidateRecord(TypedDict):
 RECORD_KEYS: tuple[str, ...] = tuple(CandidateRecord.__annotations__)
 #: The initial-pose keys a record copies from its object's row extras.
 _INITIAL_KEYS = tuple(k for k in RECORD_KEYS if k.startswith("initial_"))
-_CANDIDATE_KEYS = tuple(f.name for f in dataclasses.fields(Candidate))
 
 
 def _num(x: Any) -> Any:
@@ -109,6 +109,13 @@ def _num(x: Any) -> Any:
     if isinstance(x, (np.integer, np.bool_)):
         return x.item()
     return x
+
+
+def _candidate(c: Candidate) -> dict[str, Any]:
+    """A candidate's record fields: its grasp configuration named by its arm branch."""
+    fields = dataclasses.asdict(c)
+    fields["branch"] = branch_of(fields.pop("q_grasp"))
+    return fields
 
 
 def _outcome(res: ObjectResult, c: Considered) -> dict[str, Any]:
@@ -143,7 +150,7 @@ def candidate_records(
         for k, c in enumerate(res.candidates):
             record = {
                 **base, "k": k, "attempt": c.attempt, "pivot": c.pivot,
-                **dataclasses.asdict(c.candidate), "executed": c.executed,
+                **_candidate(c.candidate), "executed": c.executed,
                 **factors, **_outcome(res, c),
             }  # fmt: skip
             records.append({key: _num(record[key]) for key in RECORD_KEYS})

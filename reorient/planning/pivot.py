@@ -40,7 +40,6 @@ from reorient.geometry.screw import (
     sclerp_path,
     time_scaling,
 )
-from reorient.planning.analytic_ik import branch_of
 from reorient.planning.grasp import (
     GRASP_PITCHES,
     Grasp,
@@ -142,8 +141,9 @@ class Candidate:
         detail: Why it failed, in words ("" if feasible).
         blockers: How many other objects its collision checks met.
         duration_s: The pivot's duration if feasible [s] (None otherwise).
-        branch: The arm branch of its grasp configuration
-            (:func:`reorient.planning.analytic_ik.branch_of`; -1: none solved).
+        q_grasp: Its grasp configuration (7 joints [rad]) where its path was solved, else None
+            (the dataset names its arm branch: :func:`reorient.planning.analytic_ik.branch_of`,
+            kept off the planner's path, where it would cost ~3 ms a grasp).
         chosen: Whether it is the grasp of the plan returned.
     """
 
@@ -162,7 +162,7 @@ class Candidate:
     detail: str = ""
     blockers: int = 0
     duration_s: float | None = None
-    branch: int = -1
+    q_grasp: tuple[float, ...] | None = None
     chosen: bool = False
 
 
@@ -1049,7 +1049,7 @@ class _Search:
                 screw, stage.grasp, rank, self.table_z, stage.how, verdict,
                 detail="" if err is None else err.detail,
                 blockers=0 if err is None else len(err.blockers),
-                duration_s=duration, branch=branch_of(stage.q_grasp),
+                duration_s=duration, q_grasp=tuple(float(v) for v in stage.q_grasp),
             )
         )  # fmt: skip
 
