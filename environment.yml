@@ -16,6 +16,7 @@ dependencies:
   - tqdm>=4.66
   - imageio-ffmpeg>=0.5
   - ruckig>=0.12
+  - scikit-learn>=1.5  # the learned critic (reorient.planning.critic)
   - pytest>=8
   - nbval>=0.11
   - ruff>=0.6

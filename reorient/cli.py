@@ -7,6 +7,7 @@ status 2; Ctrl-C stops cleanly (status 130), saying what was kept.
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 import os
@@ -29,6 +30,7 @@ from reorient.evaluation.sweep import format_sweep, sweep
 from reorient.geometry.objects import ALL_KINDS, OBJECT_KINDS, YCB_KINDS
 from reorient.perception.estimate import SEGMENTERS
 from reorient.perception.perceive import PERCEPTION_SOURCES, PerceptionConfig
+from reorient.planning.critic import Critic, load_critic
 from reorient.planning.ik import DEFAULT_PATH_SEARCH, PATH_SEARCHES, PandaIK
 from reorient.planning.pivot import PIVOT_MODES, PlanningFailure
 from reorient.rollout.episode import run_scene
@@ -40,6 +42,7 @@ from reorient.sim.physics import FACTORS
 from reorient.sim.randomize import Randomization, load_randomization
 from reorient.sim.sampling import CLEARANCE, INITIAL_POSES, MAX_OBJECTS, sample_scene, scene_rng
 from reorient.sim.scene_file import load_scene_file
+from reorient.viz.critic import plot_reliability
 from reorient.viz.evaluation import write_plots
 from reorient.viz.sweep import write_sweep_plot
 
@@ -127,6 +130,16 @@ def _num(value: float, scale: float, digits: int, moved: bool) -> str:
     return f"{scale * value:.{digits}f}" if moved else "-"
 
 
+def _load_critic(args: argparse.Namespace, parser: argparse.ArgumentParser) -> Critic | None:
+    """The ``--critic`` file's critic (None without one); a bad file is a usage error."""
+    if args.critic is None:
+        return None
+    try:
+        return load_critic(args.critic)
+    except (FileNotFoundError, ValueError) as err:
+        parser.error(f"--critic: {err}")
+
+
 def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     modes = ["slip", "rigid"] if args.mode == "both" else [args.mode]
     for mode in modes:
@@ -151,11 +164,12 @@ def _demo(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
     print("-" * len(head))
     outputs, totals, details = [], [], []
     ik = PandaIK(path_search=args.path_search)
+    critic = _load_critic(args, parser)
     for mode in modes:
         rrd, video = _per_mode(args.rrd, mode, modes), _per_mode(args.video, mode, modes)
         result = run_scene(
             placed, mode=mode, ik=ik, seed=args.seed, rrd_path=rrd, video_path=video,
-            progress=ProgressBar(f"{mode:5}"), perception=perception,
+            progress=ProgressBar(f"{mode:5}"), perception=perception, critic=critic,
         )  # fmt: skip
         for obj in result.objects:
             m = obj.metrics
@@ -260,7 +274,7 @@ def _evaluated(
             progress=not args.no_progress, scene_file=args.scene, randomization=randomization,
             backend=args.backend, address=args.address, perception=_perception(args, parser),
             initial=args.initial, path_search=args.path_search, min_gap=args.min_gap,
-            candidates=candidates,
+            candidates=candidates, critic=args.critic,
         )  # fmt: skip
     except ValueError as err:  # a malformed scene file, a bad count, a folder of another run
         parser.error(str(err))
@@ -325,7 +339,7 @@ def _sweep(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
             args.trials, args.seed, args.out, workers=args.workers,
             progress=not args.no_progress, randomization=randomization, backend=args.backend,
             address=args.address, perception=_perception(args, parser), initial=args.initial,
-            path_search=args.path_search, min_gap=args.min_gap,
+            path_search=args.path_search, min_gap=args.min_gap, critic=args.critic,
         )  # fmt: skip
     except ValueError as err:  # a value out of range, a folder of another run or sweep
         parser.error(str(err))
@@ -442,6 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
         "replay", help="execute an exported plan open-loop in simulation and judge its object"
     )
     rp.add_argument("plan", help="a plan written by export")
+    _add_critic(sub)
     return parser
 
 
@@ -522,6 +537,11 @@ def _common_options() -> _Parser:
         f"{','.join(YCB_KINDS)})",
     )  # fmt: skip
     common.add_argument(
+        "--critic", default=None, metavar="FILE",
+        help="order each plan's grasp candidates by this learned critic (python -m reorient "
+        "train); every check still decides which are feasible",
+    )  # fmt: skip
+    common.add_argument(
         "--min-gap", type=_gap, default=CLEARANCE, metavar="M",
         help=f"least gap between a random scene's objects' footprints [m] (default {CLEARANCE:g}; "
         "0.005 for a crowded table); the robot base keeps its own 0.02",
@@ -585,12 +605,70 @@ def _run_options() -> _Parser:
     return run_opts
 
 
+def _add_critic(sub: Any) -> None:
+    """The ``train`` and ``report-critic`` subcommands."""
+    tr = sub.add_parser("train", help="fit the critic of grasp candidates on learning records")
+    tr.add_argument("--data", action="append", required=True, metavar="DIR",
+                    help="a folder written by dataset (repeat for several)")  # fmt: skip
+    tr.add_argument("--out", default="runs/critic.joblib", help="the critic file to write")
+    tr.add_argument("--seed", type=_non_negative, default=0, help="seed of the boosting")
+    rc = sub.add_parser(
+        "report-critic", help="the critic's AUROC, Brier score and reliability on held-out records"
+    )
+    rc.add_argument("--data", action="append", required=True, metavar="DIR",
+                    help="a folder written by dataset (repeat for several)")  # fmt: skip
+    rc.add_argument(
+        "--critic", default=None, metavar="FILE",
+        help="judge this critic on the records (default: cross-validate by seed, or by scene, "
+        "and leave each kind out)",
+    )  # fmt: skip
+    rc.add_argument("--out", default=None, metavar="DIR",
+                    help="also write DIR/critic_report.json and DIR/reliability.png")  # fmt: skip
+    rc.add_argument("--seed", type=_non_negative, default=0, help="seed of the boosting")
+
+
+def _critic_tools() -> Any:
+    """:mod:`reorient.evaluation.critic_report`, loaded on first use: scikit-learn takes about a
+    second to import, which no other command needs."""
+    return importlib.import_module("reorient.evaluation.critic_report")
+
+
+def _train(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    _check_writable(parser, "--out", args.out, folder=False)
+    try:
+        critic = _critic_tools().train(args.data, args.out, seed=args.seed)
+    except ValueError as err:
+        parser.error(str(err))
+    heads = critic.about["heads"]
+    print(f"trained on {critic.about['records']} records of {', '.join(args.data)}: "
+          + "; ".join(f"{h} {c['examples']} examples, {c['positives']} positive"
+                      for h, c in heads.items()))  # fmt: skip
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _report_critic(args: argparse.Namespace, parser: argparse.ArgumentParser) -> int:
+    critic, tools = _load_critic(args, parser), _critic_tools()
+    try:
+        report = tools.held_out_report(args.data, critic, seed=args.seed)
+    except ValueError as err:
+        parser.error(str(err))
+    print(tools.format_report(report))
+    if args.out is not None:
+        _check_writable(parser, "--out", args.out, folder=True)
+        path = tools.write_report(report, args.out)
+        plot = plot_reliability(report, Path(args.out) / "reliability.png")
+        print(f"wrote {path}, {plot}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``python -m reorient`` and the ``reorient`` script."""
     parser = build_parser()
     args = parser.parse_args(argv)
     commands = {"demo": _demo, "evaluate": _evaluate, "dataset": _dataset, "sweep": _sweep,
-                "report": _report, "export": _export, "replay": _replay}  # fmt: skip
+                "report": _report, "export": _export, "replay": _replay, "train": _train,
+                "report-critic": _report_critic}  # fmt: skip
     try:
         return commands[args.command](args, parser)
     except KeyboardInterrupt:

@@ -45,6 +45,7 @@ from reorient.evaluation.dataset import CANDIDATES_FILE, CandidateRecord, candid
 from reorient.evaluation.stats import summarize
 from reorient.geometry.objects import ALL_KINDS
 from reorient.perception.perceive import PerceptionConfig
+from reorient.planning.critic import Critic, load_critic
 from reorient.planning.ik import DEFAULT_PATH_SEARCH, PATH_SEARCHES, PandaIK
 from reorient.planning.pivot import PIVOT_MODES
 from reorient.rollout.episode import run_scene
@@ -69,6 +70,12 @@ def _ik(path_search: str = DEFAULT_PATH_SEARCH) -> PandaIK:
     return PandaIK(path_search=path_search)
 
 
+@cache
+def _critic(path: str | None) -> Critic | None:
+    """The critic of ``path`` (None: none), loaded once per process."""
+    return None if path is None else load_critic(path)
+
+
 #: Least time between two rewrites of ``summary.json`` during a run [s]; a rewrite also waits ten
 #: times as long as the last one took, so that summarising grows no larger than a tenth of a run.
 SUMMARY_EVERY_S = 5.0
@@ -88,6 +95,7 @@ def run_one_scene(
     initial: str = "lying",
     path_search: str = DEFAULT_PATH_SEARCH,
     min_gap: float = CLEARANCE,
+    critic: str | None = None,
 ) -> list[TrialRow]:
     """Run scene ``index`` of a run with ``seed`` and return its rows (one per object).
 
@@ -104,10 +112,12 @@ def run_one_scene(
         path_search: How the planner searches a grasp's path
             (:data:`reorient.planning.ik.PATH_SEARCHES`).
         min_gap: Least gap between a random scene's objects [m] (:func:`sample_scene`).
+        critic: A critic file (``python -m reorient train``) that orders each plan's
+            candidates (:mod:`reorient.planning.critic`), or None.
     """
     result, physics, wall = _scene(
         mode, objects, seed, index, placed, randomization, perception, initial, path_search,
-        min_gap,
+        min_gap, critic,
     )  # fmt: skip
     return [trial_row(obj, index, seed, wall, physics) for obj in result.objects]
 
@@ -123,6 +133,7 @@ def _scene(
     initial: str,
     path_search: str,
     min_gap: float,
+    critic: str | None = None,
 ) -> tuple[SceneResult, Physics, float]:
     """:func:`run_one_scene`'s scene, run: its result, physics factors and wall time [s]."""
     t0 = time.perf_counter()
@@ -139,6 +150,7 @@ def _scene(
     result = run_scene(
         placed, mode=mode, ik=_ik(path_search), seed=seed * 100_003 + index, physics=physics,
         pose_noise=spec.pose_noise(physics, seed, index), perception=perception,
+        critic=_critic(critic),
     )  # fmt: skip
     return result, physics, time.perf_counter() - t0
 
@@ -431,6 +443,7 @@ def evaluate(
     path_search: str = DEFAULT_PATH_SEARCH,
     min_gap: float = CLEARANCE,
     candidates: bool = False,
+    critic: str | Path | None = None,
 ) -> dict[str, Any]:
     """Run ``trials`` scenes per mode and write ``trials.jsonl`` and ``summary.json`` in ``out``.
 
@@ -457,10 +470,11 @@ def evaluate(
         address: With ``backend="ray"``, the Ray cluster to join (None: a local instance).
         perception: Where the planner's poses come from (None: the simulator's).
         initial: How a random scene's objects lie (:data:`reorient.sim.sampling.INITIAL_POSES`).
-        path_search: How the planner searches a grasp's path
-            (:data:`reorient.planning.ik.PATH_SEARCHES`): ``grid`` (the default) or ``local``.
+        path_search: ``grid`` (default) or ``local`` (:data:`reorient.planning.ik.PATH_SEARCHES`).
         min_gap: Least gap between a random scene's footprints [m] (default 20 mm).
         candidates: Also write ``candidates.jsonl`` (:mod:`reorient.evaluation.dataset`).
+        critic: A critic file ordering every plan's candidates (:mod:`reorient.planning.critic`;
+            every check still decides), or None: the planner's fixed order.
 
     Returns:
         The summary (also in ``out/summary.json``): :func:`summarize` of this run's rows, with
@@ -475,25 +489,44 @@ def evaluate(
         modes, objects, trials, seed, scene_file, randomization, perception, initial, path_search,
         min_gap,
     )  # fmt: skip
-    run.update({"candidates": True} if candidates else {})  # records resume only with records
+    critic = _learning_record(run, candidates, critic)
     _check_backend(workers, backend, address)
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
+    (folder := Path(out)).mkdir(parents=True, exist_ok=True)
     with folder_lock(folder):  # one run at a time per folder
         _check_run(folder, run)
-        kinds = tuple(objects or ())
-        path = folder / "trials.jsonl"
+        kinds, path = tuple(objects or ()), folder / "trials.jsonl"
         rows, done = _resume_rows(path, seed, modes, trials, _sizes(kinds, explicit))
         records = _resume_records(folder / CANDIDATES_FILE, done) if candidates else None
         jobs = [
             (m, kinds, seed, i, None if explicit is None else explicit[i], randomization,
-             perception, initial, path_search, min_gap)
+             perception, initial, path_search, min_gap, critic)
             for m, i in _pending(done, modes, trials)
         ]  # fmt: skip
         summary = _Summary(folder, rows, run, seed, trials, modes, bool(jobs))
         where = (workers, backend, address)
         _collect(path, jobs, where, summary, progress, trials * len(modes), records)
         return summary.write()
+
+
+def _learning_record(
+    run: dict[str, Any], candidates: bool, critic: str | Path | None
+) -> str | None:
+    """Add to ``run`` (``run.json``) what a resume must match beside the scenes: ``candidates``
+    (records resume only with records) and the critic file's name and digest; returns the
+    critic's path as text (None: none).
+
+    Raises:
+        ValueError: The critic file is missing or holds no critic (before anything runs).
+    """
+    run.update({"candidates": True} if candidates else {})
+    if critic is None:
+        return None
+    try:
+        load_critic(critic)
+    except FileNotFoundError as err:
+        raise ValueError(str(err)) from None
+    run["critic"] = {"file": Path(critic).name, "sha256": file_digest(critic)}
+    return str(critic)
 
 
 def _resume_records(path: Path, done: set[tuple[str, int]]) -> Path:

@@ -68,6 +68,7 @@ def sweep(
     initial: str = "lying",
     path_search: str = DEFAULT_PATH_SEARCH,
     min_gap: float = CLEARANCE,
+    critic: str | Path | None = None,
 ) -> dict[str, Any]:
     """Evaluate every value of ``factor`` and write ``out/sweep.json``.
 
@@ -75,8 +76,8 @@ def sweep(
         factor: One of :data:`reorient.sim.physics.FACTORS`.
         values: Its values, each within its range; their order is kept.
         modes, objects, trials, seed, workers, progress, backend, address, perception, initial,
-            path_search, min_gap: As for :func:`reorient.evaluation.runner.evaluate`, for each
-            value.
+            path_search, min_gap, critic: As for :func:`reorient.evaluation.runner.evaluate`,
+            for each value.
         out: The sweep's folder.
         randomization: The base spec of the other factors (None: nominal).
 
@@ -107,7 +108,7 @@ def sweep(
             summary = evaluate(
                 modes, objects, trials, seed, folder / name, workers=workers, progress=progress,
                 randomization=spec, backend=backend, address=address, perception=perception,
-                initial=initial, path_search=path_search, min_gap=min_gap,
+                initial=initial, path_search=path_search, min_gap=min_gap, critic=critic,
             )  # fmt: skip
             points.append({"value": value, "dir": name, "wall_s": summary["wall_s"],
                            "results": _point_results(summary)})  # fmt: skip

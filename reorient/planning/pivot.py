@@ -16,7 +16,7 @@ A failure is raised as :class:`PlanningFailure` with a reason from
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -164,6 +164,11 @@ class Candidate:
     duration_s: float | None = None
     q_grasp: tuple[float, ...] | None = None
     chosen: bool = False
+
+
+#: Scores of an object's candidates (higher: tried first), e.g. a learned critic's
+#: (:meth:`reorient.planning.critic.Critic.ranker`); ``plan_pivot(ranker=...)``.
+Ranker = Callable[[Sequence[Candidate]], np.ndarray]
 
 
 def candidate(
@@ -792,6 +797,7 @@ def plan_pivot(
     up_axes_W: npt.ArrayLike | None = None,
     opening_margin: float | None = GRASP_MARGIN,
     candidates: list[Candidate] | None = None,
+    ranker: Ranker | None = None,
 ) -> PivotPlan:
     """Plan the pivot of one object from its current pose.
 
@@ -821,6 +827,10 @@ def plan_pivot(
     :class:`Candidate` with its verdict, the returned plan's marked ``chosen``; what is planned
     does not change.
 
+    With a ``ranker`` (a critic's scores, :mod:`reorient.planning.critic`) every admissible
+    edge's grasps are tried by their scores, best first (:meth:`_Search._sequence`), not edge by
+    edge: only the order changes, every check still decides which grasps are feasible.
+
     Raises:
         PlanningFailure: ``no_edge``, ``grasp`` or ``ik`` with the detail of the last attempt.
         ValueError: For an unknown mode, or an ``edge`` that is out of range or not admissible.
@@ -839,6 +849,7 @@ def plan_pivot(
         obj, box, X_WO, object_index, ik, q_now, table_z, mode, timing, checker, opening_margin
     )
     search.log = candidates
+    search.ranker = ranker
     passes = ("local", "grid") if ik.path_search == "grid" else ("local",)
     for how in passes:
         # The grid's pass only where the local one found no plan; its verdicts replace the
@@ -919,6 +930,8 @@ class _Search:
         #: feasible grasp (by identity) to its entry, for the plan's to be marked chosen.
         self.log: list[Candidate] | None = None
         self._feasible: dict[int, int] = {}
+        #: Scores the candidates for the order of trying (None: edge by edge, in order).
+        self.ranker: Ranker | None = None
 
     def _grasps(self, screw: PivotScrew) -> tuple[list[Grasp], np.ndarray, list[bool] | None]:
         """The edge's grasps (:func:`grasp_candidates`), its displacements and, for the grid
@@ -981,44 +994,44 @@ class _Search:
         best_key = (np.inf, 0)  # its (duration, order): the earliest of equals is kept
         slow_since = 0  # grasps tried when the first slow plan was found
         waiting: list[tuple[float, int, PivotScrew, _PivotStage, int]] = []
-        order = 0
-        for screw in screws:
-            try:
-                grasps, D, screened = self._grasps(screw)
-            except GraspError as err:
-                self.failures.append(PlanningFailure("grasp", str(err), screw))
+
+        def closed() -> bool:
+            """The search for a faster plan has tried its RIGID_SLOW_SEARCH grasps: checked as
+            each plan is found and as the next edge begins (ranked: at every grasp)."""
+            return best is not None and self.tried >= slow_since + RIGID_SLOW_SEARCH
+
+        sequence = self._sequence(how, screws, closed)
+        for order, (screw, D, k, grasp, screened_in) in enumerate(sequence, 1):
+            if self.ranker is not None and closed():
+                break
+            stage = self._pivot(how, screw, grasp, D, screened_in, k)
+            if stage is None:
                 continue
-            nominal = pivot_duration(screw.theta, self.mode)
-            for k, grasp in enumerate(grasps):
-                order += 1
-                stage = self._pivot(how, screw, grasp, D, screened is None or screened[k], k)
-                if stage is None:
-                    continue
-                duration = pivot_duration(screw.theta, self.mode, stage.pivot.q)
-                fast = self.mode == "slip" or duration <= RIGID_SLOW_PIVOT * nominal
-                if best is not None and not fast and self.tried < slow_since + RIGID_SLOW_SEARCH:
-                    if (duration, order) < best_key:
-                        waiting.append((duration, order, screw, stage, k))
-                    else:
-                        self._note(screw, stage, k, "not_finished", duration)
-                    continue
-                plan = self._finished(screw, stage, duration, k)
-                if plan is None:
-                    continue
-                if fast:
-                    for slow in waiting:  # the slow pivots left unfinished
-                        self._note(slow[2], slow[3], slow[4], "not_finished", slow[0])
-                    return plan
-                # A rigid path through a near-singular stretch is feasible but slow (its joints'
-                # speed limits stretch the pivot): the next RIGID_SLOW_SEARCH grasps are tried
-                # for a faster one.
-                if best is None:
-                    slow_since = self.tried
+            duration = pivot_duration(screw.theta, self.mode, stage.pivot.q)
+            fast = self.mode == "slip" or duration <= RIGID_SLOW_PIVOT * pivot_duration(
+                screw.theta, self.mode
+            )
+            if best is not None and not fast and self.tried < slow_since + RIGID_SLOW_SEARCH:
                 if (duration, order) < best_key:
-                    best, best_key = plan, (duration, order)
-                if self.tried >= slow_since + RIGID_SLOW_SEARCH:
-                    break
-            if best is not None and self.tried >= slow_since + RIGID_SLOW_SEARCH:
+                    waiting.append((duration, order, screw, stage, k))
+                else:
+                    self._note(screw, stage, k, "not_finished", duration)
+                continue
+            plan = self._finished(screw, stage, duration, k)
+            if plan is None:
+                continue
+            if fast:
+                for slow in waiting:  # the slow pivots left unfinished
+                    self._note(slow[2], slow[3], slow[4], "not_finished", slow[0])
+                return plan
+            # A rigid path through a near-singular stretch is feasible but slow (its joints'
+            # speed limits stretch the pivot): the next RIGID_SLOW_SEARCH grasps are tried for a
+            # faster one.
+            if best is None:
+                slow_since = self.tried
+            if (duration, order) < best_key:
+                best, best_key = plan, (duration, order)
+            if closed():
                 break
         found: PivotPlan | None = None
         for duration, order, screw, stage, k in sorted(waiting, key=lambda w: w[:2]):
@@ -1027,6 +1040,38 @@ class _Search:
             else:  # sorted: none after the first as slow as the best is finished either
                 self._note(screw, stage, k, "not_finished", duration)
         return found if found is not None else best
+
+    def _sequence(
+        self, how: str, screws: Iterable[PivotScrew], closed: Callable[[], bool]
+    ) -> Iterator[tuple[PivotScrew, np.ndarray, int, Grasp, bool]]:
+        """The grasps to try, as ``(screw, displacements, rank, grasp, screened in)``: edge by
+        edge in order (an edge's grasps computed only when it is reached, none once ``closed``),
+        or, with a ranker, every edge's grasps that pass the screen by their scores, best first
+        (the earlier of equals), then the screened-out ones. An edge with no grasp is a
+        ``grasp`` failure."""
+        items = []
+        for screw in screws:
+            if self.ranker is None and closed():
+                return
+            try:
+                grasps, D, screened = self._grasps(screw)
+            except GraspError as err:
+                self.failures.append(PlanningFailure("grasp", str(err), screw))
+                continue
+            edge = [(screw, D, k, g, screened is None or screened[k]) for k, g in enumerate(grasps)]
+            if self.ranker is None:
+                yield from edge
+            else:
+                items.extend(edge)
+        if self.ranker is None or not items:
+            return
+        live = [it for it in items if it[4]]
+        if live:
+            cands = [candidate(s, g, k, self.table_z, how, "") for s, _, k, g, _ in live]
+            scores = np.asarray(self.ranker(cands), dtype=float)
+            live = [live[j] for j in np.argsort(-scores, kind="stable")]
+        yield from live
+        yield from (it for it in items if not it[4])
 
     def _note(
         self,

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from reorient.geometry.footprint import footprint, polygon_gap
 from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, lowest_point_height
 from reorient.perception.perceive import (
     belief_errors,
@@ -19,6 +20,7 @@ from reorient.perception.perceive import (
     perceived_success,
     perceived_tilt_ok,
 )
+from reorient.planning.critic import Critic
 from reorient.planning.ik import PandaIK
 from reorient.planning.limits import resample, validate
 from reorient.planning.motion import CollisionChecker, JointTrajectory
@@ -42,7 +44,7 @@ from reorient.rollout.look import Eyes, believed, look
 from reorient.rollout.moves import REST_STEP, approach, wait_for_rest
 from reorient.rollout.multipivot import MAX_PIVOTS, UPRIGHT, next_pivot
 from reorient.rollout.recording import RolloutRecorder
-from reorient.rollout.results import Considered, ObjectResult, Spans
+from reorient.rollout.results import Considered, ObjectResult, Spans, lying_stats
 from reorient.sim.clearance import CLEARANCE_EVERY
 from reorient.sim.physics import PoseNoise
 from reorient.sim.scene import Scene
@@ -126,6 +128,8 @@ class Rollout:
         recorder: The Rerun recording, or None.
         pose_noise: Noise on the poses the planner reads, or None.
         eyes: Depth perception, or None (the planner reads the simulator's poses).
+        critic: A learned critic ordering each plan's candidates
+            (:mod:`reorient.planning.critic`), or None (the planner's fixed order).
     """
 
     scene: Scene
@@ -138,6 +142,31 @@ class Rollout:
     recorder: RolloutRecorder | None = None
     pose_noise: PoseNoise | None = None
     eyes: Eyes | None = None
+    critic: Critic | None = None
+
+
+def plan_context(run: Rollout, i: int, spec: ObjectSpec, X_WO: np.ndarray) -> dict[str, Any]:
+    """What a critic is told of object ``i`` as it is planned from ``X_WO`` (``spec``: the
+    model the planner holds): the grasp model, its box and nominal mass, where and how it lies
+    (:func:`lying_stats`) and its gap to the nearest other object's outline where the planner
+    knows them (with perception: where they are seen)."""
+    scene, data = run.scene, run.ctrl.data
+    others = []
+    for j in range(len(scene.objects)):
+        if j == i:
+            continue
+        seen = None if run.eyes is None else run.eyes.last[j]
+        if run.eyes is None:
+            others.append(footprint(scene.objects[j], scene.object_pose(data, j)))
+        elif seen is not None:
+            others.append(footprint(seen.spec, seen.X_WO))
+    mine = footprint(spec, X_WO)
+    size = spec.extents
+    return {
+        "mode": run.mode, "size_x_m": size[0], "size_y_m": size[1], "size_z_m": size[2],
+        "mass_kg": spec.mass, **lying_stats(spec, X_WO),
+        "initial_gap_m": min((polygon_gap(mine, o) for o in others), default=None),
+    }  # fmt: skip
 
 
 def _planned(
@@ -169,12 +198,13 @@ def _planned(
             X_WO = run.pose_noise(X_WO)
         checker = CollisionChecker(scene, data)
     log: list[Candidate] = []
+    ranker = None if run.critic is None else run.critic.ranker(plan_context(run, i, spec, X_WO))
     try:
         with run.spans("plan_pivot_s"):
             plan = plan_pivot(
                 spec, X_WO, i, run.ik, scene.arm_q(data) if eyes is None else eyes.q_work,
                 scene.table_z, mode=run.mode, edge=edge, timing=run.timing, checker=checker,
-                up_axes_W=up_axes_W, candidates=log,
+                up_axes_W=up_axes_W, candidates=log, ranker=ranker,
             )  # fmt: skip
     finally:
         res.plan_s += time.perf_counter() - t0

@@ -36,6 +36,7 @@ from reorient.perception.perceive import (
     Perceiver,
     PerceptionConfig,
 )
+from reorient.planning.critic import Critic
 from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import (
     PIVOT_MODES,
@@ -92,6 +93,7 @@ def run_scene(
     physics: Physics | None = None,
     pose_noise: PoseNoise | None = None,
     perception: PerceptionConfig | None = None,
+    critic: Critic | None = None,
 ) -> SceneResult:
     """Build, settle and run one scene; every object gets a judged :class:`ObjectResult`.
 
@@ -112,6 +114,8 @@ def run_scene(
             with depth perception the camera's noise stands in for it (it is not applied).
         perception: Where the planner's poses come from (None: the simulator's); with
             ``source="depth"`` the closed loop of the module docstring.
+        critic: A learned critic that orders each plan's candidates
+            (:mod:`reorient.planning.critic`; it never skips a check), or None.
     """
     if mode not in PIVOT_MODES:
         raise ValueError(f"Unknown mode {mode!r}; valid modes: {PIVOT_MODES}")
@@ -131,7 +135,7 @@ def run_scene(
     cbs = list(callbacks or []) + ([progress] if progress is not None else [])
     recorder, video = _recorders(scene, spans, cbs, rrd_path, video_path, perception)
     ctrl = Controller(scene, data, cbs)
-    run = Rollout(scene, ctrl, ik, mode, timing, seed, spans, recorder, pose_noise)
+    run = Rollout(scene, ctrl, ik, mode, timing, seed, spans, recorder, pose_noise, critic=critic)
     if perception.uses_cameras:
         with spans("perceive_s"):
             perceiver = Perceiver(
@@ -144,13 +148,7 @@ def run_scene(
     results = _starting_results(scene, data, placed, mode, perception)
     _handle_all(run, results, list(edges) if edges is not None else [None] * len(placed), progress)
     _go_home(run, results)
-    with spans("record_s"):
-        for closer in (recorder, video, progress):
-            if closer is not None:
-                closer.close()
-    if run.eyes is not None:
-        with spans("perceive_s"):
-            run.eyes.perceiver.close()
+    _close(run, (recorder, video, progress))
     with spans("judge_s"):
         _judge_all(scene, data, results)
     wall = time.perf_counter() - wall0
@@ -158,6 +156,17 @@ def run_scene(
     timings["mj_step_s"], timings["callbacks_s"] = ctrl.step_s, ctrl.callback_s
     timings["other_s"] = wall - sum(v for k, v in timings.items() if k != "other_s")
     return SceneResult(scene, results, wall, float(data.time), timings, ctrl.steps)
+
+
+def _close(run: Rollout, closers: Sequence[Any]) -> None:
+    """Close the recorders and the progress bar (``None`` s skipped) and the cameras."""
+    with run.spans("record_s"):
+        for closer in closers:
+            if closer is not None:
+                closer.close()
+    if run.eyes is not None:
+        with run.spans("perceive_s"):
+            run.eyes.perceiver.close()
 
 
 def _recorders(

@@ -195,6 +195,19 @@ class SceneResult:
     steps: int = 0
 
 
+def lying_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float]:
+    """Where and how an object lies: the first five keys of :func:`initial_pose_stats`."""
+    up = obj.upright_axes_W(X_WO)[0]
+    z = object_box(obj, X_WO).vertices[:, 2]
+    return {
+        "initial_x_m": float(X_WO[0, 3]),
+        "initial_y_m": float(X_WO[1, 3]),
+        "initial_heading_deg": float(np.degrees(np.arctan2(up[1], up[0]))),
+        "initial_tilt_deg": tilt_deg(obj, X_WO),
+        "initial_height_m": float(z.max() - z.min()),
+    }
+
+
 def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | int | None]:
     """Where and how an object lies before it is moved, for failure maps.
 
@@ -207,15 +220,7 @@ def initial_pose_stats(obj: ObjectSpec, X_WO: np.ndarray) -> dict[str, float | i
     ``initial_pose_probability``, and ``planned_pivots``, the graspable pivots from it to upright
     (None: unreachable).
     """
-    up = obj.upright_axes_W(X_WO)[0]
-    z = object_box(obj, X_WO).vertices[:, 2]
-    stats: dict[str, float | int | None] = {
-        "initial_x_m": float(X_WO[0, 3]),
-        "initial_y_m": float(X_WO[1, 3]),
-        "initial_heading_deg": float(np.degrees(np.arctan2(up[1], up[0]))),
-        "initial_tilt_deg": tilt_deg(obj, X_WO),
-        "initial_height_m": float(z.max() - z.min()),
-    }
+    stats: dict[str, float | int | None] = {**lying_stats(obj, X_WO)}
     shape = object_model(obj)
     pose = shape.resting_pose(X_WO[:3, :3])
     plan = shape.graph.plan(pose.index)

@@ -1,0 +1,222 @@
+"""A learned critic of grasp candidates: the chance that a candidate plans, and that its pivot,
+once executed, stands the object up.
+
+The critic ranks; it never decides. :func:`reorient.planning.pivot.plan_pivot` given a
+``ranker`` tries an object's candidates (every edge's grasps) in the order of its scores instead
+of the fixed order (edge farthest from the base first, each edge's family in order), and every
+model-based check (the closed-form screen, IK, collisions, limits) still decides whether a
+candidate is feasible: with the critic the planner finds the same set of feasible plans, in a
+different order, and keeps the first it finishes.
+
+What it sees is what the planner knows when it plans (:data:`FEATURES`): the object's box and
+nominal mass, how it lies (where, its heading and tilt, its height), its gap to the nearest
+neighbour, the grasp model, and the candidate's own geometry (:class:`Candidate`'s edge, pivot
+angle, grasp width, height, pitch, lever arm, ...). Not the scene's physics factors: a real robot
+does not know its table's friction, and a critic that read them would be judged on what it
+cannot have. Not the object's kind either, so that it can be judged on kinds it was not trained
+on (the box and mass stand for the shape).
+
+Two gradient-boosted classifiers (scikit-learn's ``HistGradientBoostingClassifier``, which takes
+the missing gap of an object alone as it is):
+
+- ``plans``: trained on the candidates whose path the planner solved or tried to (not the ones
+  the closed form screened out, which cost nothing to rule out), labelled feasible or not;
+- ``succeeds``: trained on the executed candidates, labelled by their object's final judgement.
+
+A candidate's score is the product of the two. Training data: the records of ``python -m
+reorient dataset`` (:mod:`reorient.evaluation.dataset`), the candidates of each object's first
+attempt at its first pivot (whose object was where its record says it lay; later attempts and
+pivots start from poses the records do not keep).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import joblib
+import numpy as np
+
+from reorient.planning.pivot import Candidate, Ranker
+
+#: The inputs of the critic, in order: each a key of a learning record
+#: (:class:`reorient.evaluation.dataset.CandidateRecord`) or derived from them
+#: (:func:`feature_matrix`).
+FEATURES: tuple[str, ...] = (
+    "slip",  # the grasp model is rotational slippage (1) or rigid (0)
+    "size_x_m",
+    "size_y_m",
+    "size_z_m",
+    "nominal_mass_kg",  # the object's mass without the scene's mass factor
+    "initial_x_m",
+    "initial_y_m",
+    "base_distance_m",  # horizontal distance of the object's origin from the base
+    "initial_heading_deg",
+    "initial_tilt_deg",
+    "initial_height_m",
+    "initial_gap_m",  # NaN: alone on the table
+    "theta_deg",
+    "edge_distance_m",
+    "rolling",
+    "rank",
+    "closing_sign",
+    "width_m",
+    "height_m",
+    "pitch_deg",
+    "lever_m",
+    "grid",  # considered by the grid search's pass (1) or the local one (0)
+)
+#: The verdicts the ``plans`` head does not learn from: a grasp the closed form ruled out (never
+#: tried, and free to rule out) and a slow rigid pivot left unfinished (neither planned nor not).
+UNLABELLED_VERDICTS = ("screened", "not_finished")
+
+
+def _value(row: Mapping[str, Any], key: str) -> float:
+    """One feature of a record-like mapping, as a float (NaN for a missing value)."""
+    if key == "slip":
+        return float(row["mode"] == "slip")
+    if key == "grid":
+        return float(row["search"] == "grid")
+    if key == "nominal_mass_kg":
+        return float(row["mass_kg"]) / float(row.get("rand_mass_scale") or 1.0)
+    if key == "base_distance_m":
+        return math.hypot(float(row["initial_x_m"]), float(row["initial_y_m"]))
+    v = row.get(key)
+    return math.nan if v is None else float(v)
+
+
+def feature_matrix(rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
+    """The (n, len(FEATURES)) inputs of ``rows``: learning records, or a plan's context merged
+    with a :class:`Candidate`'s fields (:meth:`Critic.ranker`)."""
+    return np.array([[_value(r, k) for k in FEATURES] for r in rows], dtype=float).reshape(
+        len(rows), len(FEATURES)
+    )
+
+
+@dataclass
+class Head:
+    """One of the critic's classifiers (fitted by
+    :func:`reorient.evaluation.critic_report.fit_head`), or the constant rate of its labels when
+    they hold one class only (or none: 0.5). Predicting needs no import of its library: the
+    unpickled model brings its own."""
+
+    model: Any = None
+    rate: float = 0.5
+    n: int = 0  # training examples
+    positives: int = 0
+
+    def predict(self, X: np.ndarray) -> np.ndarray:
+        """The predicted chance of the positive class for each row of ``X``."""
+        if self.model is None:
+            return np.full(len(X), self.rate)
+        return self.model.predict_proba(X)[:, 1]
+
+
+def plan_labels(cols: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The ``plans`` head's examples among record columns: a mask (first attempt, first pivot,
+    a verdict not in :data:`UNLABELLED_VERDICTS`) and, for those, whether the candidate planned."""
+    first = (cols["attempt"] == 1) & (cols["pivot"] == 0)
+    mask = first & ~np.isin(cols["verdict"], UNLABELLED_VERDICTS)
+    return mask, cols["verdict"][mask] == "feasible"
+
+
+def success_labels(cols: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """The ``succeeds`` head's examples: the executed candidates of first attempts at a first
+    pivot, and whether their object stood up."""
+    mask = cols["executed"] & (cols["attempt"] == 1) & (cols["pivot"] == 0)
+    return mask, np.nan_to_num(cols["success"][mask]).astype(bool)
+
+
+def column_features(cols: Mapping[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
+    """:func:`feature_matrix` of the records of columns ``cols`` selected by ``mask``
+    (:func:`reorient.evaluation.dataset.load_columns`), computed column by column."""
+
+    def column(key: str) -> np.ndarray:
+        if key == "slip":
+            return cols["mode"][mask] == "slip"
+        if key == "grid":
+            return cols["search"][mask] == "grid"
+        if key == "nominal_mass_kg":
+            scale = cols["rand_mass_scale"][mask].astype(float)
+            return cols["mass_kg"][mask] / np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+        if key == "base_distance_m":
+            return np.hypot(cols["initial_x_m"][mask], cols["initial_y_m"][mask])
+        return cols[key][mask]
+
+    n = int(np.count_nonzero(mask))
+    return np.column_stack([np.asarray(column(k), dtype=float) for k in FEATURES]).reshape(
+        n, len(FEATURES)
+    )
+
+
+@dataclass
+class Critic:
+    """The two heads and what they were trained on (``about``: data folders, counts, the
+    command)."""
+
+    plans: Head
+    succeeds: Head
+    features: tuple[str, ...] = FEATURES
+    about: dict[str, Any] = field(default_factory=dict)
+
+    def predict(self, rows: Sequence[Mapping[str, Any]]) -> tuple[np.ndarray, np.ndarray]:
+        """The chance that each row plans and that it succeeds once executed."""
+        X = feature_matrix(rows)
+        return self.plans.predict(X), self.succeeds.predict(X)
+
+    def scores(self, rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
+        """Each row's chance of planning times its chance of success: the order of trying."""
+        p_plan, p_success = self.predict(rows)
+        return p_plan * p_success
+
+    def ranker(self, context: Mapping[str, Any]) -> Ranker:
+        """Scores for a plan's candidates: ``context`` holds what is known of the object as it
+        is planned (``mode``, ``size_*_m``, ``mass_kg`` (nominal), the ``initial_*`` keys of
+        where it lies now, ``initial_gap_m``), merged with each candidate's fields."""
+
+        def rank(cands: Sequence[Candidate]) -> np.ndarray:
+            return self.scores([{**context, **asdict(c)} for c in cands])
+
+        return rank
+
+    def save(self, path: str | Path) -> Path:
+        """Write the critic with joblib (compressed); returns the path."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        joblib.dump(self, path, compress=3)
+        return path
+
+
+def load_critic(path: str | Path) -> Critic:
+    """A critic written by :meth:`Critic.save` (``python -m reorient train``, which fits it:
+    :func:`reorient.evaluation.critic_report.train_critic`).
+
+    Raises:
+        FileNotFoundError: No such file.
+        ValueError: The file holds something else, or a critic of other features.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"critic file {str(path)!r} does not exist")
+    critic = joblib.load(path)
+    if not isinstance(critic, Critic):
+        raise ValueError(f"{path} holds a {type(critic).__name__}, not a Critic")
+    if tuple(critic.features) != FEATURES:
+        raise ValueError(f"{path} is a critic of other features; train it again")
+    return critic
+
+
+__all__ = [
+    "FEATURES",
+    "UNLABELLED_VERDICTS",
+    "Critic",
+    "Head",
+    "column_features",
+    "feature_matrix",
+    "load_critic",
+    "plan_labels",
+    "success_labels",
+]
