@@ -54,6 +54,21 @@ def test_a_pair_lies_parallel_at_the_gap_asked_for(layout, gap):
         sample_pair(["cuboid"], scene_rng(0, 0), gap, layout)
 
 
+def test_a_bottle_in_a_pair_lies_on_a_resting_pose_and_stays_there():
+    """Tipped over by hand the bottle rolled off its side into its neighbour as the scene
+    settled; laid on a lying resting pose, parallel to its neighbour, it stays where it was put."""
+    for i in range(3):
+        placed = sample_pair(["bottle", "cylinder"], scene_rng(1, i), 0.01, "side")
+        up = [p.spec.upright_axes_W(p.X_WO)[0] for p in placed]
+        assert abs(up[0] @ up[1]) > 0.999
+        scene = build_scene([p.spec for p in placed], [p.X_WO for p in placed], slip=True)
+        data = scene.make_data()
+        settle(scene, data)
+        for k, p in enumerate(placed):
+            moved = np.linalg.norm(scene.object_pose(data, k)[:2, 3] - p.X_WO[:2, 3])
+            assert moved < 0.005, (i, p.spec.kind, moved)
+
+
 @pytest.mark.parametrize("yaw", PUSH_YAWS)
 def test_the_pusher_starts_behind_the_object_low_on_its_flank(yaw):
     box = ObjectSpec.cuboid(0.04, 0.06, 0.16)

@@ -170,9 +170,10 @@ def sample_pair(
 ) -> list[PlacedObject]:
     """Two fallen objects lying ``gap`` [m] apart (their footprints' gap, 0: touching), parallel:
     the first at a random place and heading of the region (:func:`sample_position`, its long
-    axis horizontal), the second beside it (``layout="side"``) or beyond its end (``"end"``),
-    on the side toward the middle of the region (``REGION_RADIUS``). A crowded table's
-    hardest case, which the sampler (random places, ``min_gap`` apart) seldom draws.
+    axis horizontal; a scan on one of its lying resting poses), the second beside it
+    (``layout="side"``) or beyond its end (``"end"``), on the side toward the middle of the
+    region (``REGION_RADIUS``). A crowded table's hardest case, which the sampler (random
+    places, ``min_gap`` apart) seldom draws.
 
     Raises:
         ValueError: For other than two kinds, an unknown layout or a negative gap, or if no
@@ -184,10 +185,26 @@ def sample_pair(
             f"{layout!r}, {gap}"
         )
     specs = [sample_object(k, rng) for k in kinds]
+    # A scan lies on one of its lying resting poses, its long axis along the pair's (as
+    # lying_pose lays a primitive): tipped over by hand instead, the bottle rolls off its side
+    # into its neighbour as the scene settles.
+    scans = {
+        i: _draw_pose(lying_stable_poses(s.kind), rng) for i, s in enumerate(specs) if s.is_mesh
+    }
     mid_r = 0.5 * sum(REGION_RADIUS)
+
+    def laid(i: int, yaw: float, xy: np.ndarray) -> np.ndarray:
+        if i not in scans:
+            return lying_pose(specs[i], yaw, xy)
+        R = scans[i].R_WO
+        up = R @ specs[i].upright_axes_O()[0]
+        turn = yaw - 90.0 - np.degrees(np.arctan2(up[1], up[0]))  # lying_pose's up: yaw - 90
+        R = Rotation.from_euler("z", turn, degrees=True).as_matrix() @ R
+        return resting_pose_on_table(specs[i], R, xy, TABLE_Z)
+
     for _ in range(100):
         yaw = rng.uniform(0.0, 360.0)
-        first = PlacedObject(specs[0], lying_pose(specs[0], yaw, sample_position(rng)))
+        first = PlacedObject(specs[0], laid(0, yaw, sample_position(rng)))
         up = specs[0].upright_axes_W(first.X_WO)[0]  # the long axis, horizontal
         along = np.array([up[0], up[1]]) / np.linalg.norm(up[:2])
         away = along if layout == "end" else np.array([-along[1], along[0]])
@@ -197,13 +214,13 @@ def sample_pair(
         lo, hi = 0.0, 0.6  # centre distance: overlapping at lo, far apart at hi
         for _ in range(40):  # bisection on the footprints' gap
             mid = 0.5 * (lo + hi)
-            X = lying_pose(specs[1], yaw, first.X_WO[:2, 3] + mid * away)
+            X = laid(1, yaw, first.X_WO[:2, 3] + mid * away)
             fp = footprint(specs[1], X)
             if polygon_overlap(fp0, fp) > 0.0 or polygon_gap(fp0, fp) < gap:
                 lo = mid
             else:
                 hi = mid
-        second = PlacedObject(specs[1], lying_pose(specs[1], yaw, first.X_WO[:2, 3] + hi * away))
+        second = PlacedObject(specs[1], laid(1, yaw, first.X_WO[:2, 3] + hi * away))
         prints = [fp0, footprint(specs[1], second.X_WO)]
         if all(polygon_gap(fp, BASE_FOOTPRINT) >= CLEARANCE for fp in prints):
             return [first, second]
