@@ -120,6 +120,12 @@ STUDIES: tuple[Study, ...] = (
         "three YCB sets and the primitives from their resting poses, 100 scenes each",
     ),
     Study(
+        "crowded",
+        ("crowded",),
+        _SHELL + "crowded_study.sh {root}",
+        "crowded tables: 200 scenes of four or five objects 5 mm apart, both grasp models",
+    ),
+    Study(
         "upside_down",
         ("upside_down.json",),
         "{py} scripts/upside_down.py --trials 30 --seed 0 --json {root}/upside_down.json",
