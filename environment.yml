@@ -17,6 +17,7 @@ dependencies:
   - imageio-ffmpeg>=0.5
   - ruckig>=0.12
   - scikit-learn>=1.5  # the learned critic (reorient.planning.critic)
+  - threadpoolctl>=3.1
   - pytest>=8
   - nbval>=0.11
   - ruff>=0.6

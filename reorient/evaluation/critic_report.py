@@ -30,6 +30,7 @@ from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.metrics import roc_auc_score
 
 from reorient.evaluation.dataset import load_columns
+from reorient.evaluation.runner import read_rows
 from reorient.planning.critic import (
     FEATURES,
     Critic,
@@ -38,6 +39,7 @@ from reorient.planning.critic import (
     plan_labels,
     success_labels,
 )
+from reorient.rollout.judge import EXCLUDED_LABELS
 
 #: The critic's two heads and the record examples each is trained and judged on.
 HEADS = {"plans": plan_labels, "succeeds": success_labels}
@@ -225,6 +227,75 @@ def format_report(report: Mapping[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _tried_rows(folder: str | Path) -> dict[tuple, dict]:
+    """An evaluation folder's rows of objects tried, keyed by (mode, seed, scene, object)."""
+    return {
+        (r["mode"], r["seed"], r["scene"], r["object_index"]): dict(r)
+        for r in read_rows(Path(folder) / "trials.jsonl")
+        if r["failure"] not in EXCLUDED_LABELS
+    }
+
+
+def _side(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    tried = [int(r["grasps_tried"]) for r in rows]
+    moved = [r["position_error_m"] for r in rows if r.get("pivots") and r["position_error_m"]]
+    plan = [r["plan_s"] for r in rows if r.get("plan_s") is not None]
+    return {
+        "objects": len(rows),
+        "successes": sum(bool(r["success"]) for r in rows),
+        "grasps_tried_median": float(np.median(tried)) if tried else None,
+        "grasps_tried_mean": float(np.mean(tried)) if tried else None,
+        "plan_s_median": float(np.median(plan)) if plan else None,
+        "position_error_mm_median": 1e3 * float(np.median(moved)) if moved else None,
+    }
+
+
+def side_by_side(base: str | Path, with_critic: str | Path) -> list[dict[str, Any]]:
+    """The same scenes planned without (``base``) and with a critic (``with_critic``), per
+    grasp model and object class (the objects tried in both): :func:`_side`'s counts for each
+    (``without``, ``with``), and the objects that stood up only without (``lost``) or only with
+    it (``won``)."""
+    a, b = _tried_rows(base), _tried_rows(with_critic)
+    keys = sorted(a.keys() & b.keys())
+    out = []
+    for mode in sorted({k[0] for k in keys}, reverse=True):  # slip first
+        for kind in sorted({a[k]["object"] for k in keys}):
+            ks = [k for k in keys if k[0] == mode and a[k]["object"] == kind]
+            if ks:
+                out.append({
+                    "mode": mode, "object": kind,
+                    "without": _side([a[k] for k in ks]), "with": _side([b[k] for k in ks]),
+                    "lost": sum(bool(a[k]["success"] and not b[k]["success"]) for k in ks),
+                    "won": sum(bool(b[k]["success"] and not a[k]["success"]) for k in ks),
+                })  # fmt: skip
+    return out
+
+
+def format_side_by_side(name: str, rows: Sequence[Mapping[str, Any]], header: bool = True) -> str:
+    """:func:`side_by_side`'s rows as a Markdown table (``name``: the scenes')."""
+
+    def pair(key: str, digits: int) -> str:
+        x, y = (r[key] for r in (row["without"], row["with"]))
+        return " / ".join("-" if v is None else f"{v:.{digits}f}" for v in (x, y))
+
+    lines = []
+    if header:
+        lines += [
+            "| scenes | mode | object | success without / with | grasps tried, median "
+            "without / with | mean | plan s, median | pos mm, median | lost / won |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
+    for row in rows:
+        w, c = row["without"], row["with"]
+        lines.append(
+            f"| {name} | {row['mode']} | {row['object']} | {w['successes']}/{w['objects']} / "
+            f"{c['successes']}/{c['objects']} | {pair('grasps_tried_median', 0)} | "
+            f"{pair('grasps_tried_mean', 1)} | {pair('plan_s_median', 2)} | "
+            f"{pair('position_error_mm_median', 1)} | {row['lost']} / {row['won']} |"
+        )
+    return "\n".join(lines)
+
+
 def write_report(report: Mapping[str, Any], out: str | Path) -> Path:
     """Write the report to ``out/critic_report.json``; returns its path."""
     path = Path(out) / "critic_report.json"
@@ -237,9 +308,11 @@ __all__ = [
     "HEADS",
     "fit_head",
     "format_report",
+    "format_side_by_side",
     "head_metrics",
     "held_out_report",
     "load_data",
+    "side_by_side",
     "train",
     "train_critic",
     "write_report",

@@ -39,6 +39,7 @@ from typing import Any
 
 import joblib
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from reorient.planning.pivot import Candidate, Ranker
 
@@ -109,10 +110,13 @@ class Head:
     positives: int = 0
 
     def predict(self, X: np.ndarray) -> np.ndarray:
-        """The predicted chance of the positive class for each row of ``X``."""
+        """The predicted chance of the positive class for each row of ``X``, in this thread: a
+        plan scores a few dozen candidates, for which the classifier's OpenMP threads cost far
+        more than they save (7 ms a tree against 0.1 ms, beside two busy worker processes)."""
         if self.model is None:
             return np.full(len(X), self.rate)
-        return self.model.predict_proba(X)[:, 1]
+        with threadpool_limits(limits=1, user_api="openmp"):
+            return self.model.predict_proba(X)[:, 1]
 
 
 def plan_labels(cols: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
