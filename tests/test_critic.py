@@ -9,7 +9,14 @@ import pytest
 
 import reorient.planning.pivot as pivot_module
 from reorient.cli import main
-from reorient.evaluation.critic_report import head_metrics, held_out_report, train, train_critic
+from reorient.evaluation.critic_report import (
+    format_side_by_side,
+    head_metrics,
+    held_out_report,
+    side_by_side,
+    train,
+    train_critic,
+)
 from reorient.evaluation.dataset import CANDIDATES_FILE, RECORD_KEYS, load_columns
 from reorient.geometry.objects import ObjectSpec
 from reorient.planning.critic import FEATURES, Critic, feature_matrix, load_critic
@@ -172,3 +179,31 @@ def test_a_ranker_changes_the_order_of_trying_never_what_is_feasible(crowded_cub
     after = {key(c): c.verdict for c in ranked if c.verdict not in ("screened", "not_finished")}
     common = before.keys() & after.keys()
     assert all(before[k] == after[k] for k in common)
+
+
+def _rows(folder, outcomes):
+    """A trials.jsonl of one grasp model's objects: (kind, success, grasps tried) each."""
+    folder.mkdir()
+    rows = [
+        {"mode": "slip", "seed": 2, "scene": k, "object_index": 0, "object": kind,
+         "failure": "" if ok else "plan", "success": ok, "grasps_tried": tried, "plan_s": 0.1,
+         "pivots": int(ok), "position_error_m": 0.002 if ok else None}
+        for k, (kind, ok, tried) in enumerate(outcomes)
+    ]  # fmt: skip
+    rows.append({**rows[0], "scene": 99, "failure": "already_upright"})  # left out
+    (folder / "trials.jsonl").write_text("".join(json.dumps(r) + "\n" for r in rows))
+    return folder
+
+
+def test_side_by_side_compares_the_same_objects_and_counts_the_flips(tmp_path):
+    base = _rows(tmp_path / "a", [("cuboid", True, 3), ("cuboid", False, 9), ("bottle", True, 1)])
+    with_ = _rows(tmp_path / "b", [("cuboid", False, 2), ("cuboid", True, 1), ("bottle", True, 1)])
+    rows = {r["object"]: r for r in side_by_side(base, with_)}
+    cuboid = rows["cuboid"]
+    assert cuboid["without"]["objects"] == cuboid["with"]["objects"] == 2
+    assert (cuboid["lost"], cuboid["won"]) == (1, 1)
+    assert cuboid["without"]["grasps_tried_median"] == 6.0
+    assert cuboid["with"]["grasps_tried_mean"] == 1.5
+    assert rows["bottle"]["lost"] == rows["bottle"]["won"] == 0
+    table = format_side_by_side("a", list(rows.values()))
+    assert "| a | slip | cuboid | 1/2 / 1/2 | 6 / 2 |" in table
