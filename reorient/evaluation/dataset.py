@@ -75,6 +75,9 @@ class CandidateRecord(TypedDict):
     blockers: int  # other objects its collision checks met
     duration_s: float | None  # the pivot's duration if its path was solved [s]
     branch: int  # arm branch of its grasp configuration (-1: none solved)
+    grasp_distance_m: float  # horizontal distance of the grasp point (tcp) from the base [m]
+    reach_nodes: int  # fewest (q7, branch) IK solutions over its screened poses (-1: unscreened)
+    clearance_m: float | None  # its open fingers' clearance to the nearest neighbour [m]
     chosen: bool  # the grasp of the plan the planner returned
     executed: bool  # its pivot was executed
     # The scene's physics factors (reorient.sim.physics), as in the rows.

@@ -9,9 +9,12 @@ candidate is feasible: with the critic the planner finds the same set of feasibl
 different order, and keeps the first it finishes.
 
 What it sees is what the planner knows when it plans (:data:`FEATURES`): the object's box and
-nominal mass, how it lies (where, its heading and tilt, its height), its gap to the nearest
-neighbour, the grasp model, and the candidate's own geometry (:class:`Candidate`'s edge, pivot
-angle, grasp width, height, pitch, lever arm, ...). Not the scene's physics factors: a real robot
+nominal mass, how it lies (where, its heading and tilt, its axis against the radial direction,
+its height), its gap to the nearest neighbour, the grasp model, and the candidate's own geometry
+and what the planner's cheap passes found of it (:class:`Candidate`'s edge, pivot angle, grasp
+width, height, pitch, lever arm, the grasp point's distance from the base, how deep inside the
+arm's reach the closed-form screen found it, its fingers' clearance to the nearest neighbour):
+nothing that costs a path solve. Not the scene's physics factors: a real robot
 does not know its table's friction, and a critic that read them would be judged on what it
 cannot have. Not the object's kind either, so that it can be judged on kinds it was not trained
 on (the box and mass stand for the shape).
@@ -59,6 +62,9 @@ FEATURES: tuple[str, ...] = (
     "initial_tilt_deg",
     "initial_height_m",
     "initial_gap_m",  # NaN: alone on the table
+    "axis_radial_cos",  # the upright axis against the radial direction (cos, sin of the angle)
+    "axis_radial_sin",
+    "edge_beyond_m",  # the edge's distance from the base less the object's (> 0: beyond it)
     "theta_deg",
     "edge_distance_m",
     "rolling",
@@ -68,11 +74,20 @@ FEATURES: tuple[str, ...] = (
     "height_m",
     "pitch_deg",
     "lever_m",
+    "grasp_distance_m",
+    "reach_nodes",  # the closed form's depth inside the arm's reach along the pivot
+    "clearance_m",  # the open fingers' clearance to the nearest neighbour (NaN: none)
     "grid",  # considered by the grid search's pass (1) or the local one (0)
 )
 #: The verdicts the ``plans`` head does not learn from: a grasp the closed form ruled out (never
 #: tried, and free to rule out) and a slow rigid pivot left unfinished (neither planned nor not).
 UNLABELLED_VERDICTS = ("screened", "not_finished")
+
+
+def _axis_radial(heading_deg: Any, x: Any, y: Any) -> Any:
+    """The angle of the upright axis's heading from the radial direction of the object [rad]
+    (0: pointing away from the base)."""
+    return np.radians(heading_deg) - np.arctan2(y, x)
 
 
 def _value(row: Mapping[str, Any], key: str) -> float:
@@ -85,6 +100,12 @@ def _value(row: Mapping[str, Any], key: str) -> float:
         return float(row["mass_kg"]) / float(row.get("rand_mass_scale") or 1.0)
     if key == "base_distance_m":
         return math.hypot(float(row["initial_x_m"]), float(row["initial_y_m"]))
+    if key in ("axis_radial_cos", "axis_radial_sin"):
+        angle = _axis_radial(row["initial_heading_deg"], row["initial_x_m"], row["initial_y_m"])
+        return float(np.cos(angle) if key == "axis_radial_cos" else np.sin(angle))
+    if key == "edge_beyond_m":
+        r = math.hypot(float(row["initial_x_m"]), float(row["initial_y_m"]))
+        return float(row["edge_distance_m"]) - r
     v = row.get(key)
     return math.nan if v is None else float(v)
 
@@ -146,8 +167,14 @@ def column_features(cols: Mapping[str, np.ndarray], mask: np.ndarray) -> np.ndar
         if key == "nominal_mass_kg":
             scale = cols["rand_mass_scale"][mask].astype(float)
             return cols["mass_kg"][mask] / np.where(np.isfinite(scale) & (scale > 0), scale, 1.0)
+        x, y = cols["initial_x_m"][mask], cols["initial_y_m"][mask]
         if key == "base_distance_m":
-            return np.hypot(cols["initial_x_m"][mask], cols["initial_y_m"][mask])
+            return np.hypot(x, y)
+        if key in ("axis_radial_cos", "axis_radial_sin"):
+            angle = _axis_radial(cols["initial_heading_deg"][mask], x, y)
+            return np.cos(angle) if key == "axis_radial_cos" else np.sin(angle)
+        if key == "edge_beyond_m":
+            return cols["edge_distance_m"][mask] - np.hypot(x, y)
         return cols[key][mask]
 
     n = int(np.count_nonzero(mask))

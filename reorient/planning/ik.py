@@ -373,10 +373,16 @@ class PandaIK:
     def reachable(self, X_WG: npt.ArrayLike) -> np.ndarray:
         """Whether each tcp pose of ``X_WG`` (n, 4, 4) has an analytic IK solution clear of the
         joint limits by ``limit_margin`` for some ``q7`` of the grid and some branch, shape (n,)."""
+        return self.reach_nodes(X_WG) > 0
+
+    def reach_nodes(self, X_WG: npt.ArrayLike) -> np.ndarray:
+        """How many (``q7`` of the grid, branch) analytic IK solutions of each tcp pose of
+        ``X_WG`` (n, 4, 4) are clear of the joint limits by ``limit_margin``, shape (n,): 0 where
+        it is out of reach, more the deeper inside the arm's workspace."""
         Xs = np.asarray(X_WG, dtype=float).reshape(-1, 4, 4)
         grid = q7_grid(Q7_VALUES, self.lower, self.upper, self.limit_margin)
         sol = solve_tcp(Xs, grid, self.lower, self.upper, self.limit_margin)
-        return np.asarray(sol.valid.reshape(len(Xs), -1).any(axis=1))
+        return np.asarray(sol.valid.reshape(len(Xs), -1).sum(axis=1))
 
     def _kinematics(self, q: npt.ArrayLike) -> mujoco.MjData:
         d = self._data

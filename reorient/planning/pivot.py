@@ -145,6 +145,12 @@ class Candidate:
             (the dataset names its arm branch: :func:`reorient.planning.analytic_ik.branch_of`,
             kept off the planner's path, where it would cost ~3 ms a grasp).
         chosen: Whether it is the grasp of the plan returned.
+        grasp_distance_m: Horizontal distance of the grasp point (tcp) from the robot base [m].
+        reach_nodes: The fewest (q7, branch) analytic IK solutions within the joint limits over
+            its pregrasp and screened pivot waypoints (:func:`grasp_reach_nodes`; 0: screened
+            out, -1: not screened, with the local path search).
+        clearance_m: Its open fingers' clearance to the nearest neighbour's box
+            (:func:`reorient.planning.grasp.finger_clearance`) [m]; None with no neighbour.
     """
 
     edge: int
@@ -164,6 +170,9 @@ class Candidate:
     duration_s: float | None = None
     q_grasp: tuple[float, ...] | None = None
     chosen: bool = False
+    grasp_distance_m: float = float("nan")
+    reach_nodes: int = -1
+    clearance_m: float | None = None
 
 
 #: Scores of an object's candidates (higher: tried first), e.g. a learned critic's
@@ -187,6 +196,7 @@ def candidate(
     lever = float(np.linalg.norm(r - (r @ screw.u) * screw.u))
     down = float(np.clip(-grasp.X_WG[2, 2], -1.0, 1.0))  # tcp z against world -z
     return Candidate(
+        grasp_distance_m=float(np.hypot(p[0], p[1])),
         edge=screw.edge_index,
         theta_deg=float(np.degrees(screw.theta)),
         edge_distance_m=float(screw.base_distance),
@@ -769,8 +779,17 @@ def reachable_grasps(
     at every ``SCREEN_EVERY``-th waypoint of the pivot (its first and last included), all grasps
     screened in one call; ``D`` the pivot's displacements (:func:`pivot_displacements`). A grasp
     failing there cannot plan, and its path is not solved."""
+    return [bool(n > 0) for n in grasp_reach_nodes(ik, mode, screw, grasps, D, timing)]
+
+
+def grasp_reach_nodes(
+    ik: PandaIK, mode: str, screw: PivotScrew, grasps: list[Grasp], D: np.ndarray, timing: str
+) -> np.ndarray:
+    """For each of ``grasps``, the fewest (q7, branch) analytic IK solutions within the joint
+    limits (:meth:`PandaIK.reach_nodes`) over the poses :func:`reachable_grasps` screens, shape
+    (len(grasps),): 0 where some pose is out of reach."""
     if not grasps:
-        return []
+        return np.zeros(0, dtype=int)
     n = len(D)
     idx = np.unique(np.r_[np.arange(0, n, SCREEN_EVERY), n - 1])
     X = np.stack(
@@ -779,8 +798,7 @@ def reachable_grasps(
             for g in grasps
         ]
     )
-    ok = np.all(ik.reachable(X.reshape(-1, 4, 4)).reshape(len(grasps), -1), axis=1)
-    return [bool(ok[k]) for k in range(len(grasps))]
+    return np.min(ik.reach_nodes(X.reshape(-1, 4, 4)).reshape(len(grasps), -1), axis=1)
 
 
 def plan_pivot(
@@ -932,6 +950,9 @@ class _Search:
         self._feasible: dict[int, int] = {}
         #: Scores the candidates for the order of trying (None: edge by edge, in order).
         self.ranker: Ranker | None = None
+        #: What the screen and the ranking found of each grasp (by identity), for its
+        #: Candidate: ``reach_nodes``, ``clearance_m``.
+        self._facts: dict[int, dict[str, float]] = {}
 
     def _grasps(self, screw: PivotScrew) -> tuple[list[Grasp], np.ndarray, list[bool] | None]:
         """The edge's grasps (:func:`grasp_candidates`), its displacements and, for the grid
@@ -953,7 +974,10 @@ class _Search:
             D = np.empty(0)
             if self.ik.path_search == "grid":
                 D = pivot_displacements(mode, screw, PIVOT_WAYPOINTS, self.timing)
-                screened = reachable_grasps(self.ik, mode, screw, grasps, D, self.timing)
+                nodes = grasp_reach_nodes(self.ik, mode, screw, grasps, D, self.timing)
+                screened = [bool(n > 0) for n in nodes]
+                for g, n in zip(grasps, nodes, strict=True):
+                    self._facts.setdefault(id(g), {})["reach_nodes"] = int(n)
             self._edges[screw.edge_index] = (grasps, D, screened)
         return self._edges[screw.edge_index]
 
@@ -969,6 +993,8 @@ class _Search:
         c = [
             finger_clearance(g, finger_opening(g.width, self.opening_margin), boxes) for g in grasps
         ]
+        for g, ck in zip(grasps, c, strict=True):
+            self._facts.setdefault(id(g), {})["clearance_m"] = float(ck)
         order = sorted(
             range(len(grasps)),
             key=lambda k: (
@@ -1067,11 +1093,18 @@ class _Search:
             return
         live = [it for it in items if it[4]]
         if live:
-            cands = [candidate(s, g, k, self.table_z, how, "") for s, _, k, g, _ in live]
+            cands = [self._candidate(s, g, k, how, "") for s, _, k, g, _ in live]
             scores = np.asarray(self.ranker(cands), dtype=float)
             live = [live[j] for j in np.argsort(-scores, kind="stable")]
         yield from live
         yield from (it for it in items if not it[4])
+
+    def _candidate(
+        self, screw: PivotScrew, grasp: Grasp, rank: int, how: str, verdict: str, **outcome: object
+    ) -> Candidate:
+        """:func:`candidate`, with what the screen and the ranking found of ``grasp``."""
+        facts = self._facts.get(id(grasp), {})
+        return candidate(screw, grasp, rank, self.table_z, how, verdict, **facts, **outcome)
 
     def _note(
         self,
@@ -1090,8 +1123,8 @@ class _Search:
         if verdict == "feasible":
             self._feasible[id(stage.grasp)] = len(self.log)
         self.log.append(
-            candidate(
-                screw, stage.grasp, rank, self.table_z, stage.how, verdict,
+            self._candidate(
+                screw, stage.grasp, rank, stage.how, verdict,
                 detail="" if err is None else err.detail,
                 blockers=0 if err is None else len(err.blockers),
                 duration_s=duration, q_grasp=tuple(float(v) for v in stage.q_grasp),
@@ -1119,7 +1152,7 @@ class _Search:
         edge = screw.edge_index
         if not screened_in:
             if self.log is not None:
-                self.log.append(candidate(screw, grasp, rank, self.table_z, how, "screened"))
+                self.log.append(self._candidate(screw, grasp, rank, how, "screened"))
             self.failures.append(
                 PlanningFailure(
                     "ik",
@@ -1138,9 +1171,9 @@ class _Search:
             self.failures.append(PlanningFailure(err.reason, detail, screw, blockers=err.blockers))
             if self.log is not None:
                 self.log.append(
-                    candidate(
-                        screw, grasp, rank, self.table_z, how, err.reason,
-                        detail=err.detail, blockers=len(err.blockers),
+                    self._candidate(
+                        screw, grasp, rank, how, err.reason, detail=err.detail,
+                        blockers=len(err.blockers),
                     )
                 )  # fmt: skip
             return None
