@@ -7,6 +7,9 @@
 #   OUT/critic/randomized                     the randomised study's 300 scenes (seed 2), --critic
 #   OUT/critic/crowded/{four,five}            the crowded study's 200 scenes (seed 3), --critic
 #   OUT/critic/held_out/critic_report.json    the critic on the records of those unseen seeds
+#   OUT/critic/timing/{without,with}          60 of the randomised scenes without and with the
+#                                             critic, one after the other: planning time compared
+#                                             on the same machine in the same state
 # Each folder keeps its records column by column (candidates.npz); candidates.jsonl, the same
 # records line by line and 20 times larger, is removed once the npz is written.
 # Usage: bash scripts/critic_study.sh [OUT]   (OUT defaults to data/results; WORKERS=2 by default)
@@ -43,3 +46,6 @@ dataset "$OUT/crowded/five" "${critic[@]}" "${crowd[@]}" --objects "$four,cuboid
   --seed 3
 "$PY" -m reorient report-critic "${critic[@]}" --data "$OUT/randomized" \
   --data "$OUT/crowded/four" --data "$OUT/crowded/five" --out "$OUT/held_out"
+timing=(--mode both --workers "$WORKERS" --no-progress --no-plots "${rand[@]}" --trials 60 --seed 2)
+"$PY" -m reorient evaluate "${timing[@]}" --out "$OUT/timing/without"
+"$PY" -m reorient evaluate "${timing[@]}" "${critic[@]}" --out "$OUT/timing/with"

@@ -172,6 +172,12 @@ def test_a_ranker_changes_the_order_of_trying_never_what_is_feasible(crowded_cub
     top = seen[0][-1]
     assert (first_tried.edge, first_tried.rank) == (top.edge, top.rank)
 
+    sure: list[pivot_module.Candidate] = []  # every candidate likely: the planner's own order
+    plan_pivot(*args, mode=mode, checker=checker, candidates=sure, ranker=lambda c: np.ones(len(c)))
+    assert [(c.edge, c.rank, c.verdict) for c in sure] == [
+        (c.edge, c.rank, c.verdict) for c in plain
+    ]
+
     def key(c):
         return (c.edge, c.rank, c.search)
 

@@ -2,11 +2,12 @@
 once executed, stands the object up.
 
 The critic ranks; it never decides. :func:`reorient.planning.pivot.plan_pivot` given a
-``ranker`` tries an object's candidates (every edge's grasps) in the order of its scores instead
-of the fixed order (edge farthest from the base first, each edge's family in order), and every
-model-based check (the closed-form screen, IK, collisions, limits) still decides whether a
-candidate is feasible: with the critic the planner finds the same set of feasible plans, in a
-different order, and keeps the first it finishes.
+``ranker`` tries the candidates (every edge's grasps) the critic finds more likely to fail than
+not (``RANKER_DEFER_BELOW``) after the others, which keep the planner's fixed order (the edge
+farthest from the base first, each edge's family in order), and every model-based check (the
+closed-form screen, IK, collisions, limits) still decides whether a candidate is feasible: with
+the critic the planner finds the same set of feasible plans, in another order, and keeps the
+first it finishes.
 
 What it sees is what the planner knows when it plans (:data:`FEATURES`): the object's box and
 nominal mass, how it lies (where, its heading and tilt, its axis against the radial direction,

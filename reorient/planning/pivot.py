@@ -175,6 +175,13 @@ class Candidate:
     clearance_m: float | None = None
 
 
+#: A ranked candidate whose score (a critic's chance that it plans and succeeds) is below this
+#: is tried after those at or above it, which keep the planner's order (the edge farthest from
+#: the base first, each edge's family in order): a calibrated critic's "more likely to fail than
+#: not". Reordering every candidate by score instead chose other edges and grasps than the
+#: planner's physically motivated order and lost objects to edge slides (docs/learning.md).
+RANKER_DEFER_BELOW = 0.5
+
 #: Scores of an object's candidates (higher: tried first), e.g. a learned critic's
 #: (:meth:`reorient.planning.critic.Critic.ranker`); ``plan_pivot(ranker=...)``.
 Ranker = Callable[[Sequence[Candidate]], np.ndarray]
@@ -845,9 +852,9 @@ def plan_pivot(
     :class:`Candidate` with its verdict, the returned plan's marked ``chosen``; what is planned
     does not change.
 
-    With a ``ranker`` (a critic's scores, :mod:`reorient.planning.critic`) every admissible
-    edge's grasps are tried by their scores, best first (:meth:`_Search._sequence`), not edge by
-    edge: only the order changes, every check still decides which grasps are feasible.
+    With a ``ranker`` (a critic's scores, :mod:`reorient.planning.critic`) the grasps of every
+    admissible edge it scores below ``RANKER_DEFER_BELOW`` are tried after the others
+    (:meth:`_Search._sequence`): only the order changes, every check still decides.
 
     Raises:
         PlanningFailure: ``no_edge``, ``grasp`` or ``ik`` with the detail of the last attempt.
@@ -1072,9 +1079,10 @@ class _Search:
     ) -> Iterator[tuple[PivotScrew, np.ndarray, int, Grasp, bool]]:
         """The grasps to try, as ``(screw, displacements, rank, grasp, screened in)``: edge by
         edge in order (an edge's grasps computed only when it is reached, none once ``closed``),
-        or, with a ranker, every edge's grasps that pass the screen by their scores, best first
-        (the earlier of equals), then the screened-out ones. An edge with no grasp is a
-        ``grasp`` failure."""
+        or, with a ranker, every edge's grasps that pass the screen: those scored at least
+        ``RANKER_DEFER_BELOW`` in that order, then the others by their scores, best first (the
+        earlier of equals), then the screened-out ones. An edge with no grasp is a ``grasp``
+        failure."""
         items = []
         for screw in screws:
             if self.ranker is None and closed():
@@ -1095,7 +1103,11 @@ class _Search:
         if live:
             cands = [self._candidate(s, g, k, how, "") for s, _, k, g, _ in live]
             scores = np.asarray(self.ranker(cands), dtype=float)
-            live = [live[j] for j in np.argsort(-scores, kind="stable")]
+            ahead = scores >= RANKER_DEFER_BELOW
+            later = np.flatnonzero(~ahead)
+            live = [live[j] for j in np.flatnonzero(ahead)] + [
+                live[j] for j in later[np.argsort(-scores[later], kind="stable")]
+            ]
         yield from live
         yield from (it for it in items if not it[4])
 
