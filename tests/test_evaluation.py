@@ -127,6 +127,7 @@ def _fake_scenes(monkeypatch, sleep_s: float = 0.0, stop_at: int = -1) -> list[t
         initial="lying",
         path_search="grid",
         min_gap=0.02,
+        critic=None,
     ):
         time.sleep(sleep_s)
         if len(calls) == stop_at:
