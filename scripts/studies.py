@@ -126,6 +126,12 @@ STUDIES: tuple[Study, ...] = (
         "crowded tables: 200 scenes of four or five objects 5 mm apart, both grasp models",
     ),
     Study(
+        "critic",
+        ("critic",),
+        _SHELL + "critic_study.sh {root}",
+        "the learned critic: its data, itself, held-out metrics, runs with it (docs/learning.md)",
+    ),
+    Study(
         "upside_down",
         ("upside_down.json",),
         "{py} scripts/upside_down.py --trials 30 --seed 0 --json {root}/upside_down.json",
