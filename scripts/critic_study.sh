@@ -11,7 +11,8 @@
 #                                             critic, one after the other: planning time compared
 #                                             on the same machine in the same state
 # Each folder keeps its records column by column (candidates.npz); candidates.jsonl, the same
-# records line by line and 20 times larger, is removed once the npz is written.
+# records line by line and 20 times larger, is removed once the npz is written, and the rows are
+# gzipped at the end.
 # Usage: bash scripts/critic_study.sh [OUT]   (OUT defaults to data/results; WORKERS=2 by default)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -49,3 +50,5 @@ dataset "$OUT/crowded/five" "${critic[@]}" "${crowd[@]}" --objects "$four,cuboid
 timing=(--mode both --workers "$WORKERS" --no-progress --no-plots "${rand[@]}" --trials 60 --seed 2)
 "$PY" -m reorient evaluate "${timing[@]}" --out "$OUT/timing/without"
 "$PY" -m reorient evaluate "${timing[@]}" "${critic[@]}" --out "$OUT/timing/with"
+# The rows are kept gzipped (read_rows reads trials.jsonl.gz where trials.jsonl is missing).
+find "$OUT" -name trials.jsonl -exec gzip -f -n {} \;
