@@ -35,9 +35,12 @@ dataset "$OUT/data/randomized" "${rand[@]}" --objects cuboid,cylinder,bottle --t
 dataset "$OUT/data/crowded" "${crowd[@]}" --objects "$four,cuboid" --trials 60 --seed 21
 dataset "$OUT/data/ycb" --initial stable --trials 60 --seed 22 \
   --objects sugar_box,tomato_soup_can,potted_meat_can,bleach_cleanser
-data=(--data "$OUT/data/randomized" --data "$OUT/data/crowded" --data "$OUT/data/ycb")
-"$PY" -m reorient train "${data[@]}" --out "$OUT/critic.joblib"
-"$PY" -m reorient report-critic "${data[@]}" --out "$OUT/cv"
+# Trained and judged from inside OUT, so that the critic and its reports name their data by
+# paths relative to it (not by the staging folder scripts/studies.py runs the study in).
+PY_ABS="$(cd "$(dirname "$PY")" && pwd)/$(basename "$PY")"
+data=(--data data/randomized --data data/crowded --data data/ycb)
+(cd "$OUT" && "$PY_ABS" -m reorient train "${data[@]}" --out critic.joblib)
+(cd "$OUT" && "$PY_ABS" -m reorient report-critic "${data[@]}" --out cv)
 
 critic=(--critic "$OUT/critic.joblib")
 dataset "$OUT/randomized" "${critic[@]}" "${rand[@]}" --objects cuboid,cylinder,bottle \
@@ -45,8 +48,8 @@ dataset "$OUT/randomized" "${critic[@]}" "${rand[@]}" --objects cuboid,cylinder,
 dataset "$OUT/crowded/four" "${critic[@]}" "${crowd[@]}" --objects "$four" --trials 100 --seed 3
 dataset "$OUT/crowded/five" "${critic[@]}" "${crowd[@]}" --objects "$four,cuboid" --trials 100 \
   --seed 3
-"$PY" -m reorient report-critic "${critic[@]}" --data "$OUT/randomized" \
-  --data "$OUT/crowded/four" --data "$OUT/crowded/five" --out "$OUT/held_out"
+(cd "$OUT" && "$PY_ABS" -m reorient report-critic --critic critic.joblib --data randomized \
+  --data crowded/four --data crowded/five --out held_out)
 timing=(--mode both --workers "$WORKERS" --no-progress --no-plots "${rand[@]}" --trials 60 --seed 2)
 "$PY" -m reorient evaluate "${timing[@]}" --out "$OUT/timing/without"
 "$PY" -m reorient evaluate "${timing[@]}" "${critic[@]}" --out "$OUT/timing/with"

@@ -25,13 +25,17 @@ from reorient.evaluation.critic_report import format_side_by_side, side_by_side
 def main() -> int:
     p = argparse.ArgumentParser(description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("pairs", nargs="+", metavar="BASE=WITH", help="folders without and with")
+    p.add_argument(
+        "--no-times", action="store_true",
+        help="leave out the planning time (runs made at other times, on a machine otherwise busy)",
+    )  # fmt: skip
     args = p.parse_args()
     for k, pair in enumerate(args.pairs):
         base, sep, with_critic = pair.partition("=")
         if not sep:
             p.error(f"expected BASE=WITH, two folders joined by '=', got {pair!r}")
         rows = side_by_side(base, with_critic)
-        print(format_side_by_side(Path(base).name, rows, header=k == 0))
+        print(format_side_by_side(Path(base).name, rows, header=k == 0, times=not args.no_times))
     return 0
 
 

@@ -271,8 +271,12 @@ def side_by_side(base: str | Path, with_critic: str | Path) -> list[dict[str, An
     return out
 
 
-def format_side_by_side(name: str, rows: Sequence[Mapping[str, Any]], header: bool = True) -> str:
-    """:func:`side_by_side`'s rows as a Markdown table (``name``: the scenes')."""
+def format_side_by_side(
+    name: str, rows: Sequence[Mapping[str, Any]], header: bool = True, times: bool = True
+) -> str:
+    """:func:`side_by_side`'s rows as a Markdown table (``name``: the scenes'; ``times=False``
+    leaves out the planning time, which compares only between runs on the same machine in the
+    same state)."""
 
     def pair(key: str, digits: int) -> str:
         x, y = (r[key] for r in (row["without"], row["with"]))
@@ -280,17 +284,19 @@ def format_side_by_side(name: str, rows: Sequence[Mapping[str, Any]], header: bo
 
     lines = []
     if header:
+        plan = " plan s, median |" if times else ""
         lines += [
             "| scenes | mode | object | success without / with | grasps tried, median "
-            "without / with | mean | plan s, median | pos mm, median | lost / won |",
-            "|---|---|---|---|---|---|---|---|---|",
+            f"without / with | mean |{plan} pos mm, median | lost / won |",
+            "|---|---|---|---|---|---|" + ("---|" if times else "") + "---|---|",
         ]
     for row in rows:
         w, c = row["without"], row["with"]
+        plan = f" {pair('plan_s_median', 2)} |" if times else ""
         lines.append(
             f"| {name} | {row['mode']} | {row['object']} | {w['successes']}/{w['objects']} / "
             f"{c['successes']}/{c['objects']} | {pair('grasps_tried_median', 0)} | "
-            f"{pair('grasps_tried_mean', 1)} | {pair('plan_s_median', 2)} | "
+            f"{pair('grasps_tried_mean', 1)} |{plan} "
             f"{pair('position_error_mm_median', 1)} | {row['lost']} / {row['won']} |"
         )
     return "\n".join(lines)
