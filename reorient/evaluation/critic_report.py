@@ -21,6 +21,7 @@ the predicted chance).
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -203,6 +204,12 @@ def held_out_report(
     return report
 
 
+def _shown(path: str) -> str:
+    """A data folder as a reader knows it: without the staging folder ``scripts/studies.py`` ran
+    the study in (``ROOT/.studies-NAME-XXXX/``), which it then moved into place."""
+    return re.sub(r"\.studies-[^/]+/", "", path)
+
+
 def _cell(x: float | None, digits: int = 3) -> str:
     return "-" if x is None else f"{x:.{digits}f}"
 
@@ -211,7 +218,7 @@ def format_report(report: Mapping[str, Any]) -> str:
     """The report as a plain-text table (Markdown pipes)."""
     lines = [
         f"critic held out: {report['split']}; {report['records']} records from "
-        + ", ".join(report["data"]),
+        + ", ".join(_shown(d) for d in report["data"]),
         "",
         "| held out | head | examples | positive rate | AUROC | Brier |",
         "|---|---|---:|---:|---:|---:|",
