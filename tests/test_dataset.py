@@ -67,3 +67,12 @@ def test_a_folder_with_records_is_not_resumed_without_them(tmp_path):
     evaluate(["slip"], ["cuboid"], 1, 2, tmp_path, progress=False, candidates=True)
     with pytest.raises(ValueError, match="candidates differ"):
         evaluate(["slip"], ["cuboid"], 1, 2, tmp_path, progress=False)
+
+
+def test_the_records_of_a_scene_are_the_same_on_every_run(tmp_path):
+    """Records are deterministic per (seed, scene), like the rows: two runs of the same scene in
+    separate folders write the same records, every key but none of the timings."""
+    for name in ("a", "b"):
+        evaluate(["slip"], ["cuboid"], 1, 4, tmp_path / name, progress=False, candidates=True)
+    a, b = read_records(tmp_path / "a"), read_records(tmp_path / "b")
+    assert a and a == b
