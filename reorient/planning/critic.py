@@ -35,7 +35,6 @@ pivots start from poses the records do not keep).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -49,7 +48,7 @@ from reorient.planning.pivot import Candidate, Ranker
 
 #: The inputs of the critic, in order: each a key of a learning record
 #: (:class:`reorient.evaluation.dataset.CandidateRecord`) or derived from them
-#: (:func:`feature_matrix`).
+#: (:func:`column_features`).
 FEATURES: tuple[str, ...] = (
     "slip",  # the grasp model is rotational slippage (1) or rigid (0)
     "size_x_m",
@@ -91,32 +90,22 @@ def _axis_radial(heading_deg: Any, x: Any, y: Any) -> Any:
     return np.radians(heading_deg) - np.arctan2(y, x)
 
 
-def _value(row: Mapping[str, Any], key: str) -> float:
-    """One feature of a record-like mapping, as a float (NaN for a missing value)."""
-    if key == "slip":
-        return float(row["mode"] == "slip")
-    if key == "grid":
-        return float(row["search"] == "grid")
-    if key == "nominal_mass_kg":
-        return float(row["mass_kg"]) / float(row.get("rand_mass_scale") or 1.0)
-    if key == "base_distance_m":
-        return math.hypot(float(row["initial_x_m"]), float(row["initial_y_m"]))
-    if key in ("axis_radial_cos", "axis_radial_sin"):
-        angle = _axis_radial(row["initial_heading_deg"], row["initial_x_m"], row["initial_y_m"])
-        return float(np.cos(angle) if key == "axis_radial_cos" else np.sin(angle))
-    if key == "edge_beyond_m":
-        r = math.hypot(float(row["initial_x_m"]), float(row["initial_y_m"]))
-        return float(row["edge_distance_m"]) - r
-    v = row.get(key)
-    return math.nan if v is None else float(v)
+#: The record keys :func:`column_features` reads that hold text, not numbers.
+_TEXT_KEYS = ("mode", "search")
 
 
 def feature_matrix(rows: Sequence[Mapping[str, Any]]) -> np.ndarray:
     """The (n, len(FEATURES)) inputs of ``rows``: learning records, or a plan's context merged
-    with a :class:`Candidate`'s fields (:meth:`Critic.ranker`)."""
-    return np.array([[_value(r, k) for k in FEATURES] for r in rows], dtype=float).reshape(
-        len(rows), len(FEATURES)
-    )
+    with a :class:`Candidate`'s fields (:meth:`Critic.ranker`); :func:`column_features` of their
+    columns (a missing or null value: NaN)."""
+    keys = {*_TEXT_KEYS, "mass_kg", "rand_mass_scale", "initial_heading_deg", *FEATURES}
+    cols = {
+        k: np.array([r.get(k, "") for r in rows], dtype=str)
+        if k in _TEXT_KEYS
+        else np.array([np.nan if r.get(k) is None else r[k] for r in rows], dtype=float)
+        for k in keys
+    }
+    return column_features(cols, np.ones(len(rows), dtype=bool))
 
 
 @dataclass
@@ -157,8 +146,10 @@ def success_labels(cols: Mapping[str, np.ndarray]) -> tuple[np.ndarray, np.ndarr
 
 
 def column_features(cols: Mapping[str, np.ndarray], mask: np.ndarray) -> np.ndarray:
-    """:func:`feature_matrix` of the records of columns ``cols`` selected by ``mask``
-    (:func:`reorient.evaluation.dataset.load_columns`), computed column by column."""
+    """The (mask.sum(), len(FEATURES)) inputs of the records of columns ``cols`` selected by
+    ``mask`` (:func:`reorient.evaluation.dataset.load_columns`): each feature a record key or
+    derived from them (the grasp model, the pass, the nominal mass, the distances and the axis
+    against the radial direction)."""
 
     def column(key: str) -> np.ndarray:
         if key == "slip":
