@@ -13,6 +13,8 @@ estimate; one process).
 Usage::
 
     .venv/bin/python scripts/perception_accuracy.py --scenes 30 --seed 4 --noise 0,1,3
+    .venv/bin/python scripts/perception_accuracy.py --initial stable --segmenters geometric \
+        --noise 1 --objects sugar_box,tomato_soup_can,potted_meat_can
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from reorient.perception.estimate import SEGMENTERS  # noqa: E402
 from reorient.perception.perceive import Perceiver, PerceptionConfig, belief_errors  # noqa: E402
 from reorient.rollout.controller import settle  # noqa: E402
 from reorient.sim.panda import LOOK_Q  # noqa: E402
-from reorient.sim.sampling import sample_scene, scene_rng  # noqa: E402
+from reorient.sim.sampling import INITIAL_POSES, sample_scene, scene_rng  # noqa: E402
 from reorient.sim.scene import build_scene  # noqa: E402
 
 
@@ -42,20 +44,26 @@ def main() -> int:
     p.add_argument("--scenes", type=int, default=20)
     p.add_argument("--seed", type=int, default=4)
     p.add_argument("--noise", default="0,1,3", help="depth noise at 1 m [mm], comma-separated")
+    p.add_argument("--objects", default=",".join(OBJECT_KINDS), help="kinds, one of each a scene")
+    p.add_argument("--initial", default="lying", choices=INITIAL_POSES,
+                   help="how the objects are placed (as evaluate's --initial)")  # fmt: skip
+    p.add_argument("--segmenters", default=",".join(SEGMENTERS), help="comma-separated")
     args = p.parse_args()
     noises = [float(v) for v in args.noise.split(",")]
+    kinds = args.objects.split(",")
+    segmenters = args.segmenters.split(",")
     stats: dict[tuple, list] = {}
     found: dict[tuple, list[bool]] = {}
     times: dict[tuple, list[float]] = {}
     for i in range(args.scenes):
-        placed = sample_scene(list(OBJECT_KINDS), scene_rng(args.seed, i))
+        placed = sample_scene(kinds, scene_rng(args.seed, i), initial=args.initial)
         scene = build_scene([q.spec for q in placed], [q.X_WO for q in placed])
         data = scene.make_data()
         settle(scene, data)
         data.qpos[scene.arm_qpos_adr] = LOOK_Q
         mujoco.mj_forward(scene.model, data)
         for mm in noises:
-            for seg in SEGMENTERS:
+            for seg in segmenters:
                 config = PerceptionConfig("depth", seg, mm)
                 rng = np.random.default_rng([args.seed, i, int(mm * 10)])
                 perceiver = Perceiver(scene, config, rng, cameras=("overhead",))
@@ -74,7 +82,7 @@ def main() -> int:
     print(
         f"{args.scenes} scenes, seed {args.seed}; the overhead camera, the arm in its look posture"
     )
-    print(f"{'noise':>5} {'segmenter':9} {'object':8} {'seen':>7} {'centre mm':>9} "
+    print(f"{'noise':>5} {'segmenter':9} {'object':15} {'seen':>7} {'centre mm':>9} "
           f"{'yaw deg':>7} {'up deg':>6} {'up right':>8} {'extent mm':>9} {'ms/object':>9}"
           "  (medians)")  # fmt: skip
     for key in sorted(found):
@@ -86,7 +94,7 @@ def main() -> int:
 
         right = np.mean([r["est_up_error_deg"] <= UP_RIGHT_DEG for r in rows]) if rows else np.nan
         ms = 1e3 * np.median(times[(mm, seg)])
-        print(f"{mm:5.1f} {seg:9} {kind:8} {sum(found[key]):3d}/{len(found[key]):<3d} "
+        print(f"{mm:5.1f} {seg:9} {kind:15} {sum(found[key]):3d}/{len(found[key]):<3d} "
               f"{med('est_center_error_m', 1e3):>9} {med('est_yaw_error_deg'):>7} "
               f"{med('est_up_error_deg'):>6} {100 * right:7.1f}% "
               f"{med('est_extent_error_m', 1e3):>9} {ms:9.0f}")  # fmt: skip

@@ -2,15 +2,20 @@
 
 Reads the slip rows of a ground-truth evaluation and of a depth-perception one made with the same
 seed (the same scenes), keeps the scenes both have, and prints, per object class, the success of
-each with its Wilson interval, the median final position error over the objects moved, the
+each with its Wilson interval (over the objects that are neither upright nor unreachable at the
+start: the same objects in both), the median final position error over the objects moved, the
 medians of the estimate errors, how often the up axis (a bottle's cap) was right, and how often
-the robot's own check after its pivot agreed with the judgement. With ``--noise DIR`` it also
+the robot's own check after its pivot agreed with the judgement, and how many objects were planned
+from a second look with the wrist camera. Either folder may hold one evaluation or several in
+subfolders of the same names (an any-object study's sets). With ``--noise DIR`` it also
 prints success against depth noise and segmenter from the folders ``DIR/<segmentation>_<mm>mm``.
 
 Usage::
 
     .venv/bin/python scripts/perception_table.py data/results/study data/results/perception \\
         --noise data/results/perception_noise
+    .venv/bin/python scripts/perception_table.py data/results/any_object \\
+        data/results/any_object_depth
 """
 
 from __future__ import annotations
@@ -23,16 +28,33 @@ import numpy as np
 
 from reorient.evaluation.runner import read_rows
 from reorient.evaluation.stats import UP_RIGHT_DEG, wilson_interval
-from reorient.geometry.objects import OBJECT_KINDS
+from reorient.geometry.objects import ALL_KINDS, OBJECT_KINDS
 from reorient.rollout.judge import EXCLUDED_LABELS
 
 
-def _slip(folder: Path) -> dict[tuple[int, int], dict]:
+def _runs(folder: Path) -> list[Path]:
+    """``folder`` if it holds an evaluation, else its subfolders that do (an any-object study's
+    sets), by name."""
+    if any(folder.glob("trials.jsonl*")):
+        return [folder]
+    return sorted(q for q in folder.iterdir() if q.is_dir() and any(q.glob("trials.jsonl*")))
+
+
+def _slip(folder: Path) -> dict[tuple[str, int, int], dict]:
+    """The slip rows of the evaluation in ``folder`` (or of each subfolder's: :func:`_runs`), by
+    (set, scene, object index)."""
     return {
-        (r["scene"], r["object_index"]): r
-        for r in read_rows(folder / "trials.jsonl")
+        (run.name if run != folder else "", r["scene"], r["object_index"]): r
+        for run in _runs(folder)
+        for r in read_rows(run / "trials.jsonl")
         if r["mode"] == "slip"
     }
+
+
+def _kinds(rows: list[dict]) -> list[str]:
+    """The object kinds in ``rows``, in the registry's order."""
+    seen = {r["object"] for r in rows}
+    return [k for k in ALL_KINDS if k in seen]
 
 
 def _rate(rows: list[dict]) -> str:
@@ -60,14 +82,14 @@ def main() -> int:
     args = p.parse_args()
     truth, depth = _slip(args.truth), _slip(args.depth)
     keys = sorted(set(truth) & set(depth))
-    scenes = len({s for s, _ in keys})
+    scenes = len({(a, s) for a, s, _ in keys})
     print(f"{scenes} scenes in both (slip); the depth run's failures by label in the last column\n")
     print("| object | truth: success [95% CI] | depth: success [95% CI] | "
           "pos mm (moved) truth / depth | centre mm | yaw deg | up deg | up right | turn deg | "
-          "extent mm | "
+          "extent mm | second looks | "
           "own check agrees | depth failures |")  # fmt: skip
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for kind in OBJECT_KINDS:
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for kind in _kinds([truth[k] for k in keys]):
         ks = [k for k in keys if truth[k]["object"] == kind]
         ks = [k for k in ks if truth[k]["failure"] not in EXCLUDED_LABELS
               and depth[k]["failure"] not in EXCLUDED_LABELS]  # fmt: skip
@@ -84,12 +106,13 @@ def main() -> int:
             if not r["success"]:
                 fails[r["failure"]] = fails.get(r["failure"], 0) + 1
         why = ", ".join(f"{v} {k}" for k, v in sorted(fails.items())) or "-"
+        looks = sum((r.get("looks") or 0) > 1 for r in d)
         pos = " / ".join(_med(_moved(x), "position_error_m", 1e3) for x in (t, d))
         centre = _med(d, "est_center_error_m", 1e3)
         print(f"| {kind} | {_rate(t)} | {_rate(d)} | {pos} | {centre} | "
               f"{_med(d, 'est_yaw_error_deg')} | {_med(d, 'est_up_error_deg')} | {right} | "
               f"{_med(d, 'est_turn_error_deg')} | "
-              f"{_med(d, 'est_extent_error_m', 1e3)} | {agree} | {why} |")  # fmt: skip
+              f"{_med(d, 'est_extent_error_m', 1e3)} | {looks} | {agree} | {why} |")  # fmt: skip
     if args.noise is not None:
         runs = sorted(args.noise.glob("*_*mm"))
         print("\nSuccess (slip) against depth noise at 1 m and segmenter, the same scenes:\n")

@@ -121,6 +121,12 @@ STUDIES: tuple[Study, ...] = (
         "three YCB sets and the primitives from their resting poses, 100 scenes each",
     ),
     Study(
+        "any_object_depth",
+        ("any_object_depth",),
+        _SHELL + "any_object_depth_study.sh {root}",
+        "the any-object study's slip scenes planned from the depth camera (docs/perception.md)",
+    ),
+    Study(
         "crowded",
         ("crowded",),
         _SHELL + "crowded_study.sh {root}",

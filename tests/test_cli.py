@@ -29,8 +29,6 @@ def _fails(argv, capsys):
         (["demo", "--perception", "lidar"], "choose from 'truth', 'depth'"),
         (["evaluate", "--segmentation", "oracle"], "choose from 'geometric', 'render'"),
         (["demo", "--perception", "depth", "--depth-noise", "-1"], "depth noise must be >= 0 mm"),
-        (["demo", "--perception", "depth", "--objects", "sugar_box"], "no estimator for"),
-        (["evaluate", "--perception", "depth", "--objects", "sugar_box"], "no estimator for"),
         (["evaluate", "--path-search", "global"], "choose from 'local', 'grid'"),
     ],
 )

@@ -7,7 +7,13 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from reorient.evaluation.stats import summarize
-from reorient.geometry.objects import ObjectSpec, object_box, resting_pose_on_table
+from reorient.geometry.objects import (
+    ALL_KINDS,
+    PERCEIVED_KINDS,
+    ObjectSpec,
+    object_box,
+    resting_pose_on_table,
+)
 from reorient.perception.estimate import ObjectEstimate
 from reorient.perception.fit import EstimatedBox
 from reorient.perception.perceive import (
@@ -175,7 +181,7 @@ def test_truth_rows_say_so_and_carry_no_estimates(ik):
 
 
 def test_one_rule_says_which_kinds_the_cameras_can_perceive():
-    with pytest.raises(ValueError, match=r"no estimator for \['sugar_box'\]; valid kinds"):
-        PerceptionConfig(source="depth").check_kinds(["cuboid", "sugar_box"])
-    PerceptionConfig(source="depth").check_kinds(["cuboid", "cylinder", "bottle"])
-    PerceptionConfig().check_kinds(["sugar_box"])  # truth: the simulator's poses, any kind
+    assert PERCEIVED_KINDS == ALL_KINDS  # every registered kind has an estimator
+    PerceptionConfig(source="depth").check_kinds(list(ALL_KINDS))
+    with pytest.raises(ValueError, match=r"Unknown object kind .teapot.; valid kinds"):
+        PerceptionConfig(source="depth").check_kinds(["cuboid", "teapot"])

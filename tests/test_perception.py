@@ -4,8 +4,15 @@ box fit, the geometric segmenter."""
 import mujoco
 import numpy as np
 import pytest
+from scipy.spatial.transform import Rotation
 
-from reorient.geometry.objects import ObjectSpec, bottle_mesh, resting_pose_on_table
+from reorient.geometry.mesh_object import object_model
+from reorient.geometry.objects import (
+    MESH_KINDS,
+    ObjectSpec,
+    lowest_point_height,
+    resting_pose_on_table,
+)
 from reorient.perception import (
     DepthNoise,
     backproject,
@@ -24,10 +31,12 @@ from reorient.perception.estimate import (
     estimate_objects,
     match_estimates,
 )
+from reorient.perception.perceive import belief
 from reorient.perception.register import register_mesh
 from reorient.rollout.controller import settle
 from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
-from reorient.sim.sampling import lying_pose, sample_scene, scene_rng
+from reorient.sim.panda import LOOK_Q
+from reorient.sim.sampling import sample_scene, scene_rng
 from reorient.sim.scene import TABLE_Z, build_scene
 
 
@@ -63,7 +72,10 @@ def test_box_fit_is_exact_without_noise(yaw):
 def test_box_fit_stays_within_millimetres_at_one_millimetre_noise():
     rng = np.random.default_rng(3)
     pts = _box_cloud([0.2, 0.05, 0.05], [0.45, -0.2], 0.7, rng=rng)
-    pts += rng.normal(scale=0.001, size=pts.shape)
+    # Depth noise moves each point along its ray from a camera overhead.
+    rays = pts - [0.1, 0.0, TABLE_Z + 1.4]
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    pts += rng.normal(scale=0.001, size=(len(pts), 1)) * rays
     box = gravity_aligned_box(pts, TABLE_Z)
     assert np.abs(box.extents - [0.2, 0.05, 0.05]).max() < 0.005
     assert np.linalg.norm(box.center[:2] - [0.45, -0.2]) < 0.002
@@ -225,28 +237,43 @@ def test_both_segmenters_find_the_same_objects(rendered):
     assert abs(np.cos(cyl.yaw)) < 0.05  # the long side along y
 
 
-@pytest.mark.parametrize("yaw_deg", [30.0, 200.0])
-def test_the_bottle_cap_direction_is_found_by_registration(yaw_deg):
-    bottle = ObjectSpec.bottle()
-    X = lying_pose(bottle, yaw_deg, [0.5, -0.15])
-    scene = build_scene([bottle], [X])
+@pytest.mark.parametrize("kind", MESH_KINDS)
+def test_a_scan_is_registered_on_each_of_its_resting_poses(kind):
+    """Every resting pose of every scan, at a drawn turn and place, rendered by the overhead
+    camera at 1 mm noise: the registration finds where its up axis points (what the pivots are
+    planned for; up to the half turns that look alike to a depth camera, ``look_alike_turns_O``:
+    the soup can's two ends) and its place."""
+    spec = ObjectSpec.scan(kind)
+    model = object_model(spec)
+    rng = np.random.default_rng(3)
+    scene = build_scene([spec], [model.graph.poses[0].X_WO([0.5, 0.0], TABLE_Z)])
     data = scene.make_data()
-    settle(scene, data)
-    X_true = scene.object_pose(data, 0)
+    data.qpos[scene.arm_qpos_adr] = LOOK_Q  # the arm out of the camera's view
     w, h = CAMERA_RESOLUTION["overhead"]
-    with mujoco.Renderer(scene.model, height=h, width=w) as renderer:
-        depth = render_depth(renderer, data, "overhead")
     K = intrinsics(scene.model, "overhead", w, h)
-    noisy = DepthNoise(sigma_1m=0.001).apply(depth, K, np.random.default_rng(1))
-    pts = backproject(noisy, K, camera_pose(scene.model, data, "overhead"))
-    (cloud,) = cluster_points(remove_table(pts, TABLE_Z))
-    box = gravity_aligned_box(cloud, TABLE_Z)
-    reg = register_mesh(cloud, bottle_mesh(), bottle, box, TABLE_Z)
-    cap_true, cap_est = X_true[:3, 2], reg.X_WO[:3, 2]
-    assert np.degrees(np.arccos(np.clip(cap_true @ cap_est, -1, 1))) < 10.0
-    # Its position is still 1-2 cm off on this one-sided view (11 and 22 mm here): what the
-    # registration gives today is the cap's direction, not the pose (see register.py).
-    assert np.linalg.norm(reg.X_WO[:2, 3] - X_true[:2, 3]) < 0.03
+    eye = camera_pose(scene.model, data, "overhead")[:3, 3]
+    noise = DepthNoise(sigma_1m=0.001)
+    with mujoco.Renderer(scene.model, height=h, width=w) as renderer:
+        for pose in model.graph.poses:
+            X = pose.X_WO([rng.uniform(0.4, 0.65), rng.uniform(-0.3, 0.3)], TABLE_Z)
+            X[:3, :3] = Rotation.from_euler("z", rng.uniform(0, 2 * np.pi)).as_matrix() @ X[:3, :3]
+            scene.set_object_pose(data, 0, X)
+            mujoco.mj_forward(scene.model, data)
+            depth = noise.apply(render_depth(renderer, data, "overhead"), K, rng)
+            pts = backproject(depth, K, camera_pose(scene.model, data, "overhead"))
+            (cloud,) = cluster_points(remove_table(pts, TABLE_Z))
+            box = gravity_aligned_box(cloud, TABLE_Z)
+            reg = register_mesh(cloud, spec, box, TABLE_Z, eye, rng)
+            up = X[:3, :3] @ model.up_axes_O[0]
+            up_err = min(
+                np.degrees(
+                    np.arccos(np.clip(up @ (reg.X_WO[:3, :3] @ S @ model.up_axes_O[0]), -1, 1))
+                )
+                for S in (np.eye(3), *model.look_alike_turns_O)
+            )
+            assert up_err < 5.0, (pose.index, up_err)
+            assert np.linalg.norm(reg.X_WO[:2, 3] - X[:2, 3]) < 0.004, pose.index
+            assert abs(lowest_point_height(spec, reg.X_WO, TABLE_Z)) < 1e-9  # on the table
 
 
 def test_estimates_of_a_random_scene_match_its_objects():
@@ -265,7 +292,10 @@ def test_estimates_of_a_random_scene_match_its_objects():
                                    segmenter=segmenter)  # fmt: skip
             matched = match_estimates(scene, data, est)
             assert all(m is not None for m in matched), segmenter
+            eye = camera_pose(scene.model, data, "overhead")[:3, 3]
             for k, m in enumerate(matched):
-                err = estimate_errors(scene.objects[k], scene.object_pose(data, k), m, TABLE_Z)
+                obj, X = scene.objects[k], scene.object_pose(data, k)
+                b = belief(obj.kind, m, TABLE_Z, rng, eye)
+                err = estimate_errors(obj, X, m, TABLE_Z, X_WO_estimated=b.X_WO)
                 assert err["est_center_error_m"] < 0.01, (segmenter, k, err)
                 assert err["est_up_error_deg"] < 10.0, (segmenter, k, err)

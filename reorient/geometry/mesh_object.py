@@ -43,6 +43,11 @@ ROUND_FILL = 0.85
 #: Largest distance of a scan's turned vertices from its surface for the turn to be a symmetry
 #: [m] (scan noise and small asymmetries such as a label's relief are below it).
 SYMMETRY_TOL = 0.003
+#: A half turn that moves the surface by at most this (90th percentile) looks alike to a depth
+#: camera [m]: about a pixel of the overhead camera on the table (3.2 mm) plus its noise.
+LOOK_ALIKE_TOL = 0.004
+#: Surface points sampled to measure it.
+LOOK_ALIKE_SAMPLES = 20_000
 #: Largest raise of a slip grasp above the axis of a round section lying across the grasp [m]:
 #: pads above its axis squeeze it down and out of the grasp.
 ROUND_GRASP_RAISE = 0.003
@@ -146,6 +151,22 @@ class ObjectModel:
             flip = Rotation.from_rotvec(np.pi * np.eye(3)[int(np.argmin(np.abs(up)))]).as_matrix()
             turns += [T @ flip for T in turns]
         return turns
+
+    @cached_property
+    def look_alike_turns_O(self) -> tuple[np.ndarray, ...]:
+        """The half turns about its body axes that a depth camera cannot tell from no turn: those
+        that move its surface by at most ``LOOK_ALIKE_TOL`` (the 90th percentile of the turned
+        surface's distance from the surface), as body-frame rotations. The soup can upside down
+        (every half turn) and the sugar box turned over onto its other broad face look alike;
+        only colour tells them apart, and the simulator's scans have none."""
+        points, _ = trimesh.sample.sample_surface_even(self.mesh, LOOK_ALIKE_SAMPLES, seed=0)
+        tree = cKDTree(points)
+        out = []
+        for axis in np.eye(3):
+            turn = Rotation.from_rotvec(np.pi * axis).as_matrix()
+            if np.quantile(tree.query(points @ turn.T)[0], 0.9) <= LOOK_ALIKE_TOL:
+                out.append(turn)
+        return tuple(out)
 
     def grasp_raise_limit(self, box: OrientedBox) -> float:
         """How far above mid-thickness a slip grasp may sit to keep a turning object off the palm

@@ -87,7 +87,7 @@ def _registry() -> dict[str, ObjectKind]:
     ]  # fmt: skip
     kinds += [
         ObjectKind(k, "mesh", (), mesh=a.mesh, collision_parts=a.collision_parts, mass=a.mass,
-                   upright_axis=a.upright_axis)
+                   upright_axis=a.upright_axis, estimator="mesh_registration")
         for k, a in assets.ycb_assets().items()
     ]  # fmt: skip
     return {k.name: k for k in kinds}

@@ -19,10 +19,9 @@ import mujoco
 import numpy as np
 
 from reorient.geometry.mesh_object import object_model, symmetric_angle_deg
-from reorient.geometry.objects import ObjectSpec, object_box, object_mesh
+from reorient.geometry.objects import ObjectSpec, object_box
 from reorient.perception.depth import DepthNoise, backproject, intrinsics, render_depth
 from reorient.perception.fit import EstimatedBox, gravity_aligned_box
-from reorient.perception.register import register_mesh
 from reorient.perception.segment import (
     cluster_points,
     remove_table,
@@ -148,11 +147,14 @@ def estimate_errors(
     between the longer horizontal sides, modulo 180 deg; ``est_extent_error_m``: the largest
     difference of the sorted horizontal sides and of the heights; ``est_up_error_deg``: between
     the estimated and true up axes (a primitive's longest side, either way round; a scan's up
-    axis from ``X_WO_estimated``, its estimated pose, or, without one, from a registration made
-    here); ``est_turn_error_deg`` (with ``X_WO_estimated``, in the true body frame): the angle
+    axis from ``X_WO_estimated``, its estimated pose, which a scan's errors need);
+    ``est_turn_error_deg`` (with ``X_WO_estimated``, in the true body frame): the angle
     between the estimated and true orientations with the object's symmetry removed
     (:func:`reorient.geometry.mesh_object.symmetric_angle_deg`: the bottle's turn about its own
     axis included, modulo its half turn), else NaN.
+
+    Raises:
+        ValueError: For a scan without ``X_WO_estimated``.
     """
     true = object_box(obj, X_WO)
     R = true.X_WB[:3, :3]
@@ -170,8 +172,7 @@ def estimate_errors(
     up_true = obj.upright_axes_W(X_WO)[0]
     if obj.is_mesh:
         if X_WO_estimated is None:
-            mesh = object_mesh(obj.kind)
-            X_WO_estimated = register_mesh(est.points, mesh, obj, est.box, table_z).X_WO
+            raise ValueError(f"the errors of a {obj.kind} need its registered pose")
         up_est = X_WO_estimated[:3, :3] @ object_model(obj).up_axes_O[0]
         up_err = np.degrees(np.arccos(np.clip(up_est @ up_true, -1.0, 1.0)))
     else:

@@ -15,8 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
-#: Percent of the points trimmed at each end of each extent (noise and stray pixels).
+#: Percent of the points trimmed at each end of each extent (noise and stray pixels), but no
+#: more than ``TRIM_POINTS`` points: stray pixels come in counts, not in shares of the object, and
+#: a share trimmed a share of each side off a dense cloud (the wrist camera's 10,000-20,000 points
+#: of a box came out 2-3 mm short along its 100-200 mm length with 1%).
 TRIM_PERCENT = 1.0
+TRIM_POINTS = 10
 
 
 @dataclass(frozen=True)
@@ -51,7 +55,8 @@ def gravity_aligned_box(
     """Fit a box standing on the table at ``table_z`` to an object's points (n, 3) [m].
 
     The rectangle: for each edge direction of the convex hull of the points' table-plane
-    projection, the extents between the ``trim`` and ``100 - trim`` percentiles along it and
+    projection, the extents between the ``trim`` and ``100 - trim`` percentiles (``trim`` at most
+    ``TRIM_POINTS`` points) along it and
     across it; the one of least area wins; ``pixel`` [m] is added to each side of it, half at each
     end (an edge correction for the pixels: see :data:`reorient.perception.perceive.EDGE_PIXELS`).
     The height: the top's height, the mode of the upper half of the points' heights
@@ -64,6 +69,7 @@ def gravity_aligned_box(
     pts = np.asarray(points, dtype=float)
     if len(pts) < 3:
         raise ValueError(f"a box needs at least 3 points, got {len(pts)}")
+    trim = min(trim, 100.0 * TRIM_POINTS / len(pts))
     xy = pts[:, :2]
     try:
         hull = ConvexHull(xy)

@@ -40,6 +40,7 @@ estimate there is not seen, a ``perception`` failure.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
@@ -52,8 +53,6 @@ from reorient.geometry.objects import (
     ObjectSpec,
     object_box,
     object_kind,
-    object_mesh,
-    resting_pose_on_table,
     upright_axes,
 )
 from reorient.perception.depth import DepthNoise, backproject, intrinsics, render_depth
@@ -65,8 +64,8 @@ from reorient.perception.estimate import (
     match_estimates,
 )
 from reorient.perception.fit import EstimatedBox, gravity_aligned_box
-from reorient.perception.register import refine_position, register_mesh
-from reorient.perception.segment import render_labels
+from reorient.perception.register import register_mesh
+from reorient.perception.segment import cluster_points, remove_table, render_labels
 from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
 from reorient.sim.scene import Scene
 
@@ -74,6 +73,13 @@ from reorient.sim.scene import Scene
 PERCEPTION_SOURCES = ("truth", "depth")
 #: The cameras a look fuses.
 LOOK_CAMERAS = ("overhead", "wrist")
+#: The wrist camera's points of an object are taken within this of its prior box [m].
+SECOND_LOOK_CROP = 0.015
+#: Fewest points of the object in the wrist camera's image for a second look to count.
+SECOND_LOOK_MIN_POINTS = 100
+#: The same for the fused cloud of a second look: the wrist camera, above the object's middle,
+#: sees both edges of a side alike.
+SECOND_LOOK_EDGE_PIXELS = 0.0
 #: Pixels added to each side of a box's rectangle, in total (half at each end): the edge facing
 #: away from the camera is seen at the last pixel centre on the object, on average half a pixel
 #: inside; the edge facing it is seen exactly (the side below it projects onto it). Measured on 8
@@ -147,11 +153,14 @@ class Belief:
             known model).
         X_WO: Its perceived pose, in the body frame of ``spec``, (4, 4).
         estimate: The segment and its box.
+        looks: The looks its points come from: 1 (the overhead camera), 2 (and a second look
+            with the wrist camera, :meth:`Perceiver.second_look`).
     """
 
     spec: ObjectSpec
     X_WO: np.ndarray
     estimate: ObjectEstimate
+    looks: int = 1
 
 
 @dataclass(frozen=True)
@@ -245,6 +254,52 @@ class Perceiver:
             for obj, est in zip(self.scene.objects, matched, strict=True)
         ]
 
+    def second_look(self, data: mujoco.MjData, prior: Belief) -> Belief | None:
+        """A second look at one object with the wrist camera, from where the arm is: its points
+        there (the robot's pixels removed, the table removed, the cluster nearest the prior's
+        box within ``SECOND_LOOK_CROP`` of it) fused with the prior's own points, and the belief
+        made again from both, each camera's model side seen from its own eye; None if the wrist
+        camera sees too little of it (``SECOND_LOOK_MIN_POINTS``)."""
+        cam = "wrist"
+        if cam not in self.renderers:
+            w, h = CAMERA_RESOLUTION[cam]
+            self.renderers[cam] = mujoco.Renderer(self.scene.model, height=h, width=w)
+        renderer = self.renderers[cam]
+        depth = render_depth(renderer, data, cam)
+        K = intrinsics(self.scene.model, cam, renderer.width, renderer.height)
+        noisy = self.config.noise.apply(depth, K, self.rng)
+        seg = render_labels(renderer, data, cam, (*self.scene.body_ids, *self.robot_bodies))
+        noisy[seg >= len(self.scene.objects)] = 0.0  # the self-filter
+        X_WC = camera_pose(self.scene.model, data, cam)
+        points = remove_table(backproject(noisy, K, X_WC), self.scene.table_z)
+        near = _near_box(points, prior.estimate.box, SECOND_LOOK_CROP)
+        clusters = cluster_points(near) if len(near) else []
+        if not clusters:
+            return None
+        centre = prior.estimate.box.center[:2]
+        mine = min(clusters, key=lambda c: float(np.linalg.norm(c[:, :2].mean(0) - centre)))
+        if len(mine) < SECOND_LOOK_MIN_POINTS:
+            return None
+        fused = np.concatenate([prior.estimate.points, mine])
+        pixel = SECOND_LOOK_EDGE_PIXELS * float(X_WC[2, 3] - self.scene.table_z) / K[1, 1]
+        try:
+            box = gravity_aligned_box(fused, self.scene.table_z, pixel=pixel)
+        except ValueError:
+            return None
+        est = ObjectEstimate(box, fused, prior.estimate.label)
+        overhead = camera_pose(self.scene.model, data, self.cameras[0])[:3, 3]
+        eyes = np.stack([overhead, X_WC[:3, 3]])
+        b = belief(prior.spec.kind, est, self.scene.table_z, self.rng, eyes, pixel)
+        return dataclasses.replace(b, looks=prior.looks + 1)
+
+
+def _near_box(points: np.ndarray, box: EstimatedBox, margin: float) -> np.ndarray:
+    """The points whose position in the table plane lies within ``margin`` of ``box``'s
+    rectangle [m]."""
+    local = (points[:, :2] - box.center[:2]) @ box.X_WB[:2, :2]
+    half = 0.5 * box.extents[:2] + margin
+    return points[np.all(np.abs(local) <= half, axis=1)]
+
 
 def belief(
     kind: str,
@@ -325,20 +380,17 @@ def _mesh_belief(
     camera: np.ndarray | None = None,
     pixel: float = 0.0,
 ) -> Belief:
-    """A scan registered to the points (lying), or standing on its base (taller than long)."""
-    box = est.box
-    spec, mesh = ObjectSpec.scan(kind), object_mesh(kind)
-    lying = box.extents[2] < box.extents[0]
-    if lying:
-        R = register_mesh(est.points, mesh, spec, box, table_z, rng, camera).X_WO[:3, :3]
-    else:  # standing (it is taller than long): its up axis up
-        R = box.X_WB[:3, :3]
-    X = resting_pose_on_table(spec, R, box.center[:2], table_z)
-    offset = object_box(spec, X).center[:2] - X[:2, 3]
-    X = resting_pose_on_table(spec, X[:3, :3], box.center[:2] - offset, table_z)
-    if lying and camera is not None:
-        X = refine_position(est.points, mesh, X, camera, rng=rng)
-    return Belief(spec, X, est)
+    """A scan's mesh registered to the points on one of its resting poses
+    (:func:`reorient.perception.register.register_mesh`), seen from ``camera``.
+
+    Raises:
+        ValueError: Without the camera's position (the registration matches the model's side
+            that faces it).
+    """
+    if camera is None:
+        raise ValueError(f"registering a {kind} needs the camera's position")
+    spec = ObjectSpec.scan(kind)
+    return Belief(spec, register_mesh(est.points, spec, est.box, table_z, camera, rng).X_WO, est)
 
 
 #: The estimators by name (:data:`reorient.geometry.objects.ESTIMATORS`).

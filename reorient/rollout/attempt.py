@@ -40,7 +40,7 @@ from reorient.rollout.judge import (
     judge_pivot,
     tilt_deg,
 )
-from reorient.rollout.look import Eyes, believed, look
+from reorient.rollout.look import Eyes, believed, look, needs_second_look, second_look
 from reorient.rollout.moves import REST_STEP, approach, wait_for_rest
 from reorient.rollout.multipivot import MAX_PIVOTS, UPRIGHT, next_pivot
 from reorient.rollout.recording import RolloutRecorder
@@ -319,8 +319,9 @@ def reorient_one(
 
 def _seen(run: Rollout, res: ObjectResult) -> None:
     """With perception, the belief object ``res.index`` is planned from: after it is at rest,
-    the last look if it still shows the scene, else a new one; raises ``perception`` if the
-    object is not seen."""
+    the last look if it still shows the scene, else a new one, and where its pivot needs more
+    than that look can tell (:func:`needs_second_look`) a second look with the wrist camera;
+    raises ``perception`` if the object is not seen."""
     eyes, i = run.eyes, res.index
     assert eyes is not None
     waited = wait_for_rest(run.scene, run.ctrl, [i])  # plan from rest (see reorient_one)
@@ -341,17 +342,46 @@ def _seen(run: Rollout, res: ObjectResult) -> None:
     res.est_errors = belief_errors(
         run.scene.objects[i], run.scene.object_pose(data, i), b, run.scene.table_z
     )
+    if needs_second_look(b):
+        _looked_again(run, res)
+
+
+def _looked_again(run: Rollout, res: ObjectResult) -> None:
+    """A second look at object ``res.index`` with the wrist camera (:func:`second_look`); its
+    belief and errors are the fused look's where it saw the object."""
+    assert run.eyes is not None
+    fused = second_look(run.scene, run.ctrl, run.eyes, run.ik, res.index, run.spans)
+    if fused is None:
+        return
+    data, i = run.ctrl.data, res.index
+    res.belief = res.seen[i] = fused
+    res.est_errors = belief_errors(
+        run.scene.objects[i], run.scene.object_pose(data, i), fused, run.scene.table_z
+    )
 
 
 def _pivots(run: Rollout, res: ObjectResult, edge: int | None, rrt_seed: int) -> None:
-    """Its pivots (one, or pivot by pivot through its pivot graph), then its own check after a
-    hold (and with perception, the robot's own check on what it sees)."""
+    """Its pivots (one, or pivot by pivot through its pivot graph, each planned from where the
+    last one left it: with perception, from a look after it), then its own check after a hold
+    (and with perception, the robot's own check on what it sees)."""
     scene, ctrl, i = run.scene, run.ctrl, res.index
     for step in range(MAX_PIVOTS):
         if step:  # the next pivot of a longer plan, from where the last one left it
             ctrl.hold(OBJECT_HOLD)
-            wait_for_rest(scene, ctrl, [i])
-        ups = next_pivot(scene, ctrl.data, res, step)
+            if run.eyes is None:
+                wait_for_rest(scene, ctrl, [i])
+            else:
+                _seen(run, res)
+        obj, X = scene.objects[i], scene.object_pose(ctrl.data, i)
+        if res.belief is not None:
+            obj, X = res.belief.spec, res.belief.X_WO
+        try:
+            ups = next_pivot(obj, X, res.pivots, step)
+        except PlanningFailure as err:
+            if run.eyes is None or step:
+                raise
+            # The true pose has a plan (else the object is labelled unreachable, untried).
+            raise PlanningFailure("perception", f"believed unreachable: {err.detail}") from None
         if ups is UPRIGHT:
             break
         reorient_one(run, res, edge, rrt_seed + 1000 * step, up_axes_W=ups)

@@ -11,13 +11,16 @@ from typing import Any
 
 import numpy as np
 
-from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec
+from reorient.geometry.edges import GRASP_MARGIN, GRIPPER_MAX_OPENING
+from reorient.geometry.mesh_object import object_model
+from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, object_box
 from reorient.perception.perceive import (
     Belief,
     Perceiver,
     body_frame_to_true,
     perceived_tilt_ok,
 )
+from reorient.planning.ik import PandaIK
 from reorient.planning.pivot import (
     PlanningFailure,
 )
@@ -25,12 +28,24 @@ from reorient.rollout.controller import Controller
 from reorient.rollout.moves import approach
 from reorient.rollout.recording import RolloutRecorder
 from reorient.rollout.results import Spans
+from reorient.sim.cameras import CAMERA_FOVY, CAMERA_RESOLUTION, camera_pose
 from reorient.sim.panda import HOME_Q, look_q
 from reorient.sim.scene import Scene
 
 #: Largest joint difference [rad] at which the arm counts as in its look posture already.
 LOOK_TOL = 0.01
 
+
+#: A belief with a pivot from where it rests whose grasp width is within this of the gripper's
+#: limit (``GRIPPER_MAX_OPENING - GRASP_MARGIN``), either side, is looked at again with the wrist
+#: camera [m]: the overhead camera's pixel is 3.2 mm on the table, and a box at the 70 mm limit
+#: seen a millimetre or two wider has no graspable edge.
+GRASP_LIMIT_BAND = 0.003
+#: The wrist camera looks from at least this far above the object's top [m] (the D405's range
+#: starts at 7 cm; closer, the fingers fill the image).
+SECOND_LOOK_MIN_DISTANCE = 0.18
+#: The whole object and this much around it fill the wrist camera's image [m].
+SECOND_LOOK_MARGIN = 0.03
 
 #: A perceived object that moved more than this between two looks has moved [m] (twice
 #: ``DISTURB_DISTANCE``: well above the estimates' noise of a few millimetres).
@@ -111,3 +126,66 @@ def perceived_moved(before: Belief | None, after: Belief | None) -> bool:
     moved = np.linalg.norm(after.estimate.box.center - before.estimate.box.center)
     stood = perceived_tilt_ok(before, UPRIGHT_TOL_DEG) != perceived_tilt_ok(after, UPRIGHT_TOL_DEG)
     return bool(moved > PERCEIVED_MOVE or stood)
+
+
+def needs_second_look(b: Belief) -> bool:
+    """Whether the belief's uncertainty matters to its pivot: a pivot from the resting pose it
+    is believed on needs a grasp within ``GRASP_LIMIT_BAND`` of the gripper's limit."""
+    model = object_model(b.spec)
+    pose = model.resting_pose(b.X_WO[:3, :3])
+    limit = GRIPPER_MAX_OPENING - GRASP_MARGIN
+    return any(
+        abs(p.width - limit) <= GRASP_LIMIT_BAND
+        for p in model.graph.pivots
+        if p.source == pose.index
+    )
+
+
+def second_look_pose(scene: Scene, data: Any, b: Belief) -> np.ndarray:
+    """The tcp pose from which the wrist camera looks straight down at the believed object, its
+    longer side along the image's wider axis, high enough for the whole object and
+    ``SECOND_LOOK_MARGIN`` around it to fit the image (at least ``SECOND_LOOK_MIN_DISTANCE``
+    above its top), (4, 4)."""
+    box = object_box(b.spec, b.X_WO)
+    R, ext = box.R_WB, np.asarray(box.extents, dtype=float)
+    horiz = sorted((k for k in range(3) if abs(R[2, k]) < np.sqrt(0.5)), key=lambda k: -ext[k])
+    along = R[:, horiz[0]] * [1.0, 1.0, 0.0]
+    along /= np.linalg.norm(along)
+    w, h = CAMERA_RESOLUTION["wrist"]
+    tan_y = np.tan(np.radians(CAMERA_FOVY["wrist"]) / 2)
+    tan_x = tan_y * w / h
+    distance = max(
+        SECOND_LOOK_MIN_DISTANCE,
+        (0.5 * ext[horiz[0]] + SECOND_LOOK_MARGIN) / tan_x,
+        (0.5 * ext[horiz[1]] + SECOND_LOOK_MARGIN) / tan_y,
+    )
+    X_WC = np.eye(4)  # the camera looks along its -z: world down
+    z = np.array([0.0, 0.0, 1.0])
+    X_WC[:3, :3] = np.column_stack([along, np.cross(z, along), z])
+    X_WC[:3, 3] = [*box.center[:2], box.vertices[:, 2].max() + distance]
+    X_C_tcp = np.linalg.inv(camera_pose(scene.model, data, "wrist")) @ scene.tcp_pose(data)
+    return X_WC @ X_C_tcp
+
+
+def second_look(
+    scene: Scene, ctrl: Controller, eyes: Eyes, ik: PandaIK, i: int, spans: Spans
+) -> Belief | None:
+    """Move the wrist camera above object ``i`` (:func:`second_look_pose`), look with it, and
+    return the belief fused from both looks (kept in ``eyes.last``), or None where the pose has
+    no IK solution, no path leads there, or the wrist camera sees too little of the object."""
+    b = eyes.last[i]
+    assert b is not None
+    X = second_look_pose(scene, ctrl.data, b)
+    sol = ik.solve_with_seeds(X, [eyes.q_work, scene.arm_q(ctrl.data)])
+    if not sol.success:
+        return None
+    try:
+        approach(scene, ctrl, sol.q, eyes.seed + 3, spans)
+    except PlanningFailure:
+        return None
+    eyes.fresh = False  # the arm is in the overhead camera's view
+    with spans("perceive_s"):
+        fused = eyes.perceiver.second_look(ctrl.data, b)
+    if fused is not None:
+        eyes.last[i] = fused
+    return fused

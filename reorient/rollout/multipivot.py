@@ -3,17 +3,13 @@ brings vertical, from where the last one left the object (every object, however 
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
 
 from reorient.geometry.mesh_object import object_model
-from reorient.geometry.objects import object_box
+from reorient.geometry.objects import ObjectSpec, object_box
 from reorient.planning.pivot import (
     PlanningFailure,
 )
-from reorient.rollout.results import ObjectResult
-from reorient.sim.scene import Scene
 
 #: The most pivots of one object's plan through its pivot graph.
 MAX_PIVOTS = 3
@@ -23,27 +19,28 @@ MAX_PIVOTS = 3
 UPRIGHT = np.zeros(3)
 
 
-def next_pivot(scene: Scene, data: Any, res: ObjectResult, step: int) -> np.ndarray | None:
-    """What the next pivot of object ``res.index`` brings vertical: None, one of its upright axes
-    (the last pivot of its plan: for an object lying on its side, the only one); else, where its
-    plan through its pivot graph (:mod:`reorient.geometry.stable`) from where it rests now has
-    more pivots, the inward normal of the first pivot's target face in world (squared to the
-    planning box's edges), (1, 3); ``UPRIGHT`` if a pivot already stood it up.
+def next_pivot(obj: ObjectSpec, X: np.ndarray, pivots: int, step: int) -> np.ndarray | None:
+    """What the next pivot of an object ``obj`` at pose ``X`` (the planner's view of it: the
+    simulator's pose, or with perception the belief of a look made after the last pivot) brings
+    vertical: None, one of its upright axes (the last pivot of its plan: for an object lying on
+    its side, the only one); else, where its plan through its pivot graph
+    (:mod:`reorient.geometry.stable`) from where it rests now has more pivots, the inward normal
+    of the first pivot's target face in world (squared to the planning box's edges), (1, 3);
+    ``UPRIGHT`` if a pivot already stood it up (``step`` > 0 is a pivot after the first;
+    ``pivots`` counts those made, for the failure's words).
 
     Raises:
-        PlanningFailure: ``no_edge`` if a pivot left it on a face from which no graspable pivots
-            lead upright.
+        PlanningFailure: ``no_edge`` if it rests on a face from which no graspable pivots lead
+            upright.
     """
-    obj = scene.objects[res.index]
     shape = object_model(obj)
-    X = scene.object_pose(data, res.index)
     R = X[:3, :3]
     pose = shape.resting_pose(R)
     plan = shape.graph.plan(pose.index)
     if plan is None:
         raise PlanningFailure(
             "no_edge",
-            f"after {res.pivots} pivot(s) it rests on pose {pose.index}, from which no graspable "
+            f"after {pivots} pivot(s) it rests on pose {pose.index}, from which no graspable "
             "pivots lead upright",
         )
     if not plan:

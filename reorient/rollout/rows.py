@@ -81,6 +81,7 @@ class _RequiredRow(TypedDict):
     est_extent_error_m: float | None  # largest error of a side of the box [m]
     est_turn_error_deg: float | None  # orientation, the object's symmetry removed [deg]
     perceived_success: bool | None  # the robot's own check after its pivot, on what it saw
+    looks: int | None  # looks fused in that belief: 1 overhead, 2 with the wrist camera's
 
 
 class TrialRow(_RequiredRow, total=False):
@@ -171,5 +172,6 @@ def trial_row(
         "perception": res.perception,
         **{k: _num(res.est_errors[k]) if k in res.est_errors else None for k in EST_KEYS},
         "perceived_success": res.perceived_success,
+        "looks": None if res.belief is None else res.belief.looks,
     }
     return row  # type: ignore[return-value]
