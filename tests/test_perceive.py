@@ -7,6 +7,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from reorient.evaluation.stats import summarize
+from reorient.geometry.mesh_object import object_model
 from reorient.geometry.objects import (
     ALL_KINDS,
     PERCEIVED_KINDS,
@@ -28,6 +29,7 @@ from reorient.perception.perceive import (
 from reorient.planning.ik import PandaIK
 from reorient.rollout.controller import settle
 from reorient.rollout.episode import run_scene
+from reorient.rollout.look import needs_second_look, second_look_pose
 from reorient.rollout.recording import verify_recording
 from reorient.rollout.rows import ROW_KEYS, trial_row
 from reorient.sim.panda import LOOK_Q, look_q
@@ -185,3 +187,57 @@ def test_one_rule_says_which_kinds_the_cameras_can_perceive():
     PerceptionConfig(source="depth").check_kinds(list(ALL_KINDS))
     with pytest.raises(ValueError, match=r"Unknown object kind .teapot.; valid kinds"):
         PerceptionConfig(source="depth").check_kinds(["cuboid", "teapot"])
+
+
+def _looked_at_from_overhead(spec, X):
+    scene = build_scene([spec], [X])
+    data = scene.make_data()
+    settle(scene, data)
+    data.qpos[scene.arm_qpos_adr] = LOOK_Q
+    mujoco.mj_forward(scene.model, data)
+    return scene, data
+
+
+def test_a_second_look_with_the_wrist_camera_sharpens_a_box_at_the_grasp_limit():
+    box = ObjectSpec.cuboid(0.0695, 0.045, 0.15)  # 0.5 mm inside the gripper's 70 mm limit
+    scene, data = _looked_at_from_overhead(box, lying_pose(box, 35.0, [0.55, 0.12]))
+    perceiver = Perceiver(scene, PerceptionConfig("depth"), np.random.default_rng(3),
+                          cameras=("overhead",))  # fmt: skip
+    (first,) = perceiver.beliefs(data)
+    assert needs_second_look(first) and first.looks == 1
+    q = PandaIK().solve_with_seeds(second_look_pose(scene, data, first), [LOOK_Q])
+    assert q.success
+    data.qpos[scene.arm_qpos_adr] = q.q
+    mujoco.mj_forward(scene.model, data)
+    fused = perceiver.second_look(data, first)
+    perceiver.close()
+    assert fused is not None and fused.looks == 2
+    assert len(fused.estimate.points) > 5 * len(first.estimate.points)  # the near camera's
+    X = scene.object_pose(data, 0)
+    before = belief_errors(box, X, first, TABLE_Z)
+    after = belief_errors(box, X, fused, TABLE_Z)
+    assert after["est_extent_error_m"] < before["est_extent_error_m"]
+    assert after["est_center_error_m"] < before["est_center_error_m"]
+    assert after["est_extent_error_m"] < 0.001
+    # A box well inside the limit needs no second look.
+    small = ObjectSpec.cuboid(0.04, 0.03, 0.12)
+    scene, data = _looked_at_from_overhead(small, lying_pose(small, 10.0, [0.5, -0.1]))
+    perceiver = Perceiver(scene, PerceptionConfig("depth"), np.random.default_rng(0),
+                          cameras=("overhead",))  # fmt: skip
+    (b,) = perceiver.beliefs(data)
+    perceiver.close()
+    assert not needs_second_look(b)
+
+
+def test_a_scan_from_depth_is_stood_up_from_a_lying_pose(ik):
+    spec = ObjectSpec.scan("sugar_box")
+    graph = object_model(spec).graph
+    pose = next(p for p in graph.poses if graph.plan(p.index))  # lying, with a plan upright
+    result = run_scene(
+        [PlacedObject(spec, pose.X_WO([0.5, 0.1], TABLE_Z))], mode="slip", ik=ik,
+        perception=PerceptionConfig("depth"),
+    )  # fmt: skip
+    (res,) = result.objects
+    assert res.metrics is not None and res.metrics.success, res.detail
+    row = trial_row(res, 0, 0, result.wall_s)
+    assert row["looks"] == 1 and row["est_up_error_deg"] < 5.0
