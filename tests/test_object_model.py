@@ -37,9 +37,9 @@ def test_the_registry_holds_every_kind_with_its_shape_and_estimator():
     assert tuple(KINDS) == ALL_KINDS
     assert {KINDS[k].shape for k in MESH_KINDS} == {"mesh"}
     assert all(KINDS[k].mesh is not None and KINDS[k].collision_parts for k in MESH_KINDS)
-    # Perceived: the kinds with an estimator (the scans beyond the bottle have none yet).
+    # Perceived: the kinds with an estimator (every scan is registered against its mesh).
     assert tuple(k for k in ALL_KINDS if KINDS[k].estimator is not None) == PERCEIVED_KINDS
-    assert "bottle" in PERCEIVED_KINDS and "sugar_box" not in PERCEIVED_KINDS
+    assert {KINDS[k].estimator for k in MESH_KINDS} == {"mesh_registration"}
     with pytest.raises(ValueError, match="valid kinds"):
         object_kind("sphere")
     with pytest.raises(ValueError, match="Unknown shape 'cone'"):
