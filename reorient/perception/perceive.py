@@ -258,8 +258,9 @@ class Perceiver:
         """A second look at one object with the wrist camera, from where the arm is: its points
         there (the robot's pixels removed, the table removed, the cluster nearest the prior's
         box within ``SECOND_LOOK_CROP`` of it) fused with the prior's own points, and the belief
-        made again from both, each camera's model side seen from its own eye; None if the wrist
-        camera sees too little of it (``SECOND_LOOK_MIN_POINTS``)."""
+        made again from both, each camera's model side seen from its own eye (the wrist image is
+        kept as ``last``); None if the wrist camera sees too little of it
+        (``SECOND_LOOK_MIN_POINTS``)."""
         cam = "wrist"
         if cam not in self.renderers:
             w, h = CAMERA_RESOLUTION[cam]
@@ -290,6 +291,7 @@ class Perceiver:
         overhead = camera_pose(self.scene.model, data, self.cameras[0])[:3, 3]
         eyes = np.stack([overhead, X_WC[:3, 3]])
         b = belief(prior.spec.kind, est, self.scene.table_z, self.rng, eyes, pixel)
+        self.last = Look({cam: noisy}, [est])
         return dataclasses.replace(b, looks=prior.looks + 1)
 
 

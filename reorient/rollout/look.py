@@ -188,4 +188,7 @@ def second_look(
         fused = eyes.perceiver.second_look(ctrl.data, b)
     if fused is not None:
         eyes.last[i] = fused
+        if eyes.recorder is not None and eyes.perceiver.last is not None:
+            with spans("record_s"):
+                eyes.recorder.log_look(ctrl.data, eyes.perceiver.last, eyes.last)
     return fused
