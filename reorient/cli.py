@@ -567,7 +567,8 @@ def _common_options() -> _Parser:
     common.add_argument(
         "--perception", choices=PERCEPTION_SOURCES, default="truth",
         help="where the planner's object poses come from: truth (the simulator) or depth (the "
-        "overhead depth camera: segmented points, estimated boxes, verified after each pivot)",
+        "overhead depth camera, and the wrist camera where a grasp is at the gripper's limit: "
+        "segmented points, boxes and registered scans, looked at again after each pivot)",
     )  # fmt: skip
     common.add_argument(
         "--segmentation", choices=SEGMENTERS, default="geometric",

@@ -30,6 +30,7 @@ STUDIES = (
     ("randomized", ("rigid", "slip")),
     ("any_object/boxes", ("rigid", "slip")),
     ("perception", ("slip",)),
+    ("any_object_depth/boxes", ("slip",)),
 )
 #: Keys that are wall-clock measurements of the machine, not results.
 TIMINGS = {"wall_s", "plan_s", "scene_wall_s"}
