@@ -4,6 +4,7 @@ box fit, the geometric segmenter."""
 import mujoco
 import numpy as np
 import pytest
+from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 from reorient.geometry.mesh_object import object_model
@@ -31,6 +32,7 @@ from reorient.perception.estimate import (
     estimate_objects,
     match_estimates,
 )
+from reorient.perception.hull import hull_model, visible_hull
 from reorient.perception.perceive import belief
 from reorient.perception.register import register_mesh
 from reorient.rollout.controller import settle
@@ -299,3 +301,37 @@ def test_estimates_of_a_random_scene_match_its_objects():
                 err = estimate_errors(obj, X, m, TABLE_Z, X_WO_estimated=b.X_WO)
                 assert err["est_center_error_m"] < 0.01, (segmenter, k, err)
                 assert err["est_up_error_deg"] < 10.0, (segmenter, k, err)
+
+
+def test_an_unknown_object_s_visible_hull_holds_it_and_gives_a_pivot_graph():
+    """The bottle lying on its side, seen by the overhead camera as an object with no model: the
+    hull of its points and their shadow holds it, its tallest resting pose stands it up, and
+    the hull's pivot graph has a plan from where it lies."""
+    spec = ObjectSpec.scan("bottle")
+    truth = object_model(spec)
+    X = truth.graph.poses[0].X_WO([0.52, 0.08], TABLE_Z)
+    X[:3, :3] = Rotation.from_euler("z", 0.7).as_matrix() @ X[:3, :3]
+    scene = build_scene([spec], [X])
+    data = scene.make_data()
+    data.qpos[scene.arm_qpos_adr] = LOOK_Q
+    mujoco.mj_forward(scene.model, data)
+    w, h = CAMERA_RESOLUTION["overhead"]
+    K = intrinsics(scene.model, "overhead", w, h)
+    X_WC = camera_pose(scene.model, data, "overhead")
+    with mujoco.Renderer(scene.model, height=h, width=w) as renderer:
+        depth = DepthNoise(sigma_1m=0.001).apply(
+            render_depth(renderer, data, "overhead"), K, np.random.default_rng(1)
+        )
+    (cloud,) = cluster_points(remove_table(backproject(depth, K, X_WC), TABLE_Z))
+    hull = visible_hull(cloud, X_WC[:3, 3], TABLE_Z)
+    V = np.asarray(truth.mesh.vertices) @ X[:3, :3].T + X[:3, 3]
+    eq = ConvexHull(hull.vertices).equations
+    assert (V @ eq[:, :3].T + eq[:, 3]).max() < 0.005  # inside, but for noise and half a pixel
+    assert hull.volume < 2.0 * truth.mesh.volume  # the shadow, not the table
+    model, X_WO = hull_model(hull)
+    up = X[:3, :3] @ truth.up_axes_O[0]
+    assert np.degrees(np.arccos(abs(up @ model.up_axes_O[0]))) < 5.0
+    plan = model.graph.plan(model.resting_pose(X_WO[:3, :3]).index)
+    assert plan is not None and len(plan) >= 1
+    with pytest.raises(ValueError, match="at least 4 points"):
+        visible_hull(cloud[:3], X_WC[:3, 3], TABLE_Z)
