@@ -178,15 +178,18 @@ def _rot_z(a: float) -> np.ndarray:
 
 
 @cache
-def _surface_cache(model: ObjectModel, n: int) -> tuple[np.ndarray, np.ndarray]:
+def _surface_samples(model: ObjectModel, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` points spread evenly over the model's surface and their outward normals, (n, 3)
+    each, in its body frame; the same every call (sampled once per model and process)."""
     points, faces = trimesh.sample.sample_surface_even(model.mesh, n, seed=0)
     return np.asarray(points), np.asarray(model.mesh.face_normals[faces])
 
 
-def _surface_samples(model: ObjectModel, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` points spread evenly over the model's surface and their outward normals, (n, 3)
-    each, in its body frame; the same every call (sampled once per model and process)."""
-    return _surface_cache(model, n)
+def _two_way_cost(there: np.ndarray, back: np.ndarray) -> float:
+    """The registration cost [m]: the mean distance from the points to the seen model plus the
+    mean distance from the seen model to the points, each truncated at ``TRUNCATE`` (a query
+    beyond it answers infinity)."""
+    return float(np.minimum(there, TRUNCATE).mean() + np.minimum(back, TRUNCATE).mean())
 
 
 def _seen(
@@ -255,7 +258,7 @@ def _table_icp(
     M = X @ np.linalg.inv(X0)
     d = tree.query((pts - M[:3, 3]) @ M[:3, :3], distance_upper_bound=TRUNCATE)[0]
     back = seen_tree.query(target @ M[:3, :3].T + M[:3, 3], distance_upper_bound=TRUNCATE)[0]
-    return X, float(np.minimum(d, TRUNCATE).mean() + np.minimum(back, TRUNCATE).mean())
+    return X, _two_way_cost(d, back)
 
 
 def _planar_icp(
@@ -303,5 +306,4 @@ def _planar_icp(
     model_now = target.copy()
     model_now[:, :2] = target[:, :2] @ T[:2, :2].T + T[:2, 2]
     back = seen_tree.query(model_now, distance_upper_bound=TRUNCATE)[0]
-    cost = np.minimum(d, TRUNCATE).mean() + np.minimum(back, TRUNCATE).mean()
-    return X, float(cost)
+    return X, _two_way_cost(d, back)
