@@ -211,19 +211,12 @@ class Perceiver:
     def look(self, data: mujoco.MjData) -> Look:
         """Render every camera, drop the robot's pixels, add the sensor's noise, back-project,
         fuse, and segment and fit (the configured segmenter)."""
-        noise = self.config.noise
-        n = len(self.scene.objects)
         clouds, object_labels, depths = [], [], {}
-        for cam, renderer in self.renderers.items():
-            depth = render_depth(renderer, data, cam)
-            K = intrinsics(self.scene.model, cam, renderer.width, renderer.height)
-            noisy = noise.apply(depth, K, self.rng)
-            # One segmentation image: indices below n are the objects, the rest the robot.
-            seg = render_labels(renderer, data, cam, (*self.scene.body_ids, *self.robot_bodies))
-            noisy[seg >= n] = 0.0  # the self-filter
+        for cam in self.renderers:
+            noisy, seg, K, X_WC = self._render(data, cam)
             depths[cam] = noisy
             valid = noisy > 0.0
-            clouds.append(backproject(noisy, K, camera_pose(self.scene.model, data, cam)))
+            clouds.append(backproject(noisy, K, X_WC))
             if self.config.segmentation == "render":
                 object_labels.append(seg[valid])
         points = np.concatenate(clouds)
@@ -233,6 +226,20 @@ class Perceiver:
         )
         self.last = Look(depths, estimates)
         return self.last
+
+    def _render(
+        self, data: mujoco.MjData, cam: str
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Camera ``cam``'s noisy depth image with the robot's pixels removed (0: no return),
+        its segmentation image (indices below the object count are the objects, the rest the
+        robot), its intrinsics and its pose ``X_WC``."""
+        renderer = self.renderers[cam]
+        depth = render_depth(renderer, data, cam)
+        K = intrinsics(self.scene.model, cam, renderer.width, renderer.height)
+        noisy = self.config.noise.apply(depth, K, self.rng)
+        seg = render_labels(renderer, data, cam, (*self.scene.body_ids, *self.robot_bodies))
+        noisy[seg >= len(self.scene.objects)] = 0.0  # the self-filter
+        return noisy, seg, K, camera_pose(self.scene.model, data, cam)
 
     def _pixel(self, data: mujoco.MjData) -> float:
         """The edge correction of the box fit [m]: ``EDGE_PIXELS`` of the first camera's pixel on
@@ -265,13 +272,7 @@ class Perceiver:
         if cam not in self.renderers:
             w, h = CAMERA_RESOLUTION[cam]
             self.renderers[cam] = mujoco.Renderer(self.scene.model, height=h, width=w)
-        renderer = self.renderers[cam]
-        depth = render_depth(renderer, data, cam)
-        K = intrinsics(self.scene.model, cam, renderer.width, renderer.height)
-        noisy = self.config.noise.apply(depth, K, self.rng)
-        seg = render_labels(renderer, data, cam, (*self.scene.body_ids, *self.robot_bodies))
-        noisy[seg >= len(self.scene.objects)] = 0.0  # the self-filter
-        X_WC = camera_pose(self.scene.model, data, cam)
+        noisy, _, K, X_WC = self._render(data, cam)
         points = remove_table(backproject(noisy, K, X_WC), self.scene.table_z)
         near = _near_box(points, prior.estimate.box, SECOND_LOOK_CROP)
         clusters = cluster_points(near) if len(near) else []

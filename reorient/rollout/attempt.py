@@ -329,34 +329,20 @@ def _seen(run: Rollout, res: ObjectResult) -> None:
     # rest at once (the shortest wait); else look again.
     if not (eyes.fresh and waited <= PLAN_REST_WINDOW + REST_STEP):
         look(run.scene, run.ctrl, eyes, run.spans)
-    res.seen = list(eyes.last)
-    b = res.seen[i]
-    res.belief = b
+    b = eyes.last[i]
+    res.seen, res.belief = list(eyes.last), b
     if b is None:
         raise PlanningFailure(
             "perception",
             "not seen by the overhead camera (occluded by a neighbour, a sliver seen edge-on, off "
             "the image)",
         )
+    if needs_second_look(b):  # eyes.last keeps the fused belief where the wrist camera saw it
+        b = second_look(run.scene, run.ctrl, eyes, run.ik, i, run.spans) or b
+        res.seen, res.belief = list(eyes.last), b
     data = run.ctrl.data
     res.est_errors = belief_errors(
         run.scene.objects[i], run.scene.object_pose(data, i), b, run.scene.table_z
-    )
-    if needs_second_look(b):
-        _looked_again(run, res)
-
-
-def _looked_again(run: Rollout, res: ObjectResult) -> None:
-    """A second look at object ``res.index`` with the wrist camera (:func:`second_look`); its
-    belief and errors are the fused look's where it saw the object."""
-    assert run.eyes is not None
-    fused = second_look(run.scene, run.ctrl, run.eyes, run.ik, res.index, run.spans)
-    if fused is None:
-        return
-    data, i = run.ctrl.data, res.index
-    res.belief = res.seen[i] = fused
-    res.est_errors = belief_errors(
-        run.scene.objects[i], run.scene.object_pose(data, i), fused, run.scene.table_z
     )
 
 
