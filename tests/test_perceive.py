@@ -210,8 +210,10 @@ def test_a_second_look_with_the_wrist_camera_sharpens_a_box_at_the_grasp_limit()
     data.qpos[scene.arm_qpos_adr] = q.q
     mujoco.mj_forward(scene.model, data)
     fused = perceiver.second_look(data, first)
-    perceiver.close()
     assert fused is not None and fused.looks == 2
+    # A later look fuses the look cameras only, not the wrist camera where the arm left it.
+    assert set(perceiver.look(data).depth) == {"overhead"}
+    perceiver.close()
     assert len(fused.estimate.points) > 5 * len(first.estimate.points)  # the near camera's
     X = scene.object_pose(data, 0)
     before = belief_errors(box, X, first, TABLE_Z)

@@ -210,9 +210,10 @@ class Perceiver:
 
     def look(self, data: mujoco.MjData) -> Look:
         """Render every camera, drop the robot's pixels, add the sensor's noise, back-project,
-        fuse, and segment and fit (the configured segmenter)."""
+        fuse, and segment and fit (the configured segmenter). Only the look cameras: the wrist
+        camera a second look adds is not one of them, wherever the arm has left it."""
         clouds, object_labels, depths = [], [], {}
-        for cam in self.renderers:
+        for cam in self.cameras:
             noisy, seg, K, X_WC = self._render(data, cam)
             depths[cam] = noisy
             valid = noisy > 0.0
