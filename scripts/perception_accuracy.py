@@ -7,8 +7,9 @@ level and segmenter with the rollout's :class:`reorient.perception.perceive.Perc
 overhead camera). Prints, per class: objects seen (an object is missed when no estimate lies
 within 5 cm of its box centre: occluded by a neighbour, or off the image), median centre, yaw,
 up-axis and largest-extent errors of the beliefs, the share whose up axis (a bottle's cap) is
-within 30 deg of the truth, and the time of a perception step per object (render, segment,
-estimate; one process).
+within 30 deg of the truth, and the time of a perception step per object, in two parts: the
+simulated camera's (render, the sensor's noise, the self-filter: what a real camera's driver hands
+over) and perception's own (back-project, segment, fit, register; one process).
 
 Usage::
 
@@ -69,7 +70,11 @@ def main() -> int:
                 perceiver = Perceiver(scene, config, rng, cameras=("overhead",))
                 t0 = time.perf_counter()
                 beliefs = perceiver.beliefs(data)
-                times.setdefault((mm, seg), []).append((time.perf_counter() - t0) / len(placed))
+                total = time.perf_counter() - t0
+                camera = perceiver.camera_seconds
+                times.setdefault((mm, seg), []).append(
+                    (camera / len(placed), (total - camera) / len(placed))
+                )
                 perceiver.close()
                 for k, b in enumerate(beliefs):
                     key = (mm, seg, scene.objects[k].kind)
@@ -83,8 +88,8 @@ def main() -> int:
         f"{args.scenes} scenes, seed {args.seed}; the overhead camera, the arm in its look posture"
     )
     print(f"{'noise':>5} {'segmenter':9} {'object':15} {'seen':>7} {'centre mm':>9} "
-          f"{'yaw deg':>7} {'up deg':>6} {'up right':>8} {'extent mm':>9} {'ms/object':>9}"
-          "  (medians)")  # fmt: skip
+          f"{'yaw deg':>7} {'up deg':>6} {'up right':>8} {'extent mm':>9} {'camera ms':>9} {'perceive ms':>11}"
+          "  (medians; ms per object)")  # fmt: skip
     for key in sorted(found):
         mm, seg, kind = key
         rows = stats.get(key, [])
@@ -93,11 +98,11 @@ def main() -> int:
             return f"{scale * np.median([r[name] for r in rows]):.1f}" if rows else "-"
 
         right = np.mean([r["est_up_error_deg"] <= UP_RIGHT_DEG for r in rows]) if rows else np.nan
-        ms = 1e3 * np.median(times[(mm, seg)])
+        camera_ms, perceive_ms = 1e3 * np.median(times[(mm, seg)], axis=0)
         print(f"{mm:5.1f} {seg:9} {kind:15} {sum(found[key]):3d}/{len(found[key]):<3d} "
               f"{med('est_center_error_m', 1e3):>9} {med('est_yaw_error_deg'):>7} "
               f"{med('est_up_error_deg'):>6} {100 * right:7.1f}% "
-              f"{med('est_extent_error_m', 1e3):>9} {ms:9.0f}")  # fmt: skip
+              f"{med('est_extent_error_m', 1e3):>9} {camera_ms:9.0f} {perceive_ms:11.0f}")  # fmt: skip
     return 0
 
 

@@ -41,6 +41,7 @@ estimate there is not seen, a ``perception`` failure.
 from __future__ import annotations
 
 import dataclasses
+import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
@@ -202,6 +203,9 @@ class Perceiver:
             b for b in range(model.nbody) if model.body_rootid[b] == model.body_rootid[link0]
         )
         self.last: Look | None = None
+        #: Seconds spent simulating the cameras so far (rendering, the sensor's noise, the
+        #: self-filter): what a real camera's driver would hand over, apart from perception.
+        self.camera_seconds = 0.0
 
     def close(self) -> None:
         """Free the renderers."""
@@ -234,12 +238,14 @@ class Perceiver:
         """Camera ``cam``'s noisy depth image with the robot's pixels removed (0: no return),
         its segmentation image (indices below the object count are the objects, the rest the
         robot), its intrinsics and its pose ``X_WC``."""
+        t0 = time.perf_counter()
         renderer = self.renderers[cam]
         depth = render_depth(renderer, data, cam)
         K = intrinsics(self.scene.model, cam, renderer.width, renderer.height)
         noisy = self.config.noise.apply(depth, K, self.rng)
         seg = render_labels(renderer, data, cam, (*self.scene.body_ids, *self.robot_bodies))
         noisy[seg >= len(self.scene.objects)] = 0.0  # the self-filter
+        self.camera_seconds += time.perf_counter() - t0
         return noisy, seg, K, camera_pose(self.scene.model, data, cam)
 
     def _pixel(self, data: mujoco.MjData) -> float:

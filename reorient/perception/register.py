@@ -46,8 +46,10 @@ COARSE_ITERATIONS = 6
 FINE_ITERATIONS = 20
 FINISHED = 2
 #: Iterations of the fit with the tilt free (:func:`_table_icp`) after the planar one, from the
-#: best resting pose rolled by each of these about its longer side [deg].
-TILT_ITERATIONS = 20
+#: best resting pose rolled by each of these about its longer side [deg]. The iterates circle
+#: their least cost after about eight (the best is kept); twenty changed no belief's accuracy
+#: (``scripts/perception_accuracy.py --initial stable``) and took 40 ms more per object.
+TILT_ITERATIONS = 10
 ROLL_STARTS_DEG = (-20.0, 0.0, 20.0)
 #: A resting pose is tried if its height is within this of the points' box height [m] (at least
 #: the two nearest are tried): the top is seen head-on, its height within 1-2 mm at 1 mm noise.
@@ -241,9 +243,13 @@ def _table_icp(
         return X0, 2.0 * TRUNCATE
     tree = cKDTree(target)
     X = X0.copy()
+    best = (np.inf, X0)
     for _ in range(iterations):
         M = X @ np.linalg.inv(X0)  # the motion of the model so far
         d, idx = tree.query((pts - M[:3, 3]) @ M[:3, :3], distance_upper_bound=TRUNCATE)
+        there = float(np.minimum(d, TRUNCATE).mean())
+        if there < best[0]:
+            best = (there, X)
         keep = np.isfinite(d)
         if keep.sum() < 6:
             break
@@ -255,6 +261,9 @@ def _table_icp(
         X = resting_pose_on_table(spec, R @ X[:3, :3], (R @ X[:3, 3] + x[3:])[:2], table_z)
         if np.linalg.norm(x) < 1e-5:
             break
+    # The reseating after each step makes the iterates circle the least cost (by up to a degree
+    # on a face that rests flat), so the best iterate is kept, not the last.
+    X = best[1]
     M = X @ np.linalg.inv(X0)
     d = tree.query((pts - M[:3, 3]) @ M[:3, :3], distance_upper_bound=TRUNCATE)[0]
     back = seen_tree.query(target @ M[:3, :3].T + M[:3, 3], distance_upper_bound=TRUNCATE)[0]
@@ -282,9 +291,9 @@ def _planar_icp(
     T = np.eye(3)  # the planar motion so far, applied to the model: x' = T (x, y, 1)
     for k in range(iterations + 1):
         # Move the points by the inverse motion into the start frame, and pair them there.
-        Ti = np.linalg.inv(T)
+        Ri = T[:2, :2].T  # the inverse of the rigid motion T
         q = pts.copy()
-        q[:, :2] = pts[:, :2] @ Ti[:2, :2].T + Ti[:2, 2]
+        q[:, :2] = (pts[:, :2] - T[:2, 2]) @ Ri.T
         d, idx = tree.query(q, distance_upper_bound=TRUNCATE)
         keep = np.isfinite(d)
         if k == iterations or keep.sum() < 3:
