@@ -88,7 +88,8 @@ def main() -> int:
         f"{args.scenes} scenes, seed {args.seed}; the overhead camera, the arm in its look posture"
     )
     print(f"{'noise':>5} {'segmenter':9} {'object':15} {'seen':>7} {'centre mm':>9} "
-          f"{'yaw deg':>7} {'up deg':>6} {'up right':>8} {'extent mm':>9} {'camera ms':>9} {'perceive ms':>11}"
+          f"{'yaw deg':>7} {'up deg':>6} {'up right':>8} {'extent mm':>9} {'camera ms':>9} "
+          f"{'perceive ms':>11}"
           "  (medians; ms per object)")  # fmt: skip
     for key in sorted(found):
         mm, seg, kind = key
@@ -102,7 +103,8 @@ def main() -> int:
         print(f"{mm:5.1f} {seg:9} {kind:15} {sum(found[key]):3d}/{len(found[key]):<3d} "
               f"{med('est_center_error_m', 1e3):>9} {med('est_yaw_error_deg'):>7} "
               f"{med('est_up_error_deg'):>6} {100 * right:7.1f}% "
-              f"{med('est_extent_error_m', 1e3):>9} {camera_ms:9.0f} {perceive_ms:11.0f}")  # fmt: skip
+              f"{med('est_extent_error_m', 1e3):>9} {camera_ms:9.0f} "
+              f"{perceive_ms:11.0f}")  # fmt: skip
     return 0
 
 
