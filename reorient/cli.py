@@ -40,7 +40,15 @@ from reorient.rollout.recording import rerun_executable, verify_recording
 from reorient.rollout.video import VIDEO_FPS, VIDEO_SIZE
 from reorient.sim.physics import FACTORS
 from reorient.sim.randomize import Randomization, load_randomization
-from reorient.sim.sampling import CLEARANCE, INITIAL_POSES, MAX_OBJECTS, sample_scene, scene_rng
+from reorient.sim.sampling import (
+    CLEARANCE,
+    INITIAL_POSES,
+    MAX_OBJECTS,
+    UNKNOWN_PREFIX,
+    sample_scene,
+    scene_rng,
+    split_unknown,
+)
 from reorient.sim.scene_file import load_scene_file
 from reorient.viz.critic import plot_reliability
 from reorient.viz.evaluation import write_plots
@@ -104,10 +112,11 @@ def _modes(mode: str) -> list[str]:
 
 def _objects(text: str) -> list[str]:
     kinds = [k.strip() for k in text.split(",") if k.strip()]
-    bad = [k for k in kinds if k not in ALL_KINDS]
+    bad = [k for k in kinds if split_unknown(k)[0] not in ALL_KINDS]
     if bad or not kinds:
         raise argparse.ArgumentTypeError(
             f"unknown object kind(s) {', '.join(bad) or repr(text)}; valid: {','.join(ALL_KINDS)}"
+            f", each also as {UNKNOWN_PREFIX}<kind> (its kind not told to the robot)"
         )
     if len(kinds) > MAX_OBJECTS:
         raise argparse.ArgumentTypeError(
@@ -534,7 +543,8 @@ def _common_options() -> _Parser:
         "--objects", type=_objects, default=None,
         help=f"comma-separated kinds, one object per entry, a kind listed twice giving two, at "
         f"most {MAX_OBJECTS} (default {','.join(OBJECT_KINDS)}; also the YCB scans "
-        f"{','.join(YCB_KINDS)})",
+        f"{','.join(YCB_KINDS)}); {UNKNOWN_PREFIX}<kind> hides an object's kind from the robot, "
+        "which plans from the hull of what it sees (needs --perception depth)",
     )  # fmt: skip
     common.add_argument(
         "--critic", default=None, metavar="FILE",

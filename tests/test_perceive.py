@@ -243,3 +243,20 @@ def test_a_scan_from_depth_is_stood_up_from_a_lying_pose(ik):
     assert res.metrics is not None and res.metrics.success, res.detail
     row = trial_row(res, 0, 0, result.wall_s)
     assert row["looks"] == 1 and row["est_up_error_deg"] < 5.0
+
+
+def test_an_object_with_no_model_is_stood_up_from_what_the_cameras_see(ik):
+    """A box whose kind the robot is not told: planned from the hull of two looks (overhead, and
+    the wrist camera from above), stood on its tallest face, judged on the true box."""
+    box = ObjectSpec.cuboid(0.05, 0.04, 0.14)
+    placed = PlacedObject(box, lying_pose(box, 20.0, [0.5, 0.1]), unknown=True)
+    result = run_scene([placed], mode="slip", ik=ik, perception=PerceptionConfig("depth"))
+    (res,) = result.objects
+    assert res.metrics is not None and res.metrics.success, res.detail
+    assert res.belief is not None and res.belief.spec.is_seen_hull and res.belief.looks == 2
+    assert res.goal_up_O is not None and abs(abs(res.goal_up_O[2]) - 1.0) < 1e-6  # its long axis
+    row = trial_row(res, 0, 0, result.wall_s)
+    assert row["unknown"] and row["object"] == "cuboid"
+    assert 0.95 <= row["seen_volume_ratio"] < 1.5 and row["seen_outside_m"] < 0.005
+    with pytest.raises(ValueError, match="depth perception"):
+        run_scene([placed], mode="slip", ik=ik)

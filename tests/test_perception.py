@@ -4,11 +4,13 @@ box fit, the geometric segmenter."""
 import mujoco
 import numpy as np
 import pytest
+import trimesh
 from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
 from reorient.geometry.mesh_object import object_model
 from reorient.geometry.objects import (
+    ALL_KINDS,
     MESH_KINDS,
     ObjectSpec,
     lowest_point_height,
@@ -32,7 +34,7 @@ from reorient.perception.estimate import (
     estimate_objects,
     match_estimates,
 )
-from reorient.perception.hull import hull_model, visible_hull
+from reorient.perception.hull import carved_hull, seen_object, visible_hull
 from reorient.perception.perceive import belief
 from reorient.perception.register import register_mesh
 from reorient.rollout.controller import settle
@@ -328,10 +330,48 @@ def test_an_unknown_object_s_visible_hull_holds_it_and_gives_a_pivot_graph():
     eq = ConvexHull(hull.vertices).equations
     assert (V @ eq[:, :3].T + eq[:, 3]).max() < 0.005  # inside, but for noise and half a pixel
     assert hull.volume < 2.0 * truth.mesh.volume  # the shadow, not the table
-    model, X_WO = hull_model(hull)
+    box = gravity_aligned_box(cloud, TABLE_Z)
+    spec_seen, X_WO = seen_object(box, carved_hull([(cloud, X_WC[:3, 3])], TABLE_Z, box))
+    assert spec_seen.is_seen_hull and spec_seen.kind not in ALL_KINDS
+    assert seen_object(box, carved_hull([(cloud, X_WC[:3, 3])], TABLE_Z, box))[0] == spec_seen
+    model = object_model(spec_seen)
     up = X[:3, :3] @ truth.up_axes_O[0]
-    assert np.degrees(np.arccos(abs(up @ model.up_axes_O[0]))) < 5.0
+    # The goal stands it on its base, not its cap (both the same height: the likelier face),
+    # its up axis the box's horizontal axis along the bottle.
+    up_seen = X_WO[:3, :3] @ model.up_axes_O[0]
+    assert np.degrees(np.arccos(up @ up_seen)) < 10.0 and abs(up_seen[2]) < 1e-9
     plan = model.graph.plan(model.resting_pose(X_WO[:3, :3]).index)
     assert plan is not None and len(plan) >= 1
     with pytest.raises(ValueError, match="at least 4 points"):
         visible_hull(cloud[:3], X_WC[:3, 3], TABLE_Z)
+
+
+def test_a_second_view_from_above_carves_the_visible_hull_and_still_holds_the_object():
+    """A lying box seen by the overhead camera and by a camera straight above it: each view's
+    hull holds it, and so does their intersection, which is smaller than either."""
+    box = trimesh.creation.box((0.06, 0.05, 0.15))
+    R = Rotation.from_euler("y", 90, degrees=True).as_matrix()  # lying, its long axis along x
+    X = np.eye(4)
+    X[:3, :3], X[:3, 3] = R, [0.5, 0.2, TABLE_Z + 0.03]
+    box.apply_transform(X)
+    # The box's surface points that each eye sees (facing it), as a depth camera returns them.
+    pts, faces = trimesh.sample.sample_surface_even(box, 60000, seed=0)
+    normals = box.face_normals[faces]
+    overhead, above = np.array([0.0, 0.0, TABLE_Z + 1.4]), np.array([0.5, 0.2, TABLE_Z + 0.41])
+
+    def seen(eye):
+        ray = eye - pts
+        cos = (normals * ray).sum(1) / np.linalg.norm(ray, axis=1)
+        return pts[(cos > np.cos(np.radians(80))) & (pts[:, 2] > TABLE_Z + 0.003)]
+
+    views = [(seen(overhead), overhead), (seen(above), above)]
+    one = visible_hull(*views[0], TABLE_Z)
+    both = carved_hull(views, TABLE_Z)
+    for hull in (one, both):
+        eq = ConvexHull(hull.vertices).equations
+        assert (box.vertices @ eq[:, :3].T + eq[:, 3]).max() < 0.002  # holds the box
+    assert box.volume < both.volume < one.volume
+    assert carved_hull(views[:1], TABLE_Z).volume == pytest.approx(one.volume)
+    with pytest.raises(ValueError, match="do not meet"):
+        far = pts[:, :] + [0.5, 0.0, 0.0]
+        carved_hull([views[0], (far[far[:, 2] > TABLE_Z + 0.055], above)], TABLE_Z)

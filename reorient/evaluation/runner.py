@@ -56,10 +56,12 @@ from reorient.sim.randomize import Randomization
 from reorient.sim.sampling import (
     CLEARANCE,
     INITIAL_POSES,
+    UNKNOWN_PREFIX,
     PlacedObject,
     check_scene_args,
     sample_scene,
     scene_rng,
+    split_unknown,
 )
 from reorient.sim.scene_file import file_digest, load_scene_file
 
@@ -603,9 +605,18 @@ def _run_record(
         run: dict[str, Any] = {"seed": seed, "objects": None, "scene_file": Path(scene_file).name,
                "scene_file_sha256": file_digest(scene_file)}  # fmt: skip
     else:
-        bad = [k for k in objects or () if k not in ALL_KINDS]
+        bad = [k for k in objects or () if split_unknown(k)[0] not in ALL_KINDS]
         if bad or not objects:
-            raise ValueError(f"Unknown object kind(s) {bad or objects}; valid kinds: {ALL_KINDS}")
+            raise ValueError(
+                f"Unknown object kind(s) {bad or objects}; valid kinds: {ALL_KINDS}, each also as "
+                f"{UNKNOWN_PREFIX}<kind> (its kind not told to the robot)"
+            )
+        hidden = [k for k in objects if split_unknown(k)[1]]
+        if hidden and (perception is None or not perception.uses_cameras):
+            raise ValueError(
+                f"objects with no model ({', '.join(hidden)}) are planned from what the cameras "
+                "see: they need --perception depth"
+            )
         check_scene_args(objects, initial, min_gap)
         if trials is None or trials < 1:
             raise ValueError(f"trials must be at least 1, got {trials}")
@@ -626,7 +637,7 @@ def _run_record(
         raise ValueError(f"Unknown path search {path_search!r}; valid: {PATH_SEARCHES}")
     run["path_search"] = path_search
     if perception is not None and perception.uses_cameras:
-        perception.check_kinds(objects or ())
+        perception.check_kinds([split_unknown(k)[0] for k in objects or ()])
         run["perception"] = perception.to_json()
     return run, explicit, trials
 

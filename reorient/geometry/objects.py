@@ -13,6 +13,7 @@ asks what an object's kind is called (``tests/test_architecture.py`` checks it).
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -49,6 +50,9 @@ class ObjectKind:
             primitive's upright axes come from its dimensions (:func:`upright_axes`).
         estimator: The depth-perception estimator for it (one of :data:`ESTIMATORS`), None where
             depth perception has none yet.
+        seen: Whether it is a hull made from what the cameras saw of an object with no model
+            (:func:`register_seen_kind`): a kind the planner believes in, never one the simulator
+            holds.
     """
 
     name: str
@@ -60,6 +64,7 @@ class ObjectKind:
     mass: float | None = None
     upright_axis: tuple[float, float, float] | None = None
     estimator: str | None = None
+    seen: bool = False
 
     def __post_init__(self) -> None:
         if self.shape not in SHAPES:
@@ -105,6 +110,32 @@ MESH_KINDS = tuple(k for k, v in KINDS.items() if v.is_mesh)
 ALL_KINDS = tuple(KINDS)
 #: The kinds depth perception can estimate (those with an estimator).
 PERCEIVED_KINDS = tuple(k for k, v in KINDS.items() if v.estimator is not None)
+
+
+#: The meshes of the kinds made from what the cameras saw (:func:`register_seen_kind`), by name.
+_SEEN_MESHES: dict[str, trimesh.Trimesh] = {}
+#: The name of a seen hull's kind starts with this; the rest is a digest of its mesh.
+SEEN_PREFIX = "seen-"
+#: A seen hull's colour in the figures (grey: no kind known).
+SEEN_RGBA = (0.6, 0.6, 0.6, 1.0)
+
+
+def register_seen_kind(mesh: trimesh.Trimesh, mass: float) -> str:
+    """Register the shape an object with no model is believed to have, from what the cameras
+    saw (:mod:`reorient.perception.hull`), as an object kind and return its name: its mesh
+    (watertight, convex, in its body frame: origin at its box centre, +z the axis that points up
+    when it stands) and its mass [kg]. The name is a digest of the mesh, so that the
+    same hull is the same kind in every process and a look that sees the same hull again makes
+    no new kind; a kind lives as long as its process (a scene's looks make a few dozen)."""
+    verts = np.ascontiguousarray(np.round(np.asarray(mesh.vertices, dtype=float), 7))
+    faces = np.ascontiguousarray(np.asarray(mesh.faces, dtype=np.int64))
+    name = SEEN_PREFIX + hashlib.sha1(verts.tobytes() + faces.tobytes()).hexdigest()[:16]
+    if name not in KINDS:
+        _SEEN_MESHES[name] = mesh
+        KINDS[name] = ObjectKind(
+            name, "mesh", (), SEEN_RGBA, mass=float(mass), upright_axis=(0.0, 0.0, 1.0), seen=True
+        )
+    return name
 
 
 def object_kind(kind: str) -> ObjectKind:
@@ -188,8 +219,14 @@ class ObjectSpec:
 
     @property
     def is_mesh(self) -> bool:
-        """Whether it is a fixed scanned mesh (the bottle, a YCB object)."""
+        """Whether it is a fixed mesh (the bottle, a YCB object, a seen hull)."""
         return KINDS[self.kind].is_mesh
+
+    @property
+    def is_seen_hull(self) -> bool:
+        """Whether it is the hull of an object with no model, made from what the cameras saw
+        (:func:`register_seen_kind`)."""
+        return KINDS[self.kind].seen
 
     @property
     def extents(self) -> np.ndarray:
@@ -239,7 +276,9 @@ def bottle_mesh() -> trimesh.Trimesh:
 @cache
 def object_mesh(kind: str) -> trimesh.Trimesh:
     """The watertight visual mesh of a scanned kind (``MESH_KINDS``) in its body frame O (origin at
-    its box centre), loaded once per process."""
+    its box centre), loaded once per process; a seen hull's as registered (:func:`register_seen_kind`)."""
+    if kind in _SEEN_MESHES:
+        return _SEEN_MESHES[kind]
     mesh = object_kind(kind).mesh
     if mesh is None:
         raise ValueError(f"{kind!r} is not a scanned object; valid: {MESH_KINDS}")

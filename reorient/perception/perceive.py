@@ -20,14 +20,12 @@ of the objects on the table; its size and pose are not):
 - ``lying_circle`` (the cylinder): the box's longest side is its axis (the sampler's cylinders
   are longer than wide: 90-220 mm against 30-70 mm); lying, its radius and position across come
   from a circle fitted to the cross-section (:func:`_lying_circle`);
-- ``mesh_registration`` (the bottle; the other scans have no estimator yet): standing (its box
-  taller than long), its up axis up; lying, the vendored mesh
-  registered to the points against its camera-facing side
-  (:func:`reorient.perception.register.register_mesh`) gives the cap's direction and the side it
-  lies on; its position comes from the box (the mesh's table-aligned box centred on the points'
-  box, its lowest point on the table), then is refined in the table plane against the mesh's
-  camera-facing side (:func:`reorient.perception.register.refine_position`): ICP alone slid along
-  the bottle by 1-2 cm on the one-sided view.
+- ``mesh_registration`` (the bottle and every other scan): the mesh registered to the points on
+  one of its resting poses, against the side the camera can see
+  (:func:`reorient.perception.register.register_mesh`);
+- an object with no model (``unknown:<kind>``, the Perceiver's ``unknown``): no estimator, since
+  there is no kind to know; its points and their shadow make a hull, carved by a second look
+  from above, and the hull is the object believed in (:mod:`reorient.perception.hull`).
 
 The robot's own body is removed from each image before anything else, as a self-filter with the
 robot's known model and joint angles does on a real robot: here from the renderer's labels of the
@@ -42,13 +40,14 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import asdict, dataclass
 
 import mujoco
 import numpy as np
 from scipy.optimize import least_squares
 
+from reorient.geometry.mesh_object import object_model
 from reorient.geometry.objects import (
     PERCEIVED_KINDS,
     ObjectSpec,
@@ -65,6 +64,7 @@ from reorient.perception.estimate import (
     match_estimates,
 )
 from reorient.perception.fit import EstimatedBox, gravity_aligned_box
+from reorient.perception.hull import carved_hull, seen_object
 from reorient.perception.register import register_mesh
 from reorient.perception.segment import cluster_points, remove_table, render_labels
 from reorient.sim.cameras import CAMERA_RESOLUTION, camera_pose
@@ -180,6 +180,8 @@ class Perceiver:
         config: Segmenter and noise.
         rng: Draws the depth noise (and the registration's point subsets).
         cameras: The cameras fused in a look.
+        unknown: The objects (indices) whose kind the robot is not told: each is believed to be
+            the hull of what the cameras see of it (:func:`seen_belief`).
     """
 
     def __init__(
@@ -188,9 +190,11 @@ class Perceiver:
         config: PerceptionConfig,
         rng: np.random.Generator,
         cameras: Sequence[str] = LOOK_CAMERAS,
+        unknown: Collection[int] = (),
     ) -> None:
         self.scene, self.config, self.rng = scene, config, rng
         self.cameras = tuple(cameras)
+        self.unknown = frozenset(unknown)
         model = scene.model
         self.renderers = {
             cam: mujoco.Renderer(
@@ -263,10 +267,15 @@ class Perceiver:
         # The bottle's position is refined against the mesh as seen from the first camera.
         eye = camera_pose(self.scene.model, data, self.cameras[0])[:3, 3]
         pixel = self._pixel(data)
-        return [
-            None if est is None else belief(obj.kind, est, self.scene.table_z, self.rng, eye, pixel)
-            for obj, est in zip(self.scene.objects, matched, strict=True)
-        ]
+        out: list[Belief | None] = []
+        for k, (obj, est) in enumerate(zip(self.scene.objects, matched, strict=True)):
+            if est is None:
+                out.append(None)
+            elif k in self.unknown:
+                out.append(seen_belief(est, [(est.points, eye)], self.scene.table_z))
+            else:
+                out.append(belief(obj.kind, est, self.scene.table_z, self.rng, eye, pixel))
+        return out
 
     def second_look(self, data: mujoco.MjData, prior: Belief) -> Belief | None:
         """A second look at one object with the wrist camera, from where the arm is: its points
@@ -297,10 +306,14 @@ class Perceiver:
             return None
         est = ObjectEstimate(box, fused, prior.estimate.label)
         overhead = camera_pose(self.scene.model, data, self.cameras[0])[:3, 3]
-        eyes = np.stack([overhead, X_WC[:3, 3]])
-        b = belief(prior.spec.kind, est, self.scene.table_z, self.rng, eyes, pixel)
         self.last = Look({cam: noisy}, [est])
-        return dataclasses.replace(b, looks=prior.looks + 1)
+        if prior.spec.is_seen_hull:  # each camera's hull holds it: their intersection
+            views = [(prior.estimate.points, overhead), (mine, X_WC[:3, 3])]
+            b = seen_belief(est, views, self.scene.table_z)
+        else:
+            eyes = np.stack([overhead, X_WC[:3, 3]])
+            b = belief(prior.spec.kind, est, self.scene.table_z, self.rng, eyes, pixel)
+        return None if b is None else dataclasses.replace(b, looks=prior.looks + 1)
 
 
 def _near_box(points: np.ndarray, box: EstimatedBox, margin: float) -> np.ndarray:
@@ -309,6 +322,21 @@ def _near_box(points: np.ndarray, box: EstimatedBox, margin: float) -> np.ndarra
     local = (points[:, :2] - box.center[:2]) @ box.X_WB[:2, :2]
     half = 0.5 * box.extents[:2] + margin
     return points[np.all(np.abs(local) <= half, axis=1)]
+
+
+def seen_belief(
+    est: ObjectEstimate, views: Sequence[tuple[np.ndarray, np.ndarray]], table_z: float
+) -> Belief | None:
+    """The belief in an object with no model: the hull carved from ``views`` (each its points
+    of the object and its camera's position) inside its estimate's box
+    (:func:`reorient.perception.hull.carved_hull`), made an object of its own kind
+    (:func:`reorient.perception.hull.seen_object`), or None where the points span no hull (too
+    few, or the views disagree)."""
+    try:
+        spec, X_WO = seen_object(est.box, carved_hull(views, table_z, est.box))
+    except ValueError:
+        return None
+    return Belief(spec, X_WO, est)
 
 
 def belief(
@@ -480,6 +508,8 @@ def body_frame_to_true(spec: ObjectSpec, X_belief: np.ndarray, X_true: np.ndarra
     frame. Evaluation only: it reads the true pose.
     """
     T = np.eye(4)
+    if spec.is_seen_hull:  # a hull's frame is its own: the whole relation, position included
+        return np.linalg.inv(X_belief) @ X_true
     if spec.is_mesh:  # a registered scan's frame is its model's
         return T
     M = X_belief[:3, :3].T @ X_true[:3, :3]
@@ -511,6 +541,8 @@ def belief_errors(obj: ObjectSpec, X_WO: np.ndarray, b: Belief, table_z: float) 
     """The row's ``est_*`` errors of a belief against the true object: those of
     :func:`reorient.perception.estimate.estimate_errors` for the box of the belief (its spec at its
     pose: after the circle fit, the base anchoring), the bottle's up axis from the belief's pose."""
+    if b.spec.is_seen_hull:
+        return seen_hull_errors(obj, X_WO, b)
     box = object_box(b.spec, b.X_WO)
     R = box.X_WB[:3, :3]
     ext = np.asarray(box.extents, dtype=float)
@@ -526,3 +558,26 @@ def belief_errors(obj: ObjectSpec, X_WO: np.ndarray, b: Belief, table_z: float) 
     est = ObjectEstimate(seen, b.estimate.points, b.estimate.label)
     X_est = b.X_WO @ body_frame_to_true(b.spec, b.X_WO, X_WO)  # in the true body frame
     return estimate_errors(obj, X_WO, est, table_z, X_WO_estimated=X_est)
+
+
+def seen_hull_errors(obj: ObjectSpec, X_WO: np.ndarray, b: Belief) -> dict[str, float]:
+    """The errors of the belief in an object with no model against the true object at
+    ``X_WO``: the believed shape's volume over the object's (``seen_volume_ratio``), the
+    largest distance of the object's surface outside it (``seen_outside_m``, 0 where it holds
+    it), and the angle between the believed up axis and the object's own
+    (``est_up_error_deg``)."""
+    truth = object_model(obj)
+    seen = object_model(b.spec)
+    V = np.asarray(truth.mesh.vertices) @ X_WO[:3, :3].T + X_WO[:3, 3]
+    local = (V - b.X_WO[:3, 3]) @ b.X_WO[:3, :3]  # the object's vertices in the belief's frame
+    n = np.asarray(seen.mesh.face_normals)
+    d = (n * np.asarray(seen.mesh.triangles_center)).sum(1)
+    outside = float(max(0.0, (local @ n.T - d).max()))
+    up_true = obj.upright_axes_W(X_WO)
+    up_seen = b.X_WO[:3, :3] @ seen.up_axes_O[0]
+    angle = float(np.degrees(np.arccos(np.clip((up_true @ up_seen).max(), -1.0, 1.0))))
+    return {
+        "seen_volume_ratio": float(seen.mesh.volume / truth.mesh.volume),
+        "seen_outside_m": outside,
+        "est_up_error_deg": angle,
+    }

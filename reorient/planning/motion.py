@@ -69,7 +69,11 @@ def _scale(speed_scale: float) -> float:
 
 def _resize(model: mujoco.MjModel, body: int, spec: ObjectSpec, T: np.ndarray) -> None:
     """Give the primitive geom of ``body`` the size of ``spec`` (a cuboid or cylinder whose body
-    axes ``T`` relabels as the geom's), in place; meshes are left as they are."""
+    axes ``T`` relabels as the geom's), in place; a seen hull's body becomes its box
+    (:func:`_as_box`); meshes are left as they are."""
+    if spec.is_seen_hull:
+        _as_box(model, body, spec)
+        return
     half_b = 0.5 * spec.extents  # along the spec's axes
     half = np.abs(T[:3, :3]).T @ half_b  # along the body's own axes
     for g in np.flatnonzero(model.geom_bodyid == body):
@@ -82,6 +86,30 @@ def _resize(model: mujoco.MjModel, body: int, spec: ObjectSpec, T: np.ndarray) -
             continue
         model.geom_rbound[g] = float(np.linalg.norm(half))
         model.geom_aabb[g] = [0.0, 0.0, 0.0, *half]
+
+
+def _as_box(model: mujoco.MjModel, body: int, spec: ObjectSpec) -> None:
+    """Make ``body``'s first geom the box of the seen hull ``spec`` in the hull's own body frame
+    (the body is placed at the belief's pose) and drop its other geoms from collisions, in
+    place. The checker's model is compiled with the true object's parts, and a compiled model
+    takes no new mesh; the hull's box holds the hull, so the checker is cautious, never blind:
+    the planner does not know the true shape it would otherwise check against."""
+    geoms = np.flatnonzero(model.geom_bodyid == body)
+    geoms = geoms[(model.geom_contype[geoms] != 0) | (model.geom_conaffinity[geoms] != 0)]
+    g, rest = geoms[0], geoms[1:]
+    half = 0.5 * np.asarray(spec.extents, dtype=float)  # the hull's mesh is centred on its box
+    model.geom_type[g] = mujoco.mjtGeom.mjGEOM_BOX
+    model.geom_dataid[g] = -1
+    model.geom_size[g] = half
+    model.geom_pos[g] = 0.0
+    model.geom_quat[g] = [1.0, 0.0, 0.0, 0.0]
+    model.geom_rbound[g] = float(np.linalg.norm(half))
+    model.geom_aabb[g] = [0.0, 0.0, 0.0, *half]
+    model.geom_contype[rest] = 0
+    model.geom_conaffinity[rest] = 0
+    # The body's bounding volume hierarchy was built around the true parts at compile time; the
+    # box reaches beyond them, so the midphase that reads it is turned off for this checker.
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
 
 
 class CollisionChecker:

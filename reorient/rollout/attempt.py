@@ -36,6 +36,7 @@ from reorient.rollout.judge import (
     GOAL_DISTANCE,
     PLAN_REST_WINDOW,
     TABLE_TOL_M,
+    goal_face_up_O,
     judge,
     judge_pivot,
     tilt_deg,
@@ -270,6 +271,8 @@ def reorient_one(
     plan, X_true, frame = _planned(run, res, edge, up_axes_W)
     res.plan, res.edge, res.theta_deg = plan, plan.screw.edge_index, np.degrees(plan.screw.theta)
     res.X_WO_goal = plan.X_WO_goal @ frame
+    if res.unknown:  # judged on the true object's face that the hull's goal puts down
+        res.goal_up_O = goal_face_up_O(scene.objects[i], res.X_WO_goal)
     res.grasps_tried += plan.grasps_tried
     t1 = time.perf_counter()
     t_cycle = data.time  # planning takes no simulated time: the cycle starts with the approach
@@ -376,7 +379,7 @@ def _pivots(run: Rollout, res: ObjectResult, edge: int | None, rrt_seed: int) ->
     ctrl.hold(OBJECT_HOLD)
     assert res.plan is not None and res.X_WO_goal is not None  # set with the plan
     with run.spans("judge_s"):
-        interim = judge(scene, ctrl.data, i, res.X_WO_goal, res.X_WO_initial)
+        interim = judge(scene, ctrl.data, i, res.X_WO_goal, res.X_WO_initial, up_O=res.goal_up_O)
     res.interim_success = interim.success
     if run.eyes is not None:  # the robot's own check, on what it sees
         after = look(scene, ctrl, run.eyes, run.spans)[i]

@@ -123,6 +123,12 @@ def run_scene(
     spans = Spans()
     perception = perception or PerceptionConfig()
     perception.check_kinds([p.spec.kind for p in placed])
+    unknown = [k for k, p in enumerate(placed) if p.unknown]
+    if unknown and not perception.uses_cameras:
+        raise ValueError(
+            f"objects {unknown} have no model: they are planned from what the cameras see, which "
+            "needs depth perception (PerceptionConfig('depth'))"
+        )
     with spans("build_s"):
         ik = ik or PandaIK()
         scene = build_scene(
@@ -139,8 +145,9 @@ def run_scene(
     if perception.uses_cameras:
         with spans("perceive_s"):
             perceiver = Perceiver(
-                scene, perception, np.random.default_rng([seed, 5]), cameras=("overhead",)
-            )
+                scene, perception, np.random.default_rng([seed, 5]), cameras=("overhead",),
+                unknown=unknown,
+            )  # fmt: skip
         run.eyes = Eyes(perceiver, seed * 100 + 98, recorder)
     # Everything at rest before the first move, so that an object rolling onto its resting side
     # is not taken for one disturbed by the first object's handling.
@@ -218,6 +225,7 @@ def _starting_results(
             mode,
             scene.object_pose(data, i),
             perception=perception.source,
+            unknown=p.unknown,
         )
         for i, p in enumerate(placed)
     ]
@@ -369,10 +377,11 @@ def _judge_all(scene: Scene, data: Any, results: Sequence[ObjectResult]) -> None
     """The final judgement of every object, at the end of the scene."""
     for res in results:
         X_plan = res.X_WO_goal if res.X_WO_goal is not None else res.X_WO_initial
+        up = res.goal_up_O
         if res.failure in EXCLUDED_LABELS:  # not tried
-            res.metrics = judge(scene, data, res.index, X_plan, res.X_WO_initial, res.failure)
+            res.metrics = judge(scene, data, res.index, X_plan, res.X_WO_initial, res.failure, up)
             continue
-        final = judge(scene, data, res.index, X_plan, res.X_WO_initial)
+        final = judge(scene, data, res.index, X_plan, res.X_WO_initial, up_O=up)
         if not final.success:
             # The final state decides success; the label says why it failed: moved by another
             # object's handling (or the arm's way home) after it had passed its own check, else
@@ -380,5 +389,5 @@ def _judge_all(scene: Scene, data: Any, results: Sequence[ObjectResult]) -> None
             # state (one that passed its own check and was not moved: its own motion since).
             label = "disturbed" if res.disturbed_by is not None else res.failure
             if label:
-                final = judge(scene, data, res.index, X_plan, res.X_WO_initial, label)
+                final = judge(scene, data, res.index, X_plan, res.X_WO_initial, label, up)
         res.metrics = final

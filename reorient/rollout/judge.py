@@ -37,7 +37,7 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
-from reorient.geometry.mesh_object import symmetric_error_W
+from reorient.geometry.mesh_object import object_model, symmetric_error_W
 from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, lowest_point_height
 from reorient.planning.pivot import PivotPlan
 from reorient.sim.scene import Scene
@@ -121,6 +121,24 @@ def tilt_deg(obj: ObjectSpec, X_WO: npt.ArrayLike) -> float:
     axes = obj.upright_axes_W(X_WO)
     angles = np.arctan2(np.linalg.norm(axes[:, :2], axis=1), axes[:, 2])
     return float(np.degrees(angles.min()))
+
+
+def _axis_tilt_deg(X_WO: npt.ArrayLike, up_O: npt.ArrayLike) -> float:
+    """Angle between world +z and body axis ``up_O`` at pose ``X_WO`` [deg]."""
+    u = np.asarray(X_WO, dtype=float)[:3, :3] @ np.asarray(up_O, dtype=float)
+    return float(np.degrees(np.arccos(np.clip(u[2] / np.linalg.norm(u), -1.0, 1.0))))
+
+
+def goal_face_up_O(obj: ObjectSpec, X_goal: npt.ArrayLike) -> np.ndarray:
+    """The body axis of ``obj`` that points up when it rests on the face of its own mesh that
+    matches the goal pose ``X_goal`` (its resting pose whose face normal is nearest to straight
+    down there), (3,). An object with no model is planned to stand on its seen hull's tallest
+    face; it is judged on the true object's resting face that the goal puts down (the hull's
+    face may be tilted from it by the hull's skew), within the usual tolerance."""
+    model = object_model(obj)
+    pose = model.resting_pose(np.asarray(X_goal, dtype=float)[:3, :3])
+    n = np.asarray(pose.normal_O, dtype=float)
+    return -n / np.linalg.norm(n)
 
 
 def _quat(R: np.ndarray) -> np.ndarray:
@@ -264,6 +282,7 @@ def judge(
     X_planned: npt.ArrayLike,
     X_initial: npt.ArrayLike,
     failure: str = "",
+    up_O: npt.ArrayLike | None = None,
 ) -> TrialMetrics:
     """Judge object ``i`` in the current state (see the module docstring for the order).
 
@@ -274,6 +293,8 @@ def judge(
         X_planned: Planned final object pose in world, shape (4, 4).
         X_initial: Object pose before the trial, shape (4, 4).
         failure: A failure labelled during execution (``""`` if none); it takes precedence.
+        up_O: The body axis that must point up, (3,), in place of its kind's upright axes: for
+            an object with no model, the one its goal stands it on (:func:`goal_face_up_O`).
 
     Returns:
         The metrics; all fields are computed even for a failure.
@@ -283,7 +304,8 @@ def judge(
     obj = scene.objects[i]
     X = scene.object_pose(data, i)
     v, w = scene.object_velocity(data, i)
-    tilt, low = tilt_deg(obj, X), lowest_point_height(obj, X, scene.table_z)
+    tilt = tilt_deg(obj, X) if up_O is None else _axis_tilt_deg(X, up_O)
+    low = lowest_point_height(obj, X, scene.table_z)
     speed, ang_speed = float(np.linalg.norm(v)), float(np.linalg.norm(w))
     touching = tuple(robot_contacts(scene, data, i))
     if not failure:

@@ -46,6 +46,10 @@ GRASP_LIMIT_BAND = 0.003
 SECOND_LOOK_MIN_DISTANCE = 0.18
 #: The whole object and this much around it fill the wrist camera's image [m].
 SECOND_LOOK_MARGIN = 0.03
+#: An object with no model is looked at from at least this far above its top [m]: the view
+#: rays past its sides leave a shadow around it of its height times their slope (a 7 cm tall
+#: object 4 cm wide seen from 0.35 m: 8 mm each side), which the hull keeps.
+SEEN_HULL_LOOK_DISTANCE = 0.35
 
 #: A perceived object that moved more than this between two looks has moved [m] (twice
 #: ``DISTURB_DISTANCE``: well above the estimates' noise of a few millimetres).
@@ -112,10 +116,17 @@ def believed(
 ) -> dict[int, tuple[np.ndarray, np.ndarray, ObjectSpec]]:
     """The collision checker's objects at their perceived poses (unseen ones where they are)."""
     return {
-        k: (b.X_WO, body_frame_to_true(b.spec, b.X_WO, scene.object_pose(data, k)), b.spec)
+        k: (b.X_WO, _checker_frame(b, scene.object_pose(data, k)), b.spec)
         for k, b in enumerate(beliefs)
         if b is not None
     }
+
+
+def _checker_frame(b: Belief, X_true: np.ndarray) -> np.ndarray:
+    """The frame the collision checker relabels the belief's body frame with: a seen hull is
+    checked as its own box (:func:`reorient.planning.motion.CollisionChecker`), in its own frame;
+    a known object's body frame is relabelled as the object's own."""
+    return np.eye(4) if b.spec.is_seen_hull else body_frame_to_true(b.spec, b.X_WO, X_true)
 
 
 def perceived_moved(before: Belief | None, after: Belief | None) -> bool:
@@ -130,7 +141,10 @@ def perceived_moved(before: Belief | None, after: Belief | None) -> bool:
 
 def needs_second_look(b: Belief) -> bool:
     """Whether the belief's uncertainty matters to its pivot: a pivot from the resting pose it
-    is believed on needs a grasp within ``GRASP_LIMIT_BAND`` of the gripper's limit."""
+    is believed on needs a grasp within ``GRASP_LIMIT_BAND`` of the gripper's limit; or it is
+    the hull of an object with no model, which one camera's slanted shadow skews."""
+    if b.spec.is_seen_hull:
+        return b.looks < 2
     model = object_model(b.spec)
     pose = model.resting_pose(b.X_WO[:3, :3])
     limit = GRIPPER_MAX_OPENING - GRASP_MARGIN
@@ -155,7 +169,7 @@ def second_look_pose(scene: Scene, data: Any, b: Belief) -> np.ndarray:
     tan_y = np.tan(np.radians(CAMERA_FOVY["wrist"]) / 2)
     tan_x = tan_y * w / h
     distance = max(
-        SECOND_LOOK_MIN_DISTANCE,
+        SEEN_HULL_LOOK_DISTANCE if b.spec.is_seen_hull else SECOND_LOOK_MIN_DISTANCE,
         (0.5 * ext[horiz[0]] + SECOND_LOOK_MARGIN) / tan_x,
         (0.5 * ext[horiz[1]] + SECOND_LOOK_MARGIN) / tan_y,
     )

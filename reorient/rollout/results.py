@@ -39,6 +39,8 @@ EST_KEYS = (
     "est_up_error_deg",
     "est_extent_error_m",
     "est_turn_error_deg",
+    "seen_volume_ratio",
+    "seen_outside_m",
 )
 
 
@@ -104,6 +106,11 @@ class ObjectResult:
             none.
         perceived_success: With depth perception, the robot's own check after its pivot (seen
             upright at the goal), None if not made.
+        unknown: Whether the robot was not told its kind (``unknown:<kind>``): it plans from the
+            hull of what it sees.
+        goal_up_O: For an object with no model, the body axis its goal puts up (the true
+            mesh's resting face the goal matches, :func:`reorient.rollout.judge.goal_face_up_O`),
+            which the judgement reads in place of its kind's upright axes; None otherwise.
     """
 
     index: int
@@ -136,6 +143,8 @@ class ObjectResult:
     belief: Belief | None = None
     est_errors: dict[str, float] = field(default_factory=dict)
     perceived_success: bool | None = None
+    unknown: bool = False
+    goal_up_O: np.ndarray | None = None
     #: With depth perception, the beliefs of all objects at its last attempt (for retries).
     seen: list[Belief | None] = field(default_factory=list)
     #: Pivots executed (a YCB scan's plan through its pivot graph may take several).

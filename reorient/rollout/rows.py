@@ -75,11 +75,17 @@ class _RequiredRow(TypedDict):
     # Perception (reorient.perception.perceive): where the planner's poses came from, and with
     # depth the errors of the belief it last planned from (null with truth or if never seen).
     perception: str  # "truth" (the simulator's poses) or "depth" (the overhead camera)
+    unknown: bool  # its kind not told to the robot (unknown:<kind>): planned from what it saw
     est_center_error_m: float | None  # horizontal distance of the box centres [m]
     est_yaw_error_deg: float | None  # heading of the longer horizontal side [deg]
     est_up_error_deg: float | None  # up axis (a bottle's cap direction) [deg]
     est_extent_error_m: float | None  # largest error of a side of the box [m]
     est_turn_error_deg: float | None  # orientation, the object's symmetry removed [deg]
+    # An object with no model (planned from what the cameras saw, reorient.perception.hull):
+    # the believed shape's volume over the object's, and how far the object reaches outside it
+    # [m] (0: held); null for the others.
+    seen_volume_ratio: float | None
+    seen_outside_m: float | None
     perceived_success: bool | None  # the robot's own check after its pivot, on what it saw
     looks: int | None  # looks fused in that belief: 1 overhead, 2 with the wrist camera's
 
@@ -170,6 +176,7 @@ def trial_row(
         "scene_wall_s": round(scene_wall_s, 4),
         **{k: _num(v) for k, v in (physics or Physics()).as_row().items()},
         "perception": res.perception,
+        "unknown": res.unknown,
         **{k: _num(res.est_errors[k]) if k in res.est_errors else None for k in EST_KEYS},
         "perceived_success": res.perceived_success,
         "looks": None if res.belief is None else res.belief.looks,

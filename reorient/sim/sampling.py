@@ -67,10 +67,12 @@ INITIAL_POSES = ("lying", "stable")
 class PlacedObject:
     """An object and its initial pose ``X_WO`` (before settling), shape (4, 4). However it was
     placed, its rollout plans through its pivot graph, and a pose from which no graspable plan
-    leads is ``unreachable`` (:func:`reorient.rollout.results.initial_pose_stats`)."""
+    leads is ``unreachable`` (:func:`reorient.rollout.results.initial_pose_stats`). ``unknown``:
+    the robot is not told its kind (``unknown:<kind>``), and plans from what it sees of it."""
 
     spec: ObjectSpec
     X_WO: np.ndarray
+    unknown: bool = False
 
 
 def scene_rng(seed: int, index: int) -> np.random.Generator:
@@ -227,6 +229,19 @@ def sample_pair(
     raise ValueError("could not place the pair clear of the robot base")
 
 
+#: A scene's object written ``unknown:<kind>`` is an object of that kind whose kind the robot is
+#: not told (:class:`PlacedObject`'s ``unknown``); it needs depth perception.
+UNKNOWN_PREFIX = "unknown:"
+
+
+def split_unknown(entry: str) -> tuple[str, bool]:
+    """The kind of a scene's object entry, and whether the robot is not told it
+    (``unknown:<kind>``)."""
+    if entry.startswith(UNKNOWN_PREFIX):
+        return entry[len(UNKNOWN_PREFIX) :], True
+    return entry, False
+
+
 def check_scene_args(kinds: Sequence[str], initial: str, min_gap: float) -> None:
     """Refuse what :func:`sample_scene` cannot draw, naming the valid choices."""
     if initial not in INITIAL_POSES:
@@ -258,13 +273,14 @@ def sample_scene(
             negative ``min_gap``, or if the objects cannot be placed apart.
     """
     check_scene_args(kinds, initial, min_gap)
-    specs = [sample_object(k, rng, size_scale) for k in kinds]
+    entries = [split_unknown(k) for k in kinds]
+    specs = [sample_object(k, rng, size_scale) for k, _ in entries]
     turn = lying_rotation if initial == "lying" else stable_rotation
     rotations = [turn(spec, rng) for spec in specs]
     for _ in range(max_tries):
         placed: list[PlacedObject] = []
         prints: list[np.ndarray] = [BASE_FOOTPRINT]
-        for spec, R in zip(specs, rotations, strict=True):
+        for spec, R, (_, unknown) in zip(specs, rotations, entries, strict=True):
             X = resting_pose_on_table(spec, R, sample_position(rng), TABLE_Z)
             fp = footprint(spec, X)
             base, others = prints[0], prints[1:]
@@ -272,7 +288,7 @@ def sample_scene(
                 polygon_gap(fp, other) < min_gap for other in others
             ):
                 break
-            placed.append(PlacedObject(spec, X))
+            placed.append(PlacedObject(spec, X, unknown))
             prints.append(fp)
         if len(placed) == len(specs):
             return placed
