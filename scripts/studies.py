@@ -127,6 +127,13 @@ STUDIES: tuple[Study, ...] = (
         "the any-object study's slip scenes planned from the depth camera (docs/perception.md)",
     ),
     Study(
+        "unknown_object",
+        ("unknown_object",),
+        _SHELL + "unknown_object_study.sh {root}",
+        "the any-object depth scenes with the scans' kinds hidden: planned from what the cameras "
+        "see (docs/perception.md)",
+    ),
+    Study(
         "crowded",
         ("crowded",),
         _SHELL + "crowded_study.sh {root}",

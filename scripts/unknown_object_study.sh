@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Regenerate the committed unknown-object study (about 30 minutes on 2 cores):
 #   data/results/unknown_object/<set>/   the slip scenes of data/results/any_object_depth/<set>
-#                                        (100 random scenes, seed 0, --initial stable, the overhead
+#                                        (its first 60 random scenes, seed 0, --initial stable, the overhead
 #                                        depth camera at 1 mm noise, geometric segmentation), the
 #                                        scans' kinds hidden from the robot (unknown:<kind>): each
 #                                        is planned from the hull of what the overhead camera and
 #                                        a wrist-camera look from above see of it, stood on its
 #                                        tallest face, and judged on the true object
 #   sets: boxes (sugar_box, tomato_soup_can, potted_meat_can), flat (pudding_box, gelatin_box,
-#   bleach_cleanser) and bottle (cuboid, cylinder known, the bottle unknown)
+#   bleach_cleanser) and primitives (cuboid and cylinder known, the bottle unknown)
 # Then: python scripts/perception_table.py data/results/any_object_depth data/results/unknown_object
 # Usage: bash scripts/unknown_object_study.sh [OUT]   (OUT defaults to data/results; WORKERS=2)
 set -euo pipefail
@@ -16,7 +16,7 @@ cd "$(dirname "$0")/.."
 OUT=${1:-data/results}
 WORKERS=${WORKERS:-2}
 PY=${PY:-.venv/bin/python}
-common=(--mode slip --initial stable --trials 100 --seed 0 --workers "$WORKERS" --no-progress
+common=(--mode slip --initial stable --trials 60 --seed 0 --workers "$WORKERS" --no-progress
         --no-plots --perception depth --depth-noise 1 --segmentation geometric)
 "$PY" -m reorient evaluate "${common[@]}" \
     --objects unknown:sugar_box,unknown:tomato_soup_can,unknown:potted_meat_can \
@@ -25,4 +25,4 @@ common=(--mode slip --initial stable --trials 100 --seed 0 --workers "$WORKERS" 
     --objects unknown:pudding_box,unknown:gelatin_box,unknown:bleach_cleanser \
     --out "$OUT/unknown_object/flat"
 "$PY" -m reorient evaluate "${common[@]}" --objects cuboid,cylinder,unknown:bottle \
-    --out "$OUT/unknown_object/bottle"
+    --out "$OUT/unknown_object/primitives"

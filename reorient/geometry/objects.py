@@ -276,7 +276,8 @@ def bottle_mesh() -> trimesh.Trimesh:
 @cache
 def object_mesh(kind: str) -> trimesh.Trimesh:
     """The watertight visual mesh of a scanned kind (``MESH_KINDS``) in its body frame O (origin at
-    its box centre), loaded once per process; a seen hull's as registered (:func:`register_seen_kind`)."""
+    its box centre), loaded once per process; a seen shape's as registered
+    (:func:`register_seen_kind`)."""
     if kind in _SEEN_MESHES:
         return _SEEN_MESHES[kind]
     mesh = object_kind(kind).mesh

@@ -7,11 +7,11 @@ rays, continued past them, meet the table, and of the points on the table straig
 the part of a convex object that no ray reached lies in that shadow, or below a side that the
 camera saw so obliquely that the sensor returned nothing (a box's side seen at 83 deg from its
 normal, a band 7 mm deep at its foot), so the hull holds the whole object (a concave one's hull
-is its convex hull's, as for every object's resting poses here). Seen from one camera overhead, the shadow stretches
-away from it by the object's height times the ray's slope (a third of the height half a metre
-off the camera's axis). Each camera's hull holds the object, so their intersection does too
-(:func:`carved_hull`): the wrist camera's look from above cuts the overhead camera's slanted
-shadow back to its own, shorter one.
+is its convex hull's, as for every object's resting poses here). Seen from one camera overhead,
+the shadow stretches away from it by the object's height times the ray's slope (a third of the
+height half a metre off the camera's axis). Each camera's hull holds the object, so their
+intersection does too (:func:`carved_hull`): the wrist camera's look from above cuts the
+overhead camera's slanted shadow back to its own, shorter one.
 
 What the planner believes in is that hull, cut down to the box of the seen points (the
 gravity-aligned box of :func:`reorient.perception.fit.gravity_aligned_box`, from the table to
@@ -40,8 +40,8 @@ from scipy.optimize import linprog
 from scipy.spatial import HalfspaceIntersection
 
 from reorient.geometry.objects import PRIMITIVE_DENSITY, ObjectSpec, register_seen_kind
-from reorient.perception.fit import EstimatedBox
 from reorient.geometry.stable import stable_poses
+from reorient.perception.fit import EstimatedBox
 
 #: Rays closer to horizontal than this [rad of elevation] are not continued to the table (a ray
 #: grazing the table would put its shadow metres away).

@@ -25,7 +25,7 @@ import ompl.util as ou
 import ruckig
 
 from reorient.geometry.obb import OrientedBox
-from reorient.geometry.objects import ObjectSpec, object_box
+from reorient.geometry.objects import ObjectSpec, object_box, object_mesh
 from reorient.planning.analytic_ik import flange_fk
 from reorient.planning.limits import (  # the datasheet's limits, defined once there
     CARTESIAN_ROTATION_LIMITS,
@@ -72,7 +72,8 @@ def _resize(model: mujoco.MjModel, body: int, spec: ObjectSpec, T: np.ndarray) -
     axes ``T`` relabels as the geom's), in place; a seen hull's body becomes its box
     (:func:`_as_box`); meshes are left as they are."""
     if spec.is_seen_hull:
-        _as_box(model, body, spec)
+        if not _as_seen_mesh(model, body, spec):
+            _as_box(model, body, spec)
         return
     half_b = 0.5 * spec.extents  # along the spec's axes
     half = np.abs(T[:3, :3]).T @ half_b  # along the body's own axes
@@ -88,14 +89,58 @@ def _resize(model: mujoco.MjModel, body: int, spec: ObjectSpec, T: np.ndarray) -
         model.geom_aabb[g] = [0.0, 0.0, 0.0, *half]
 
 
+def _contact_geoms(model: mujoco.MjModel, body: int) -> np.ndarray:
+    """The geoms of ``body`` that take part in collisions."""
+    geoms = np.flatnonzero(model.geom_bodyid == body)
+    return geoms[(model.geom_contype[geoms] != 0) | (model.geom_conaffinity[geoms] != 0)]
+
+
+def _as_seen_mesh(model: mujoco.MjModel, body: int, spec: ObjectSpec) -> bool:
+    """Make ``body``'s largest collision mesh the seen shape ``spec`` (convex; in its body
+    frame, where the checker places the body at the belief's pose) and drop its other geoms
+    from collisions, in place; False where the body has no collision mesh with room for its
+    vertices (a primitive's: :func:`_as_box` then).
+
+    A compiled model takes no new mesh, but a mesh's vertices can be written over: the seen
+    shape's go into the largest part's slots (the rest repeat one of them, which leaves a convex
+    shape's support as it is), and the part's hill-climbing graph, built for the old vertices, is
+    dropped, so that MuJoCo's convex collision searches every vertex. The planner does not know
+    the true shape, and checks against what it saw."""
+    geoms = _contact_geoms(model, body)
+    meshes = [g for g in geoms if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH]
+    if not meshes:
+        return False
+    g = max(meshes, key=lambda k: int(model.mesh_vertnum[model.geom_dataid[k]]))
+    m = int(model.geom_dataid[g])
+    verts = np.asarray(object_mesh(spec.kind).vertices, dtype=float)
+    room = int(model.mesh_vertnum[m])
+    shared = np.count_nonzero(
+        (model.geom_type == mujoco.mjtGeom.mjGEOM_MESH) & (model.geom_dataid == m)
+    )
+    if len(verts) > room or shared > 1:  # too many vertices, or another object's mesh too
+        return False
+    a = int(model.mesh_vertadr[m])
+    model.mesh_vert[a : a + room] = np.vstack([verts, np.repeat(verts[:1], room - len(verts), 0)])
+    model.mesh_graphadr[m] = -1
+    model.geom_pos[g] = 0.0
+    model.geom_quat[g] = [1.0, 0.0, 0.0, 0.0]
+    half = 0.5 * (verts.max(0) - verts.min(0))
+    model.geom_rbound[g] = float(np.linalg.norm(verts, axis=1).max())
+    model.geom_aabb[g] = [*(0.5 * (verts.max(0) + verts.min(0))), *half]
+    rest = geoms[geoms != g]
+    model.geom_contype[rest] = 0
+    model.geom_conaffinity[rest] = 0
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE  # see _as_box
+    return True
+
+
 def _as_box(model: mujoco.MjModel, body: int, spec: ObjectSpec) -> None:
     """Make ``body``'s first geom the box of the seen hull ``spec`` in the hull's own body frame
     (the body is placed at the belief's pose) and drop its other geoms from collisions, in
     place. The checker's model is compiled with the true object's parts, and a compiled model
     takes no new mesh; the hull's box holds the hull, so the checker is cautious, never blind:
     the planner does not know the true shape it would otherwise check against."""
-    geoms = np.flatnonzero(model.geom_bodyid == body)
-    geoms = geoms[(model.geom_contype[geoms] != 0) | (model.geom_conaffinity[geoms] != 0)]
+    geoms = _contact_geoms(model, body)
     g, rest = geoms[0], geoms[1:]
     half = 0.5 * np.asarray(spec.extents, dtype=float)  # the hull's mesh is centred on its box
     model.geom_type[g] = mujoco.mjtGeom.mjGEOM_BOX

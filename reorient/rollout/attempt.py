@@ -39,6 +39,7 @@ from reorient.rollout.judge import (
     goal_face_up_O,
     judge,
     judge_pivot,
+    on_tallest_face,
     tilt_deg,
 )
 from reorient.rollout.look import Eyes, believed, look, needs_second_look, second_look
@@ -410,7 +411,12 @@ def _attempted(run: Rollout, res: ObjectResult, edge: int | None, attempt: int) 
         upright = perceived_tilt_ok(res.belief, UPRIGHT_TOL_DEG)
     if upright:  # stood up by another's pivot
         res.X_WO_goal = X_now
-        if tilt_now > UPRIGHT_TOL_DEG:
+        if res.unknown:  # its goal: on its tallest face, the one it stands on
+            res.goal_up_O = goal_face_up_O(scene.objects[i], X_now)
+            if not on_tallest_face(scene.objects[i], X_now):
+                res.failure = "perception"
+                res.detail = "seen on its tallest face, but it is not: not handled"
+        elif tilt_now > UPRIGHT_TOL_DEG:
             res.failure = "perception"
             res.detail = f"seen upright, but tilted {tilt_now:.0f} deg: not handled"
     else:

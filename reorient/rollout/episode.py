@@ -48,6 +48,7 @@ from reorient.rollout.judge import (
     EXCLUDED_LABELS,
     disturbed,
     judge,
+    on_tallest_face,
 )
 from reorient.rollout.look import Eyes, look, perceived_moved
 from reorient.rollout.moves import approach, wait_for_rest
@@ -238,6 +239,9 @@ def _starting_results(
         res.extras["initial_gap_m"] = min(gaps) if gaps else None
         if res.extras["initial_tilt_deg"] <= UPRIGHT_TOL_DEG:
             res.failure, res.detail = "already_upright", "upright before anything moved"
+        elif res.unknown and on_tallest_face(scene.objects[res.index], res.X_WO_initial):
+            res.failure = "already_upright"
+            res.detail = "on its tallest face before anything moved: the goal of an unknown object"
         elif "initial_pose_index" in res.extras and res.extras["planned_pivots"] is None:
             res.failure = "unreachable"
             pose, p = res.extras["initial_pose_index"], res.extras["initial_pose_probability"]

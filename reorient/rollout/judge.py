@@ -39,6 +39,7 @@ import numpy.typing as npt
 
 from reorient.geometry.mesh_object import object_model, symmetric_error_W
 from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, lowest_point_height
+from reorient.perception.hull import TALL_TIE
 from reorient.planning.pivot import PivotPlan
 from reorient.sim.scene import Scene
 
@@ -139,6 +140,17 @@ def goal_face_up_O(obj: ObjectSpec, X_goal: npt.ArrayLike) -> np.ndarray:
     pose = model.resting_pose(np.asarray(X_goal, dtype=float)[:3, :3])
     n = np.asarray(pose.normal_O, dtype=float)
     return -n / np.linalg.norm(n)
+
+
+def on_tallest_face(obj: ObjectSpec, X_WO: npt.ArrayLike) -> bool:
+    """Whether ``obj`` at rest at ``X_WO`` stands on one of its tallest resting poses (within
+    ``TALL_TIE`` of the tallest height): where an object with no model is stood, so one that
+    stands so already is not tried (``already_upright``), as a known one upright is not."""
+    model = object_model(obj)
+    verts = np.asarray(model.mesh.vertices)
+    heights = {p.index: float(np.ptp(verts @ p.normal_O)) for p in model.graph.poses}
+    pose = model.resting_pose(np.asarray(X_WO, dtype=float)[:3, :3])
+    return heights[pose.index] >= max(heights.values()) - TALL_TIE
 
 
 def _quat(R: np.ndarray) -> np.ndarray:
