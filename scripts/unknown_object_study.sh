@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# Regenerate the committed unknown-object study (about 30 minutes on 2 cores):
-#   data/results/unknown_object/<set>/   the slip scenes of data/results/any_object_depth/<set>
-#                                        (its first 60 random scenes, seed 0, --initial stable, the overhead
-#                                        depth camera at 1 mm noise, geometric segmentation), the
-#                                        scans' kinds hidden from the robot (unknown:<kind>): each
-#                                        is planned from the hull of what the overhead camera and
-#                                        a wrist-camera look from above see of it, stood on its
-#                                        tallest face, and judged on the true object
+# Regenerate the committed unknown-object study (about 20 minutes on 2 cores):
+#   data/results/unknown_object/<set>/   the first 60 slip scenes of
+#                                        data/results/any_object_depth/<set> (seed 0, --initial
+#                                        stable, the overhead depth camera at 1 mm noise,
+#                                        geometric segmentation), the scans' kinds hidden from the
+#                                        robot (unknown:<kind>): each is planned from the hull of
+#                                        what the overhead camera and a wrist-camera look from
+#                                        above see of it, stood on its tallest face, and judged on
+#                                        the true object
 #   sets: boxes (sugar_box, tomato_soup_can, potted_meat_can), flat (pudding_box, gelatin_box,
 #   bleach_cleanser) and primitives (cuboid and cylinder known, the bottle unknown)
 # Then: python scripts/perception_table.py data/results/any_object_depth data/results/unknown_object

@@ -89,6 +89,14 @@ def _resize(model: mujoco.MjModel, body: int, spec: ObjectSpec, T: np.ndarray) -
         model.geom_aabb[g] = [0.0, 0.0, 0.0, *half]
 
 
+#: How far a held object's seen shape (an object with no model: the hull of what the cameras
+#: saw, :mod:`reorient.perception.hull`) may reach into the hand beyond the pads [m]: the shape
+#: is the hull of noisy points and their shadow, its surface a few millimetres off the true one
+#: (the true objects lie within 4-6 mm of it at the median), and a held hull grazing a finger's
+#: side is not the object touching it.
+SEEN_SHAPE_TOL = 0.003
+
+
 def _contact_geoms(model: mujoco.MjModel, body: int) -> np.ndarray:
     """The geoms of ``body`` that take part in collisions."""
     geoms = np.flatnonzero(model.geom_bodyid == body)
@@ -189,9 +197,14 @@ class CollisionChecker:
         self._frames: dict[int, np.ndarray] = {}
         if believed:
             self.model = copy.copy(scene.model)  # resized geoms must not reach the simulation
+        #: Per held object, how far the hand may reach into it [m]: 0, or for a seen shape
+        #: (an object with no model) ``SEEN_SHAPE_TOL``.
+        self._hand_tol: dict[int, float] = {}
         for i, (X, T, spec) in (believed or {}).items():
             T = np.asarray(T, dtype=float)
             self._frames[i] = T
+            if spec.is_seen_hull:
+                self._hand_tol[i] = SEEN_SHAPE_TOL
             _resize(self.model, scene.body_ids[i], spec, T)
             self._place(i, np.asarray(X, dtype=float) @ T)
         m = self.model
@@ -357,8 +370,9 @@ class CollisionChecker:
             g1 = np.where(swap, g[:, 1], g[:, 0])
             g2 = np.where(swap, g[:, 0], g[:, 1])
             mine = (self._object[g1] == index) & (self._object[g2] != index)
+            hand_tol = self._hand_tol.get(index, 0.0)
             bad = mine & (
-                (self._robot[g2] & ~self._pads[g2])
+                (self._robot[g2] & ~self._pads[g2] & (dist < -hand_tol))
                 | (self._table[g2] & (dist < -table_tol))
                 | (~self._robot[g2] & (self._object[g2] >= 0) & (dist < -object_tol))
             )  # the floor, far below, never

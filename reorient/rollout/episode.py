@@ -80,6 +80,21 @@ RETRY_ROUNDS = 2
 RETRY_FAILURES = ("ik", "plan", "perception")
 
 
+def _unknown(placed: Sequence[PlacedObject], perception: PerceptionConfig) -> list[int]:
+    """The objects whose kind the robot is not told (indices).
+
+    Raises:
+        ValueError: If there are any and the planner does not read the cameras.
+    """
+    unknown = [k for k, p in enumerate(placed) if p.unknown]
+    if unknown and not perception.uses_cameras:
+        raise ValueError(
+            f"objects {unknown} have no model: they are planned from what the cameras see, which "
+            "needs depth perception (PerceptionConfig('depth'))"
+        )
+    return unknown
+
+
 def run_scene(
     placed: Sequence[PlacedObject],
     mode: str = "rigid",
@@ -124,12 +139,7 @@ def run_scene(
     spans = Spans()
     perception = perception or PerceptionConfig()
     perception.check_kinds([p.spec.kind for p in placed])
-    unknown = [k for k, p in enumerate(placed) if p.unknown]
-    if unknown and not perception.uses_cameras:
-        raise ValueError(
-            f"objects {unknown} have no model: they are planned from what the cameras see, which "
-            "needs depth perception (PerceptionConfig('depth'))"
-        )
+    unknown = _unknown(placed, perception)
     with spans("build_s"):
         ik = ik or PandaIK()
         scene = build_scene(
