@@ -5,6 +5,7 @@ import json
 import numpy as np
 import pytest
 
+from reorient.evaluation.runner import evaluate
 from reorient.geometry.objects import lowest_point_height
 from reorient.sim import scene_file
 from reorient.sim.sampling import sample_scene, scene_rng
@@ -48,6 +49,21 @@ def test_written_scenes_load_back_identically(tmp_path):
             np.testing.assert_allclose(p.X_WO, q.X_WO, atol=1e-6)
 
 
+def test_an_object_with_no_model_is_flagged_and_written_back(tmp_path):
+    (placed,) = parse_scenes(_doc(unknown=True))
+    assert placed[0].unknown and not parse_scenes(_doc())[0][0].unknown
+    write_scene_file([placed], tmp_path / "u.json")
+    assert load_scene_file(tmp_path / "u.json")[0][0].unknown
+    # and planned only from the cameras
+    with pytest.raises(ValueError, match="need --perception depth"):
+        evaluate(["slip"], None, None, 0, tmp_path / "out", scene_file=tmp_path / "u.json",
+                 progress=False)  # fmt: skip
+    with pytest.raises(ValueError, match="need --perception depth"):
+        evaluate(["slip"], ["unknown:cuboid"], 1, 0, tmp_path / "out2", progress=False)
+    with pytest.raises(ValueError, match=r"unknown:<kind>"):
+        evaluate(["slip"], ["unknown:sphere"], 1, 0, tmp_path / "out3", progress=False)
+
+
 def test_two_coordinate_position_rests_the_object_on_the_table():
     (placed,) = parse_scenes(_doc(kind="cylinder", dimensions=[0.025, 0.14]))
     (p,) = placed
@@ -69,6 +85,7 @@ def test_two_coordinate_position_rests_the_object_on_the_table():
         ({"orientation": [1.0, 0.2, 0.0, 0.0]}, "has norm 1, this one 1.0198"),
         ({"colour": "red"}, r"unknown key\(s\) \['colour'\]; valid keys"),
         ({"position": [0.5, float("nan")]}, "finite numbers"),
+        ({"unknown": "yes"}, r"objects\[0\]\.unknown: true or false"),
     ],
 )
 def test_malformed_objects_are_rejected_with_where_and_why(change, message):

@@ -602,6 +602,13 @@ def _run_record(
                 f"trials must be in [1, {len(explicit)}] for {scene_file}, got {trials}"
             )
         trials = len(explicit) if trials is None else trials
+        if any(p.unknown for scene in explicit for p in scene) and (
+            perception is None or not perception.uses_cameras
+        ):
+            raise ValueError(
+                f"{scene_file} has objects with no model (\"unknown\": true), planned from what "
+                "the cameras see: they need --perception depth"
+            )
         run: dict[str, Any] = {"seed": seed, "objects": None, "scene_file": Path(scene_file).name,
                "scene_file_sha256": file_digest(scene_file)}  # fmt: skip
     else:

@@ -24,7 +24,9 @@ Keys of an object:
 - ``position`` [m]: the body origin in the world frame (the robot base on the table top, see
   ``docs/conventions.md``), either ``[x, y]``, and the object is lowered until its lowest point
   touches the table, or ``[x, y, z]`` as given;
-- ``orientation``: the unit quaternion ``[w, x, y, z]`` (scalar first) of ``R_WO``.
+- ``orientation``: the unit quaternion ``[w, x, y, z]`` (scalar first) of ``R_WO``;
+- ``unknown`` (optional, default false): true hides the object's kind from the robot, which plans
+  from what its cameras see of it (``--perception depth``; :mod:`reorient.perception.hull`).
 
 Each object must stand on the table, clear of the robot and of the other objects; a file that
 breaks one of these rules is refused, naming the scene, the object and the rule:
@@ -72,7 +74,7 @@ from reorient.sim.sampling import PlacedObject
 from reorient.sim.scene import BASE_FOOTPRINT_X, BASE_FOOTPRINT_Y, TABLE_X, TABLE_Y, TABLE_Z
 
 #: Keys an object may have; ``dimensions`` is required except for the scans.
-OBJECT_KEYS = ("kind", "dimensions", "position", "orientation")
+OBJECT_KEYS = ("kind", "dimensions", "position", "orientation", "unknown")
 #: How far a quaternion's norm may be from 1 before the file is rejected (it is then normalised).
 QUATERNION_NORM_TOL = 1e-3
 #: Smallest gap between an object's footprint and the robot base's [m]: closer is refused.
@@ -118,7 +120,7 @@ def _object(entry: Any, where: str) -> PlacedObject:
     if missing:
         raise SceneFileError(f"{where}: missing key(s) {missing}")
     kind = entry["kind"]
-    if not isinstance(kind, str) or kind not in KINDS:
+    if not isinstance(kind, str) or kind not in ALL_KINDS:
         raise SceneFileError(f"{where}.kind: unknown kind {kind!r}; valid kinds: {ALL_KINDS}")
     names = KINDS[kind].dimensions
     if not names:
@@ -149,7 +151,10 @@ def _object(entry: Any, where: str) -> PlacedObject:
         X_WO = np.eye(4)
         X_WO[:3, :3], X_WO[:3, 3] = R_WO, position
     _check_placement(spec, X_WO, where)
-    return PlacedObject(spec, X_WO)
+    hidden = entry.get("unknown", False)
+    if not isinstance(hidden, bool):
+        raise SceneFileError(f"{where}.unknown: true or false, got {hidden!r}")
+    return PlacedObject(spec, X_WO, hidden)
 
 
 def _check_placement(spec: ObjectSpec, X_WO: np.ndarray, where: str) -> None:
@@ -253,6 +258,8 @@ def scene_to_dict(placed: Sequence[PlacedObject]) -> dict[str, Any]:
             entry["dimensions"] = [round(float(v), 6) for v in p.spec.size]
         entry["position"] = [round(float(v), 6) for v in p.X_WO[:3, 3]]
         entry["orientation"] = [round(float(v), 8) for v in quat]
+        if p.unknown:
+            entry["unknown"] = True
         objects.append(entry)
     return {"objects": objects}
 
