@@ -606,7 +606,7 @@ def _run_record(
             perception is None or not perception.uses_cameras
         ):
             raise ValueError(
-                f"{scene_file} has objects with no model (\"unknown\": true), planned from what "
+                f'{scene_file} has objects with no model ("unknown": true), planned from what '
                 "the cameras see: they need --perception depth"
             )
         run: dict[str, Any] = {"seed": seed, "objects": None, "scene_file": Path(scene_file).name,
