@@ -16,6 +16,8 @@ Usage::
         --noise data/results/perception_noise
     .venv/bin/python scripts/perception_table.py data/results/any_object \\
         data/results/any_object_depth
+    .venv/bin/python scripts/perception_table.py data/results/any_object_depth \\
+        data/results/unknown_object --names known,unknown
 """
 
 from __future__ import annotations
@@ -79,15 +81,22 @@ def main() -> int:
     p.add_argument("truth", type=Path, help="evaluation folder with --perception truth")
     p.add_argument("depth", type=Path, help="evaluation folder with --perception depth")
     p.add_argument("--noise", type=Path, default=None, help="folder of <seg>_<mm>mm evaluations")
+    p.add_argument("--names", default="truth,depth",
+                   help="the two columns' names (e.g. known,unknown: a depth run against one "
+                   "with the kinds hidden, unknown:<kind>)")  # fmt: skip
     args = p.parse_args()
+    names = args.names.split(",")
+    if len(names) != 2:
+        p.error(f"--names takes two comma-separated names, got {args.names!r}")
+    a, b = names
     truth, depth = _slip(args.truth), _slip(args.depth)
     keys = sorted(set(truth) & set(depth))
     scenes = len({(a, s) for a, s, _ in keys})
-    print(f"{scenes} scenes in both (slip); the depth run's failures by label in the last column\n")
-    print("| object | truth: success [95% CI] | depth: success [95% CI] | "
-          "pos mm (moved) truth / depth | centre mm | yaw deg | up deg | up right | turn deg | "
+    print(f"{scenes} scenes in both (slip); the {b} run's failures by label in the last column\n")
+    print(f"| object | {a}: success [95% CI] | {b}: success [95% CI] | "
+          f"pos mm (moved) {a} / {b} | centre mm | yaw deg | up deg | up right | turn deg | "
           "extent mm | second looks | "
-          "own check agrees | depth failures |")  # fmt: skip
+          f"own check agrees | {b} failures |")  # fmt: skip
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for kind in _kinds([truth[k] for k in keys]):
         ks = [k for k in keys if truth[k]["object"] == kind]

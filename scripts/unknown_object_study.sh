@@ -10,7 +10,8 @@
 #                                        the true object
 #   sets: boxes (sugar_box, tomato_soup_can, potted_meat_can), flat (pudding_box, gelatin_box,
 #   bleach_cleanser) and primitives (cuboid and cylinder known, the bottle unknown)
-# Then: python scripts/perception_table.py data/results/any_object_depth data/results/unknown_object
+# Then: python scripts/perception_table.py data/results/any_object_depth data/results/unknown_object \
+#           --names known,unknown
 # Usage: bash scripts/unknown_object_study.sh [OUT]   (OUT defaults to data/results; WORKERS=2)
 set -euo pipefail
 cd "$(dirname "$0")/.."
