@@ -370,9 +370,11 @@ class CollisionChecker:
             g1 = np.where(swap, g[:, 1], g[:, 0])
             g2 = np.where(swap, g[:, 0], g[:, 1])
             mine = (self._object[g1] == index) & (self._object[g2] != index)
-            hand_tol = self._hand_tol.get(index, 0.0)
+            # Any contact of a known object with the hand counts; a seen shape's deeper than
+            # its tolerance.
+            hand = dist < -self._hand_tol[index] if index in self._hand_tol else True
             bad = mine & (
-                (self._robot[g2] & ~self._pads[g2] & (dist < -hand_tol))
+                (self._robot[g2] & ~self._pads[g2] & hand)
                 | (self._table[g2] & (dist < -table_tol))
                 | (~self._robot[g2] & (self._object[g2] >= 0) & (dist < -object_tol))
             )  # the floor, far below, never
