@@ -46,6 +46,7 @@ from dataclasses import asdict, dataclass
 import mujoco
 import numpy as np
 from scipy.optimize import least_squares
+from scipy.spatial import QhullError
 
 from reorient.geometry.mesh_object import object_model
 from reorient.geometry.objects import (
@@ -333,8 +334,12 @@ def seen_belief(
     (:func:`reorient.perception.hull.seen_object`), or None where the points span no hull (too
     few, or the views disagree)."""
     try:
-        spec, X_WO = seen_object(est.box, carved_hull(views, table_z, est.box))
-    except ValueError:
+        try:
+            shape = carved_hull(views, table_z, est.box)
+        except QhullError:  # nearly coplanar facets: the points again at 0.1 mm, far below noise
+            shape = carved_hull([(np.round(p, 4), e) for p, e in views], table_z, est.box)
+        spec, X_WO = seen_object(est.box, shape)
+    except (ValueError, QhullError):
         return None
     return Belief(spec, X_WO, est)
 
