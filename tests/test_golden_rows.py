@@ -31,6 +31,7 @@ STUDIES = (
     ("any_object/boxes", ("rigid", "slip")),
     ("perception", ("slip",)),
     ("any_object_depth/boxes", ("slip",)),
+    ("unknown_object/boxes", ("slip",)),
 )
 #: Keys that are wall-clock measurements of the machine, not results.
 TIMINGS = {"wall_s", "plan_s", "scene_wall_s"}
