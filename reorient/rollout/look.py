@@ -155,11 +155,12 @@ def needs_second_look(b: Belief) -> bool:
     )
 
 
-def second_look_pose(scene: Scene, data: Any, b: Belief) -> np.ndarray:
+def second_look_pose(
+    scene: Scene, data: Any, b: Belief, least: float = SECOND_LOOK_MIN_DISTANCE
+) -> np.ndarray:
     """The tcp pose from which the wrist camera looks straight down at the believed object, its
     longer side along the image's wider axis, high enough for the whole object and
-    ``SECOND_LOOK_MARGIN`` around it to fit the image (at least ``SECOND_LOOK_MIN_DISTANCE``
-    above its top), (4, 4)."""
+    ``SECOND_LOOK_MARGIN`` around it to fit the image (at least ``least`` above its top), (4, 4)."""
     box = object_box(b.spec, b.X_WO)
     R, ext = box.R_WB, np.asarray(box.extents, dtype=float)
     horiz = sorted((k for k in range(3) if abs(R[2, k]) < np.sqrt(0.5)), key=lambda k: -ext[k])
@@ -169,7 +170,7 @@ def second_look_pose(scene: Scene, data: Any, b: Belief) -> np.ndarray:
     tan_y = np.tan(np.radians(CAMERA_FOVY["wrist"]) / 2)
     tan_x = tan_y * w / h
     distance = max(
-        SEEN_HULL_LOOK_DISTANCE if b.spec.is_seen_hull else SECOND_LOOK_MIN_DISTANCE,
+        least,
         (0.5 * ext[horiz[0]] + SECOND_LOOK_MARGIN) / tan_x,
         (0.5 * ext[horiz[1]] + SECOND_LOOK_MARGIN) / tan_y,
     )
@@ -186,16 +187,23 @@ def second_look(
 ) -> Belief | None:
     """Move the wrist camera above object ``i`` (:func:`second_look_pose`), look with it, and
     return the belief fused from both looks (kept in ``eyes.last``), or None where the pose has
-    no IK solution, no path leads there, or the wrist camera sees too little of the object."""
+    no IK solution, no path leads there, or the wrist camera sees too little of the object. An
+    object with no model is looked at from ``SEEN_HULL_LOOK_DISTANCE`` above, or where the arm
+    cannot reach that high over it (far from the base), from ``SECOND_LOOK_MIN_DISTANCE``."""
     b = eyes.last[i]
     assert b is not None
-    X = second_look_pose(scene, ctrl.data, b)
-    sol = ik.solve_with_seeds(X, [eyes.q_work, scene.arm_q(ctrl.data)])
-    if not sol.success:
-        return None
-    try:
-        approach(scene, ctrl, sol.q, eyes.seed + 3, spans)
-    except PlanningFailure:
+    heights = (SEEN_HULL_LOOK_DISTANCE,) if b.spec.is_seen_hull else ()
+    for least in (*heights, SECOND_LOOK_MIN_DISTANCE):
+        X = second_look_pose(scene, ctrl.data, b, least)
+        sol = ik.solve_with_seeds(X, [eyes.q_work, scene.arm_q(ctrl.data)])
+        if not sol.success:
+            continue
+        try:
+            approach(scene, ctrl, sol.q, eyes.seed + 3, spans)
+        except PlanningFailure:
+            continue
+        break
+    else:
         return None
     eyes.fresh = False  # the arm is in the overhead camera's view
     with spans("perceive_s"):
