@@ -112,7 +112,9 @@ ALL_KINDS = tuple(KINDS)
 PERCEIVED_KINDS = tuple(k for k, v in KINDS.items() if v.estimator is not None)
 
 
-#: The meshes of the kinds made from what the cameras saw (:func:`register_seen_kind`), by name.
+#: The kinds made from what the cameras saw (:func:`register_seen_kind`), and their meshes, by
+#: name: apart from the vendored registry :data:`KINDS`, which they never join.
+_SEEN_KINDS: dict[str, ObjectKind] = {}
 _SEEN_MESHES: dict[str, trimesh.Trimesh] = {}
 #: The name of a seen hull's kind starts with this; the rest is a digest of its mesh.
 SEEN_PREFIX = "seen-"
@@ -130,9 +132,9 @@ def register_seen_kind(mesh: trimesh.Trimesh, mass: float) -> str:
     verts = np.ascontiguousarray(np.round(np.asarray(mesh.vertices, dtype=float), 7))
     faces = np.ascontiguousarray(np.asarray(mesh.faces, dtype=np.int64))
     name = SEEN_PREFIX + hashlib.sha1(verts.tobytes() + faces.tobytes()).hexdigest()[:16]
-    if name not in KINDS:
+    if name not in _SEEN_KINDS:
         _SEEN_MESHES[name] = mesh
-        KINDS[name] = ObjectKind(
+        _SEEN_KINDS[name] = ObjectKind(
             name, "mesh", (), SEEN_RGBA, mass=float(mass), upright_axis=(0.0, 0.0, 1.0), seen=True
         )
     return name
@@ -144,6 +146,8 @@ def object_kind(kind: str) -> ObjectKind:
     Raises:
         ValueError: For a kind that is not registered (the valid ones are listed).
     """
+    if kind in _SEEN_KINDS:
+        return _SEEN_KINDS[kind]
     if kind not in KINDS:
         raise ValueError(f"Unknown object kind {kind!r}; valid kinds: {ALL_KINDS}")
     return KINDS[kind]
@@ -210,23 +214,23 @@ class ObjectSpec:
     @property
     def info(self) -> ObjectKind:
         """Its kind's registry entry."""
-        return KINDS[self.kind]
+        return object_kind(self.kind)
 
     @property
     def shape(self) -> str:
         """Its kind's shape (:data:`SHAPES`)."""
-        return KINDS[self.kind].shape
+        return object_kind(self.kind).shape
 
     @property
     def is_mesh(self) -> bool:
         """Whether it is a fixed mesh (the bottle, a YCB object, a seen hull)."""
-        return KINDS[self.kind].is_mesh
+        return object_kind(self.kind).is_mesh
 
     @property
     def is_seen_hull(self) -> bool:
         """Whether it is the hull of an object with no model, made from what the cameras saw
         (:func:`register_seen_kind`)."""
-        return KINDS[self.kind].seen
+        return object_kind(self.kind).seen
 
     @property
     def extents(self) -> np.ndarray:
@@ -240,7 +244,7 @@ class ObjectSpec:
     def mass(self) -> float:
         """Mass [kg]: a primitive's from ``PRIMITIVE_DENSITY``, a scan's from its kind (the
         bottle's from its SDF, 0.435 kg; the others' from the YCB data)."""
-        fixed = KINDS[self.kind].mass
+        fixed = object_kind(self.kind).mass
         if fixed is not None:
             return fixed
         if self.shape == "cylinder":
