@@ -122,6 +122,13 @@ def main() -> int:
               f"{_med(d, 'est_yaw_error_deg')} | {_med(d, 'est_up_error_deg')} | {right} | "
               f"{_med(d, 'est_turn_error_deg')} | "
               f"{_med(d, 'est_extent_error_m', 1e3)} | {looks} | {agree} | {why} |")  # fmt: skip
+    hidden = [k for k in keys if depth[k].get("unknown") and depth[k]["failure"]
+              not in EXCLUDED_LABELS and truth[k]["failure"] not in EXCLUDED_LABELS]  # fmt: skip
+    if hidden:
+        won = sum(bool(depth[k]["success"]) for k in hidden)
+        print(
+            f"\nObjects with no model ({b}): {won}/{len(hidden)} ({100 * won / len(hidden):.1f}%)"
+        )
     if args.noise is not None:
         runs = sorted(args.noise.glob("*_*mm"))
         print("\nSuccess (slip) against depth noise at 1 m and segmenter, the same scenes:\n")
