@@ -22,12 +22,13 @@ pivot graph, rolls over its rounded parts included, its planning box). Standing 
 no model up is putting it on the face that makes it tallest; its up axis is the box axis nearest
 to the up direction of the hull's tallest resting pose (a bottle's base down, not its cap: both
 as tall, the likelier face). Why the box's cut: the faces no camera saw are the shadow's, slanted
-by the rays' slope (8-16 deg with the wrist camera's look from 0.35 m above a lying can, 20-30 deg
-from the overhead camera alone), so a goal on one asks for a turn about a line that is no edge on
-the table (a can's hull stood up on it went 5 mm into the table), and a width taken across the
-shadow's flare is 5-10 mm too wide for a grasp near the gripper's limit (every bleach cleanser of
-six was believed unreachable); the box's faces are square to the table and its edges are the
-planner's pivot axes. Its mass is that of a uniform solid of the primitives' density.
+by the rays' slope (a lying soup can's tallest hull face from both cameras 9 and 28 deg off its
+end in two of the first three tried; 12-33 deg in a third of the poses from the overhead camera
+alone), so a goal on one asks for a turn about a line that is no edge on the table (the can's
+hull stood up on it went 5 mm into the table), and a width taken across the shadow's flare put
+grasps near the gripper's limit over it (every bleach cleanser of six was believed unreachable);
+the box's faces are square to the table and its edges are the planner's pivot axes. Its mass is
+that of a uniform solid of the primitives' density.
 """
 
 from __future__ import annotations
