@@ -48,7 +48,7 @@ SECOND_LOOK_MIN_DISTANCE = 0.18
 SECOND_LOOK_MARGIN = 0.03
 #: An object with no model is looked at from at least this far above its top [m]: the view
 #: rays past its sides leave a shadow around it of its height times their slope (a 7 cm tall
-#: object 4 cm wide seen from 0.35 m: 8 mm each side), which the hull keeps.
+#: object 8 cm wide seen from 0.35 m: 8 mm each side), which the hull keeps.
 SEEN_HULL_LOOK_DISTANCE = 0.35
 
 #: A perceived object that moved more than this between two looks has moved [m] (twice
