@@ -15,9 +15,5 @@ WORKERS=${WORKERS:-2}
 PY=${PY:-.venv/bin/python}
 common=(--mode slip --initial stable --trials 100 --seed 0 --workers "$WORKERS" --no-progress
         --no-plots --perception depth --depth-noise 1 --segmentation geometric)
-"$PY" -m reorient evaluate "${common[@]}" --objects sugar_box,tomato_soup_can,potted_meat_can \
-    --out "$OUT/any_object_depth/boxes"
-"$PY" -m reorient evaluate "${common[@]}" --objects pudding_box,gelatin_box,bleach_cleanser \
-    --out "$OUT/any_object_depth/flat"
-"$PY" -m reorient evaluate "${common[@]}" --objects cuboid,cylinder,bottle \
-    --out "$OUT/any_object_depth/primitives"
+source scripts/any_object_sets.sh
+run_sets "$OUT/any_object_depth" "" "${common[@]}"

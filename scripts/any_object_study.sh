@@ -16,9 +16,5 @@ WORKERS=${WORKERS:-2}
 PY=${PY:-.venv/bin/python}
 common=(--mode both --initial stable --trials 100 --seed 0 --workers "$WORKERS" --no-progress
         --no-plots)
-"$PY" -m reorient evaluate "${common[@]}" --objects sugar_box,tomato_soup_can,potted_meat_can \
-    --out "$OUT/any_object/boxes"
-"$PY" -m reorient evaluate "${common[@]}" --objects pudding_box,gelatin_box,bleach_cleanser \
-    --out "$OUT/any_object/flat"
-"$PY" -m reorient evaluate "${common[@]}" --objects cuboid,cylinder,bottle \
-    --out "$OUT/any_object/primitives"
+source scripts/any_object_sets.sh
+run_sets "$OUT/any_object" "" "${common[@]}"

@@ -20,11 +20,5 @@ WORKERS=${WORKERS:-2}
 PY=${PY:-.venv/bin/python}
 common=(--mode slip --initial stable --trials 60 --seed 0 --workers "$WORKERS" --no-progress
         --no-plots --perception depth --depth-noise 1 --segmentation geometric)
-"$PY" -m reorient evaluate "${common[@]}" \
-    --objects unknown:sugar_box,unknown:tomato_soup_can,unknown:potted_meat_can \
-    --out "$OUT/unknown_object/boxes"
-"$PY" -m reorient evaluate "${common[@]}" \
-    --objects unknown:pudding_box,unknown:gelatin_box,unknown:bleach_cleanser \
-    --out "$OUT/unknown_object/flat"
-"$PY" -m reorient evaluate "${common[@]}" --objects cuboid,cylinder,unknown:bottle \
-    --out "$OUT/unknown_object/primitives"
+source scripts/any_object_sets.sh
+run_sets "$OUT/unknown_object" "unknown:" "${common[@]}"

@@ -260,7 +260,8 @@ def object_model(spec: ObjectSpec) -> ObjectModel:
     """The :class:`ObjectModel` of any object; a scan's is loaded once per process, and the last
     few primitives are kept, so that a scene's pivots do not compute an object's resting poses
     again."""
-    return ycb_object(spec.kind) if spec.kind in MESH_KINDS else _model(spec)
+    vendored = spec.is_mesh and not spec.is_seen_hull  # a seen shape is no file to load
+    return ycb_object(spec.kind) if vendored else _model(spec)
 
 
 #: The names these were known by before the model had its own name.

@@ -222,6 +222,12 @@ def stable_poses(
     return _stable(mesh, com, merge_deg)
 
 
+def resting_heights(mesh: trimesh.Trimesh, poses: Sequence[StablePose]) -> np.ndarray:
+    """The object's height resting on each pose [m]: its extent along the face's normal, (n,)."""
+    verts = np.asarray(mesh.vertices, dtype=float)
+    return np.array([np.ptp(verts @ p.normal_O) for p in poses])
+
+
 def _stable(mesh: trimesh.Trimesh, com: np.ndarray, merge_deg: float) -> list[StablePose]:
     verts = np.asarray(mesh.convex_hull.vertices)
     transforms, probs = trimesh.poses.compute_stable_poses(mesh, center_mass=com, n_samples=1)

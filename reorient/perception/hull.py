@@ -41,7 +41,7 @@ from scipy.optimize import linprog
 from scipy.spatial import HalfspaceIntersection
 
 from reorient.geometry.objects import PRIMITIVE_DENSITY, ObjectSpec, register_seen_kind
-from reorient.geometry.stable import stable_poses
+from reorient.geometry.stable import resting_heights, stable_poses
 from reorient.perception.fit import EstimatedBox
 
 #: Rays closer to horizontal than this [rad of elevation] are not continued to the table (a ray
@@ -152,8 +152,7 @@ def tallest_up(hull: trimesh.Trimesh) -> np.ndarray:
     """The up direction of a convex object resting on its tallest resting pose (its height the
     extent along the face's normal; poses within ``TALL_TIE`` of the tallest go to the most
     probable: a bottle on its base rather than its cap), in the hull's frame, (3,)."""
-    verts = np.asarray(hull.vertices, dtype=float)
     poses = stable_poses(hull)  # most probable first
-    heights = np.array([np.ptp(verts @ p.normal_O) for p in poses])
+    heights = resting_heights(hull, poses)
     tallest = poses[int(np.flatnonzero(heights >= heights.max() - TALL_TIE)[0])]
     return -tallest.normal_O / np.linalg.norm(tallest.normal_O)

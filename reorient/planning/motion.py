@@ -135,11 +135,19 @@ def _as_seen_mesh(model: mujoco.MjModel, body: int, spec: ObjectSpec) -> bool:
     half = 0.5 * (verts.max(0) - verts.min(0))
     model.geom_rbound[g] = float(np.linalg.norm(verts, axis=1).max())
     model.geom_aabb[g] = [*(0.5 * (verts.max(0) + verts.min(0))), *half]
+    _only(model, geoms, g)
+    return True
+
+
+def _only(model: mujoco.MjModel, geoms: np.ndarray, g: int) -> None:
+    """Leave geom ``g`` the only one of ``geoms`` (one body's) in collisions, in place. The
+    body's bounding volume hierarchy was built around its true parts at compile time and the
+    seen shape reaches beyond them, so the midphase that reads it is turned off for this
+    checker."""
     rest = geoms[geoms != g]
     model.geom_contype[rest] = 0
     model.geom_conaffinity[rest] = 0
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE  # see _as_box
-    return True
+    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
 
 
 def _as_box(model: mujoco.MjModel, body: int, spec: ObjectSpec) -> None:
@@ -149,7 +157,7 @@ def _as_box(model: mujoco.MjModel, body: int, spec: ObjectSpec) -> None:
     takes no new mesh; the hull's box holds the hull, so the checker is cautious, never blind:
     the planner does not know the true shape it would otherwise check against."""
     geoms = _contact_geoms(model, body)
-    g, rest = geoms[0], geoms[1:]
+    g = geoms[0]
     half = 0.5 * np.asarray(spec.extents, dtype=float)  # the hull's mesh is centred on its box
     model.geom_type[g] = mujoco.mjtGeom.mjGEOM_BOX
     model.geom_dataid[g] = -1
@@ -158,11 +166,7 @@ def _as_box(model: mujoco.MjModel, body: int, spec: ObjectSpec) -> None:
     model.geom_quat[g] = [1.0, 0.0, 0.0, 0.0]
     model.geom_rbound[g] = float(np.linalg.norm(half))
     model.geom_aabb[g] = [0.0, 0.0, 0.0, *half]
-    model.geom_contype[rest] = 0
-    model.geom_conaffinity[rest] = 0
-    # The body's bounding volume hierarchy was built around the true parts at compile time; the
-    # box reaches beyond them, so the midphase that reads it is turned off for this checker.
-    model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+    _only(model, geoms, g)
 
 
 class CollisionChecker:

@@ -39,6 +39,7 @@ import numpy.typing as npt
 
 from reorient.geometry.mesh_object import object_model, symmetric_error_W
 from reorient.geometry.objects import UPRIGHT_TOL_DEG, ObjectSpec, lowest_point_height
+from reorient.geometry.stable import resting_heights
 from reorient.perception.hull import TALL_TIE
 from reorient.planning.pivot import PivotPlan
 from reorient.sim.scene import Scene
@@ -147,10 +148,11 @@ def on_tallest_face(obj: ObjectSpec, X_WO: npt.ArrayLike) -> bool:
     ``TALL_TIE`` of the tallest height): where an object with no model is stood, so one that
     stands so already is not tried (``already_upright``), as a known one upright is not."""
     model = object_model(obj)
-    verts = np.asarray(model.mesh.vertices)
-    heights = {p.index: float(np.ptp(verts @ p.normal_O)) for p in model.graph.poses}
+    poses = model.graph.poses
+    heights = resting_heights(model.mesh, poses)
     pose = model.resting_pose(np.asarray(X_WO, dtype=float)[:3, :3])
-    return heights[pose.index] >= max(heights.values()) - TALL_TIE
+    mine = next(h for p, h in zip(poses, heights, strict=True) if p.index == pose.index)
+    return bool(mine >= heights.max() - TALL_TIE)
 
 
 def _quat(R: np.ndarray) -> np.ndarray:
