@@ -180,3 +180,49 @@ def test_branches_are_distinct_and_lazy(ik, monkeypatch):
 def test_an_unknown_path_search_is_refused_with_the_choices():
     with pytest.raises(ValueError, match="valid: \\('local', 'grid'\\)"):
         PandaIK(path_search="global")
+
+
+def test_the_assembled_step_is_minks_bit_for_bit(ik, rng):
+    """DiffIKStep takes the step mink.solve_ik and integrate_inplace take, to the last bit, from
+    random configurations toward random targets and postures (joint limits active included)."""
+    import mink
+
+    from reorient.planning import diffik
+
+    if not diffik.AVAILABLE:
+        pytest.skip("this mink has no compiled SE(3) operations")
+    ref = PandaIK(mink_step=True)
+    cfg, step = ref.configuration, ik._step
+    for _ in range(100):
+        q = ref._full_q(rng.uniform(ik.lower, ik.upper))
+        posture = ref._full_q(rng.uniform(ik.lower, ik.upper))
+        X = ik.fk(rng.uniform(ik.lower, ik.upper))
+        cfg.update(q)
+        ref.posture_task.set_target(posture)
+        ref.frame_task.set_target(mink.SE3.from_matrix(X))
+        v = mink.solve_ik(
+            cfg,
+            [ref.frame_task, ref.posture_task],
+            dt=1.0,
+            solver="daqp",
+            limits=ref.limits,
+            constraints=ref.constraints,
+        )
+        cfg.integrate_inplace(v, 1.0)
+        step.kinematics(q)
+        assert np.array_equal(step.step(mink.SE3.from_matrix(X).wxyz_xyz, posture), cfg.q)
+
+
+def test_solves_and_paths_equal_those_through_mink(ik, rng):
+    ref = PandaIK(mink_step=True)
+    for _ in range(20):
+        q = rng.uniform(ik.lower, ik.upper)
+        X, seed = ik.fk(q), q + rng.normal(0.0, 0.3, 7)
+        a, b = ik.solve(X, seed), ref.solve(X, seed)
+        assert np.array_equal(a.q, b.q) and a.iterations == b.iterations
+        assert (a.position_error, a.rotation_error) == (b.position_error, b.rotation_error)
+    X0 = ik.fk(HOME_Q)
+    path = np.repeat(X0[None], 30, axis=0)
+    path[:, 2, 3] -= np.linspace(0.0, 0.3, 30)
+    a, b = ik.solve_path(path, HOME_Q), ref.solve_path(path, HOME_Q)
+    assert a.success and np.array_equal(a.q, b.q)

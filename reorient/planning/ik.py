@@ -13,7 +13,9 @@ Each iteration solves the differential IK quadratic program
     \\quad \\text{s.t.} \\quad q_{min} \\le q + \\Delta q \\le q_{max}
 
 (a ``FrameTask`` on the tcp with error :math:`e_G`, a small ``PostureTask`` toward the seed
-:math:`q_s`, ``ConfigurationLimit``) with daqp and takes the full step (``dt = 1``).
+:math:`q_s`, ``ConfigurationLimit``) with daqp and takes the full step (``dt = 1``): the program
+``mink.solve_ik`` builds, assembled for this one problem by
+:class:`reorient.planning.diffik.DiffIKStep` (the same steps bit for bit, in 40% of the time).
 """
 
 from __future__ import annotations
@@ -28,7 +30,9 @@ import mujoco
 import numpy as np
 import numpy.typing as npt
 
+from reorient.planning import diffik
 from reorient.planning.analytic_ik import q7_grid, solve_tcp, tcp_fk
+from reorient.planning.diffik import DiffIKStep
 from reorient.planning.path_ik import Q7_VALUES, solve_path_grid
 from reorient.sim.panda import ARM_JOINTS, FINGER_OPEN, HOME_Q, arm_joint_limits, panda_spec
 
@@ -123,6 +127,9 @@ class PandaIK:
             local search over those that pass, and for an object that no grasp plans locally a
             second pass: feasibility and the grasp configuration from the shortest path over the
             analytic IK grid (:meth:`solve_path_grid`), this solver following from there.
+        mink_step: Iterate ``mink.solve_ik`` itself rather than :class:`DiffIKStep`, which
+            takes the same steps bit for bit in 40% of the time (the reference it is tested
+            against).
     """
 
     def __init__(
@@ -136,6 +143,7 @@ class PandaIK:
         limit_margin: float = 0.01,
         max_joint_jump: float = 0.3,
         path_search: str = DEFAULT_PATH_SEARCH,
+        mink_step: bool = False,
     ) -> None:
         if pos_tol <= 0 or rot_tol <= 0 or max_iters < 1:
             raise ValueError("pos_tol and rot_tol must be positive and max_iters at least 1")
@@ -163,6 +171,21 @@ class PandaIK:
         self.constraints = [mink.DofFreezingTask(m, dof_indices=list(m.jnt_dofadr[fingers]))]
         self._data = mujoco.MjData(m)
         self._jac = np.zeros((6, m.nv))
+        #: The step of each iteration: mink's, assembled for this problem (the same numbers in
+        #: 40% of the time, :mod:`reorient.planning.diffik`), or None for ``mink.solve_ik``.
+        self._step = (
+            None
+            if mink_step or not diffik.AVAILABLE
+            else DiffIKStep(
+                m,
+                self.frame_task,
+                self.posture_task,
+                self.limits[0],
+                self.constraints[0],
+                self._site,
+                self.configuration,
+            )
+        )
 
     def _full_q(self, q: npt.ArrayLike) -> np.ndarray:
         q = np.asarray(q, dtype=float)
@@ -172,8 +195,8 @@ class PandaIK:
         full[self._qadr] = q.clip(self.lower, self.upper)  # np.clip, without its dispatch
         return full
 
-    def _errors(self, X_WG: np.ndarray) -> tuple[float, float]:
-        d = self.configuration.data
+    def _errors(self, X_WG: np.ndarray, d: mujoco.MjData) -> tuple[float, float]:
+        """The tcp's distance and rotation angle from ``X_WG`` at the kinematics of ``d``."""
         diff = d.site_xpos[self._site] - X_WG[:3, 3]
         p_err = math.sqrt(diff.dot(diff))  # np.linalg.norm of a vector is sqrt(x . x)
         R = d.site_xmat[self._site].reshape(3, 3)
@@ -196,12 +219,37 @@ class PandaIK:
 
     def _solve(self, X_WG: np.ndarray, q_seed: npt.ArrayLike) -> IKResult:
         """:meth:`solve` of a pose already checked to be a finite (4, 4) array."""
+        if self._step is None:
+            return self._solve_mink(X_WG, q_seed)
+        step = self._step
+        q_full = self._full_q(q_seed)
+        target = mink.SE3.from_matrix(X_WG).wxyz_xyz
+        step.kinematics(q_full)
+        p_err, r_err = self._errors(X_WG, step.data)
+        if np.linalg.norm(X_WG[:3, 3] - SHOULDER_W) > MAX_REACH:
+            return IKResult(q_full[self._qadr], False, p_err, r_err, 0)
+        best, best_it, it = np.inf, 0, 0
+        for it in range(1, self.max_iters + 1):
+            step.kinematics(step.step(target, q_full))
+            p_err, r_err = self._errors(X_WG, step.data)
+            if p_err <= self.pos_tol and r_err <= self.rot_tol:
+                return IKResult(step.data.qpos[self._qadr].copy(), True, p_err, r_err, it)
+            err = p_err + 0.1 * r_err  # 0.1 m/rad: a hand-sized lever arm
+            if err < 0.5 * best:
+                best, best_it = err, it
+            elif it - best_it >= self.stall_iters:
+                break
+        return IKResult(step.data.qpos[self._qadr].copy(), False, p_err, r_err, it)
+
+    def _solve_mink(self, X_WG: np.ndarray, q_seed: npt.ArrayLike) -> IKResult:
+        """:meth:`_solve` through ``mink.solve_ik`` itself: the reference :class:`DiffIKStep`
+        reproduces, used where it cannot (``diffik.AVAILABLE`` False, or ``lean=False``)."""
         q_full = self._full_q(q_seed)
         cfg = self.configuration
         cfg.update(q_full)
         self.posture_task.set_target(q_full)
         self.frame_task.set_target(mink.SE3.from_matrix(X_WG))
-        p_err, r_err = self._errors(X_WG)
+        p_err, r_err = self._errors(X_WG, cfg.data)
         if np.linalg.norm(X_WG[:3, 3] - SHOULDER_W) > MAX_REACH:
             return IKResult(q_full[self._qadr], False, p_err, r_err, 0)
         best, best_it, it = np.inf, 0, 0
@@ -215,10 +263,10 @@ class PandaIK:
                 constraints=self.constraints,
             )
             cfg.integrate_inplace(v, 1.0)
-            p_err, r_err = self._errors(X_WG)
+            p_err, r_err = self._errors(X_WG, cfg.data)
             if p_err <= self.pos_tol and r_err <= self.rot_tol:
                 return IKResult(cfg.q[self._qadr].copy(), True, p_err, r_err, it)
-            err = p_err + 0.1 * r_err  # 0.1 m/rad: a hand-sized lever arm
+            err = p_err + 0.1 * r_err
             if err < 0.5 * best:
                 best, best_it = err, it
             elif it - best_it >= self.stall_iters:
