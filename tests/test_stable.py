@@ -138,3 +138,30 @@ def test_every_object_kind_has_resting_poses_and_a_pivot_graph():
         assert 0.0 <= graph.unreachable_mass() < 1.0, obj.kind
     with pytest.raises(ValueError, match="vendored"):
         ycb_object("teapot")
+
+
+def test_the_batched_edge_lines_are_the_per_pair_arithmetic():
+    """Every pose pair's edge line (axis and point, bit for bit) and its rise during the turn
+    (to rounding) as one pair at a time computes them, on a cylinder's many lying poses and the
+    bottle's rolls."""
+    from reorient.geometry.stable import _SLERP_T, _edge_lines, _stable
+
+    cylinder = trimesh.creation.cylinder(radius=0.03, height=0.12, sections=48)
+    for mesh in (cylinder, ycb_object("bottle").mesh):
+        com = np.asarray(mesh.center_mass)
+        poses = _stable(mesh, com, 12.0)
+        verts = np.asarray(mesh.convex_hull.vertices)
+        pairs, axes, points, lifts = _edge_lines(poses, verts, com)
+        assert len(pairs) > 0
+        for (a, b), axis, point, lift in zip(pairs, axes, points, lifts, strict=True):
+            na, nb = poses[a].normal_O, poses[b].normal_O
+            u = np.cross(na, nb)
+            u /= np.linalg.norm(u)
+            p = np.linalg.solve(np.stack([na, nb, u]), [poses[a].offset, poses[b].offset, u @ com])
+            angle = np.arccos(np.clip(na @ nb, -1.0, 1.0))
+            n = (np.sin((1 - _SLERP_T) * angle) * na + np.sin(_SLERP_T * angle) * nb) / np.sin(
+                angle
+            )
+            rise = max(0.0, float((n @ p - (verts @ n.T).max(axis=0)).max()))
+            assert np.allclose(axis, u, rtol=0, atol=1e-15) and np.array_equal(point, p)
+            assert abs(lift - rise) <= 1e-12

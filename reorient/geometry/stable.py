@@ -60,7 +60,7 @@ CONTACT_TOL = 0.001
 #: The centre of mass must project at least this far inside the contact polygon [m].
 STABLE_MARGIN = 0.002
 #: The most a pivot's edge line may lift the object off the table while it turns [m]: it lies
-#: outside a rounded edge by a fraction of the edge's radius (see :func:`_lift`).
+#: outside a rounded edge by a fraction of the edge's radius (see :func:`_edge_lines`).
 LIFT_TOL = 0.010
 #: Normals within this angle count as parallel / perpendicular [deg].
 ANGLE_TOL_DEG = 5.0
@@ -278,22 +278,16 @@ def pivot_graph(
     poses = _stable(mesh, com, merge_deg)
     verts = np.asarray(mesh.convex_hull.vertices)
     pivots: list[Pivot] = []
-    for a, b in itertools.permutations(range(len(poses)), 2):
+    arcs = _normal_arcs(poses)
+    for (a, b), axis, point, lift in zip(*_edge_lines(poses, verts, com), strict=True):
         pa, pb = poses[a], poses[b]
-        axis = _cross(pa.normal_O, pb.normal_O)
-        if np.linalg.norm(axis) < np.sin(np.radians(ANGLE_TOL_DEG)):  # parallel: no common edge
-            continue
-        axis /= np.linalg.norm(axis)
-        # The edge line: n_a.x = d_a, n_b.x = d_b, at the point nearest the centre of mass.
-        A = np.stack([pa.normal_O, pb.normal_O, axis])
-        point = np.linalg.solve(A, [pa.offset, pb.offset, axis @ com])
-        rolls = _lift(verts, pa.normal_O, pb.normal_O, point) > LIFT_TOL
-        if rolls and _faces_between(poses, a, b):
+        rolls = lift > LIFT_TOL
+        if rolls and _faces_between(arcs, a, b):
             continue  # it would come to rest on a face on the way
         width = _grasp_width(verts, axis, pa.normal_O, point, com)
         angle = float(np.arccos(np.clip(pa.normal_O @ pb.normal_O, -1.0, 1.0)))
         graspable = width <= opening - GRASP_MARGIN
-        pivots.append(Pivot(a, b, axis, point, angle, width, graspable, rolls))
+        pivots.append(Pivot(a, b, axis, point, angle, width, graspable, bool(rolls)))
     up = np.asarray(up_axes_O, dtype=float).reshape(-1, 3)
     cos_up = np.cos(np.radians(upright_tol_deg))
     upright = frozenset(p.index for p in poses if np.any(-up @ p.normal_O >= cos_up))
@@ -315,19 +309,23 @@ def _grasp_width(
     return float(np.ptp(verts[far] @ axis))
 
 
-def _faces_between(poses: Sequence[StablePose], a: int, b: int) -> list[int]:
+def _faces_between(arcs: np.ndarray, a: int, b: int) -> list[int]:
     """The resting poses other than ``a`` and ``b`` whose normals lie on the arc between theirs
     (within ``ANGLE_TOL_DEG``): the faces an object turning from ``a`` to ``b`` about the line
-    where their planes meet would come to rest on first."""
-    na, nb = poses[a].normal_O, poses[b].normal_O
-    span = np.arccos(np.clip(na @ nb, -1.0, 1.0))
-    others = [p.index for p in poses if p.index not in (a, b)]
-    normals = np.array([poses[k].normal_O for k in others]).reshape(-1, 3)
-    via = np.arccos(np.clip(normals @ na, -1.0, 1.0)) + np.arccos(np.clip(normals @ nb, -1.0, 1.0))
-    return [k for k, v in zip(others, via, strict=True) if v - span < np.radians(ANGLE_TOL_DEG)]
+    where their planes meet would come to rest on first. ``arcs`` (n, n) [rad] holds the angles
+    between the poses' normals (:func:`_normal_arcs`)."""
+    via = arcs[:, a] + arcs[:, b] - arcs[a, b]
+    via[[a, b]] = np.inf
+    return [int(k) for k in np.flatnonzero(via < np.radians(ANGLE_TOL_DEG))]
 
 
-#: The fractions of a pivot's turn at which :func:`_lift` tests the object's rise.
+def _normal_arcs(poses: Sequence[StablePose]) -> np.ndarray:
+    """The angles between the resting poses' normals, (n, n) [rad]."""
+    normals = np.array([p.normal_O for p in poses]).reshape(-1, 3)
+    return np.arccos(np.clip(normals @ normals.T, -1.0, 1.0))
+
+
+#: The fractions of a pivot's turn at which :func:`_edge_lines` tests the object's rise.
 _SLERP_T = np.linspace(0.0, 1.0, 19)[1:-1, None]
 
 
@@ -339,14 +337,54 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     )
 
 
-def _lift(verts: np.ndarray, na: np.ndarray, nb: np.ndarray, point: np.ndarray) -> float:
-    """How far the object rises off the table at worst while it turns about the line through
-    ``point`` where the planes of two faces meet, from resting on the one (normal ``na``) to the
-    other (``nb``) [m]: the largest gap between the table, turning about the line, and the
-    object's lowest point. A line just outside a rounded or bevelled edge lifts it by a fraction
-    of the edge's radius; a line across a face in between (two faces that do not meet) lifts it
-    by much more."""
-    angle = np.arccos(np.clip(na @ nb, -1.0, 1.0))
-    t = _SLERP_T  # slerp between the normals, all at once
-    n = (np.sin((1 - t) * angle) * na + np.sin(t * angle) * nb) / np.sin(angle)
-    return max(0.0, float((n @ point - (verts @ n.T).max(axis=0)).max()))
+def _edge_lines(
+    poses: Sequence[StablePose], verts: np.ndarray, com: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """For every ordered pair of resting poses (a, b) whose normals are not parallel (within
+    ``ANGLE_TOL_DEG``), in ``itertools.permutations`` order: the pair (k, 2), the line where
+    their planes meet (its unit axis (k, 3) and its point nearest the centre of mass (k, 3)), and
+    how far the object rises off the table at worst while it turns about that line from resting
+    on a to resting on b (k,) [m]: the largest gap between the table, turning about the line, and
+    the object's lowest point. A line just outside a rounded or bevelled edge lifts it by a
+    fraction of the edge's radius; a line across a face in between (two faces that do not meet)
+    lifts it by much more.
+
+    All pairs at once (a primitive cylinder's 24 poses make 552 pairs: 150 ms one by one); the
+    scalars each pair's plan reads are the per-pair arithmetic's, bit for bit (its axis, point and
+    angle), and the rises agree with it to about 1e-17 m (the batched products' rounding), far
+    below ``LIFT_TOL``.
+    """
+    n = len(poses)
+    pairs = np.array(list(itertools.permutations(range(n), 2)), dtype=int).reshape(-1, 2)
+    if len(pairs) == 0:
+        return pairs, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
+    normals = np.array([p.normal_O for p in poses]).reshape(-1, 3)
+    offsets = np.array([p.offset for p in poses])
+    na, nb = normals[pairs[:, 0]], normals[pairs[:, 1]]
+    axis = np.stack(  # _cross, row by row
+        [
+            na[:, 1] * nb[:, 2] - na[:, 2] * nb[:, 1],
+            na[:, 2] * nb[:, 0] - na[:, 0] * nb[:, 2],
+            na[:, 0] * nb[:, 1] - na[:, 1] * nb[:, 0],
+        ],
+        axis=1,
+    )
+    norm = np.array([np.linalg.norm(x) for x in axis])  # as one vector's norm rounds
+    meet = norm >= np.sin(np.radians(ANGLE_TOL_DEG))  # parallel planes: no common edge
+    pairs, na, nb = pairs[meet], na[meet], nb[meet]
+    axis = axis[meet] / norm[meet, None]
+    # The edge line: n_a.x = d_a, n_b.x = d_b, at the point nearest the centre of mass.
+    rhs = np.stack(
+        [offsets[pairs[:, 0]], offsets[pairs[:, 1]], np.array([x @ com for x in axis])], axis=1
+    )
+    point = np.linalg.solve(np.stack([na, nb, axis], axis=1), rhs[..., None])[..., 0]
+    cos = np.array([x @ y for x, y in zip(na, nb, strict=True)])
+    angle = np.arccos(np.clip(cos, -1.0, 1.0))[:, None, None]
+    t = _SLERP_T[None]  # slerp between the normals, every pair and fraction at once
+    turned = (np.sin((1 - t) * angle) * na[:, None] + np.sin(t * angle) * nb[:, None]) / np.sin(
+        angle
+    )
+    lowest = (verts @ turned.reshape(-1, 3).T).max(axis=0).reshape(len(pairs), -1)
+    line = np.array([x @ y for x, y in zip(turned, point, strict=True)]).reshape(len(pairs), -1)
+    lift = np.maximum(0.0, (line - lowest).max(axis=1))
+    return pairs, axis, point, lift
