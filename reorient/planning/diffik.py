@@ -5,16 +5,17 @@ tcp, a ``PostureTask`` toward the seed, a ``ConfigurationLimit`` and the fingers
 ``DofFreezingTask`` as an equality constraint, solved by daqp through qpsolvers. mink builds that
 quadratic program for any model and any list of tasks, and most of its ~120 us per step went to
 that generality (task lists, constraint objects, qpsolvers' problem checks), not to the
-arithmetic: rigid planning spent about a third of its time there (docs/speed.md).
+arithmetic; rigid planning spent about half its time in those steps (docs/speed.md).
 
 :class:`DiffIKStep` builds the same program for this one model and these four objects, with the
 same operations in the same order (mink's own compiled SE(3) functions for the frame task's
 error and Jacobian, the same stacking, the same daqp call), so that each step is the one
 ``mink.solve_ik`` followed by ``Configuration.integrate_inplace`` takes, bit for bit
-(``tests/test_ik.py`` compares them on random configurations and targets), in about 40% of its
-time. The task objects stay the parameters' one source (costs, gains, damping, limits): change
-them there. Where mink's compiled functions are missing (``mink.lie._lie_ops_c``, a private
-module of the pinned mink 1.3.0), :data:`AVAILABLE` is False and the IK calls mink itself.
+(``tests/test_ik.py`` compares them on random configurations and targets), in 42 us against
+mink's 120 (a whole solve in 45% of the time). The task objects stay the parameters' one source
+(costs, gains, damping, limits): change them there. Where mink's compiled functions are missing
+(``mink.lie._lie_ops_c``, a private module of the pinned mink 1.3.0), :data:`AVAILABLE` is False
+and the IK calls mink itself.
 """
 
 from __future__ import annotations

@@ -15,7 +15,8 @@ Each iteration solves the differential IK quadratic program
 (a ``FrameTask`` on the tcp with error :math:`e_G`, a small ``PostureTask`` toward the seed
 :math:`q_s`, ``ConfigurationLimit``) with daqp and takes the full step (``dt = 1``): the program
 ``mink.solve_ik`` builds, assembled for this one problem by
-:class:`reorient.planning.diffik.DiffIKStep` (the same steps bit for bit, in 40% of the time).
+:class:`reorient.planning.diffik.DiffIKStep` (the same steps bit for bit, each in a third of the
+time).
 """
 
 from __future__ import annotations
@@ -128,7 +129,7 @@ class PandaIK:
             second pass: feasibility and the grasp configuration from the shortest path over the
             analytic IK grid (:meth:`solve_path_grid`), this solver following from there.
         mink_step: Iterate ``mink.solve_ik`` itself rather than :class:`DiffIKStep`, which
-            takes the same steps bit for bit in 40% of the time (the reference it is tested
+            takes the same steps bit for bit in a third of the time (the reference it is tested
             against).
     """
 
@@ -172,7 +173,7 @@ class PandaIK:
         self._data = mujoco.MjData(m)
         self._jac = np.zeros((6, m.nv))
         #: The step of each iteration: mink's, assembled for this problem (the same numbers in
-        #: 40% of the time, :mod:`reorient.planning.diffik`), or None for ``mink.solve_ik``.
+        #: a third of the time, :mod:`reorient.planning.diffik`), or None for ``mink.solve_ik``.
         self._step = (
             None
             if mink_step or not diffik.AVAILABLE
