@@ -12,9 +12,9 @@ staging folder written as the folder the results were moved to, so it is the com
 them in place.
 
 After each study it prints ``name: wall time``, and at the end the total. All of it takes about
-five and a half hours on 2 cores by the manifests' wall times (the sweeps 1 h 40 min; the
-perception studies 31, 34 and 21 min and the unknown-object study 24 min, each beside
-another study; each study as it ran); ``--only`` picks studies. A
+5 h 25 min on 2 cores by the manifests' wall times (the sweeps 1 h 14 min; the perception studies
+31, 34 and 21 min and the unknown-object study 24 min, each beside another study; each study as
+it ran); ``--only`` picks studies. A
 failed study stops the run with its exit status; the studies before it are already in place.
 
 Usage::
