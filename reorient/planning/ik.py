@@ -174,6 +174,7 @@ class PandaIK:
         self._jac = np.zeros((6, m.nv))
         #: The step of each iteration: mink's, assembled for this problem (the same numbers in
         #: a third of the time, :mod:`reorient.planning.diffik`), or None for ``mink.solve_ik``.
+        self._target, self._posture = np.zeros(7), self._q0
         self._step = (
             None
             if mink_step or not diffik.AVAILABLE
@@ -220,59 +221,51 @@ class PandaIK:
 
     def _solve(self, X_WG: np.ndarray, q_seed: npt.ArrayLike) -> IKResult:
         """:meth:`solve` of a pose already checked to be a finite (4, 4) array."""
-        if self._step is None:
-            return self._solve_mink(X_WG, q_seed)
-        step = self._step
         q_full = self._full_q(q_seed)
-        target = mink.SE3.from_matrix(X_WG).wxyz_xyz
-        step.kinematics(q_full)
-        p_err, r_err = self._errors(X_WG, step.data)
+        d = self._start(q_full, X_WG)
+        p_err, r_err = self._errors(X_WG, d)
         if np.linalg.norm(X_WG[:3, 3] - SHOULDER_W) > MAX_REACH:
             return IKResult(q_full[self._qadr], False, p_err, r_err, 0)
         best, best_it, it = np.inf, 0, 0
         for it in range(1, self.max_iters + 1):
-            step.kinematics(step.step(target, q_full))
-            p_err, r_err = self._errors(X_WG, step.data)
+            self._advance()
+            p_err, r_err = self._errors(X_WG, d)
             if p_err <= self.pos_tol and r_err <= self.rot_tol:
-                return IKResult(step.data.qpos[self._qadr].copy(), True, p_err, r_err, it)
+                return IKResult(d.qpos[self._qadr].copy(), True, p_err, r_err, it)
             err = p_err + 0.1 * r_err  # 0.1 m/rad: a hand-sized lever arm
             if err < 0.5 * best:
                 best, best_it = err, it
             elif it - best_it >= self.stall_iters:
                 break
-        return IKResult(step.data.qpos[self._qadr].copy(), False, p_err, r_err, it)
+        return IKResult(d.qpos[self._qadr].copy(), False, p_err, r_err, it)
 
-    def _solve_mink(self, X_WG: np.ndarray, q_seed: npt.ArrayLike) -> IKResult:
-        """:meth:`_solve` through ``mink.solve_ik`` itself: the reference :class:`DiffIKStep`
-        reproduces, used where it cannot (``diffik.AVAILABLE`` False, or ``lean=False``)."""
-        q_full = self._full_q(q_seed)
-        cfg = self.configuration
-        cfg.update(q_full)
-        self.posture_task.set_target(q_full)
-        self.frame_task.set_target(mink.SE3.from_matrix(X_WG))
-        p_err, r_err = self._errors(X_WG, cfg.data)
-        if np.linalg.norm(X_WG[:3, 3] - SHOULDER_W) > MAX_REACH:
-            return IKResult(q_full[self._qadr], False, p_err, r_err, 0)
-        best, best_it, it = np.inf, 0, 0
-        for it in range(1, self.max_iters + 1):
+    def _start(self, q_full: np.ndarray, X_WG: np.ndarray) -> mujoco.MjData:
+        """Put the solver at ``q_full`` (nq,), toward the tcp pose ``X_WG`` with ``q_full`` as
+        the posture target; the data it iterates in, its kinematics computed."""
+        if self._step is None:  # mink itself
+            self.configuration.update(q_full)
+            self.posture_task.set_target(q_full)
+            self.frame_task.set_target(mink.SE3.from_matrix(X_WG))
+            return self.configuration.data
+        self._target = mink.SE3.from_matrix(X_WG).wxyz_xyz
+        self._posture = q_full
+        self._step.kinematics(q_full)
+        return self._step.data
+
+    def _advance(self) -> None:
+        """One step from the solver's configuration (:meth:`_start`), its kinematics computed."""
+        if self._step is None:
             v = mink.solve_ik(
-                cfg,
+                self.configuration,
                 [self.frame_task, self.posture_task],
                 dt=1.0,
                 solver="daqp",
                 limits=self.limits,
                 constraints=self.constraints,
             )
-            cfg.integrate_inplace(v, 1.0)
-            p_err, r_err = self._errors(X_WG, cfg.data)
-            if p_err <= self.pos_tol and r_err <= self.rot_tol:
-                return IKResult(cfg.q[self._qadr].copy(), True, p_err, r_err, it)
-            err = p_err + 0.1 * r_err
-            if err < 0.5 * best:
-                best, best_it = err, it
-            elif it - best_it >= self.stall_iters:
-                break
-        return IKResult(cfg.q[self._qadr].copy(), False, p_err, r_err, it)
+            self.configuration.integrate_inplace(v, 1.0)
+        else:
+            self._step.kinematics(self._step.step(self._target, self._posture))
 
     def solve_with_seeds(self, X_WG: npt.ArrayLike, seeds: list[np.ndarray]) -> IKResult:
         """Try ``seeds`` in order; return the first success that keeps ``limit_margin`` from
