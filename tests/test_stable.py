@@ -151,9 +151,9 @@ def test_the_batched_edge_lines_are_the_per_pair_arithmetic():
         com = np.asarray(mesh.center_mass)
         poses = _stable(mesh, com, 12.0)
         verts = np.asarray(mesh.convex_hull.vertices)
-        pairs, axes, points, lifts = _edge_lines(poses, verts, com)
+        pairs, axes, points, angles, lifts = _edge_lines(poses, verts, com)
         assert len(pairs) > 0
-        for (a, b), axis, point, lift in zip(pairs, axes, points, lifts, strict=True):
+        for (a, b), axis, point, turn, lift in zip(pairs, axes, points, angles, lifts, strict=True):
             na, nb = poses[a].normal_O, poses[b].normal_O
             u = np.cross(na, nb)
             u /= np.linalg.norm(u)
@@ -164,4 +164,5 @@ def test_the_batched_edge_lines_are_the_per_pair_arithmetic():
             )
             rise = max(0.0, float((n @ p - (verts @ n.T).max(axis=0)).max()))
             assert np.allclose(axis, u, rtol=0, atol=1e-15) and np.array_equal(point, p)
+            assert turn == angle
             assert abs(lift - rise) <= 1e-12

@@ -279,15 +279,13 @@ def pivot_graph(
     verts = np.asarray(mesh.convex_hull.vertices)
     pivots: list[Pivot] = []
     arcs = _normal_arcs(poses)
-    for (a, b), axis, point, lift in zip(*_edge_lines(poses, verts, com), strict=True):
-        pa, pb = poses[a], poses[b]
+    for (a, b), axis, point, angle, lift in zip(*_edge_lines(poses, verts, com), strict=True):
         rolls = lift > LIFT_TOL
         if rolls and _faces_between(arcs, a, b):
             continue  # it would come to rest on a face on the way
-        width = _grasp_width(verts, axis, pa.normal_O, point, com)
-        angle = float(np.arccos(np.clip(pa.normal_O @ pb.normal_O, -1.0, 1.0)))
+        width = _grasp_width(verts, axis, poses[a].normal_O, point, com)
         graspable = width <= opening - GRASP_MARGIN
-        pivots.append(Pivot(a, b, axis, point, angle, width, graspable, bool(rolls)))
+        pivots.append(Pivot(a, b, axis, point, float(angle), width, graspable, bool(rolls)))
     up = np.asarray(up_axes_O, dtype=float).reshape(-1, 3)
     cos_up = np.cos(np.radians(upright_tol_deg))
     upright = frozenset(p.index for p in poses if np.any(-up @ p.normal_O >= cos_up))
@@ -330,45 +328,41 @@ _SLERP_T = np.linspace(0.0, 1.0, 19)[1:-1, None]
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The cross product of two 3-vectors (``np.cross`` costs 40 us a call in the graph's loop
-    over pose pairs, this 2 us)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    """The cross product of 3-vectors, (3,) or row by row (k, 3) (``np.cross`` costs 40 us a call
+    on one pair, this a few)."""
+    x, y, z = (
+        a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+        a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+        a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
     )
+    return np.stack([x, y, z], axis=-1)
 
 
 def _edge_lines(
     poses: Sequence[StablePose], verts: np.ndarray, com: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """For every ordered pair of resting poses (a, b) whose normals are not parallel (within
     ``ANGLE_TOL_DEG``), in ``itertools.permutations`` order: the pair (k, 2), the line where
-    their planes meet (its unit axis (k, 3) and its point nearest the centre of mass (k, 3)), and
-    how far the object rises off the table at worst while it turns about that line from resting
-    on a to resting on b (k,) [m]: the largest gap between the table, turning about the line, and
-    the object's lowest point. A line just outside a rounded or bevelled edge lifts it by a
-    fraction of the edge's radius; a line across a face in between (two faces that do not meet)
-    lifts it by much more.
+    their planes meet (its unit axis (k, 3) and its point nearest the centre of mass (k, 3)),
+    the angle between their normals (k,) [rad], and how far the object rises off the table at
+    worst while it turns about that line from resting on a to resting on b (k,) [m]: the largest
+    gap between the table, turning about the line, and the object's lowest point. A line just
+    outside a rounded or bevelled edge lifts it by a fraction of the edge's radius; a line
+    across a face in between (two faces that do not meet) lifts it by much more.
 
     All pairs at once (a primitive cylinder's 24 poses make 552 pairs: 150 ms one by one); the
     scalars each pair's plan reads are the per-pair arithmetic's, bit for bit (its axis, point and
-    angle), and the rises agree with it to about 1e-17 m (the batched products' rounding), far
-    below ``LIFT_TOL``.
+    angle: the same operations elementwise), and the rises agree with it to about 1e-17 m (the
+    batched products' rounding), far below ``LIFT_TOL``.
     """
     n = len(poses)
     pairs = np.array(list(itertools.permutations(range(n), 2)), dtype=int).reshape(-1, 2)
     if len(pairs) == 0:
-        return pairs, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0)
+        return pairs, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), np.zeros(0)
     normals = np.array([p.normal_O for p in poses]).reshape(-1, 3)
     offsets = np.array([p.offset for p in poses])
     na, nb = normals[pairs[:, 0]], normals[pairs[:, 1]]
-    axis = np.stack(  # _cross, row by row
-        [
-            na[:, 1] * nb[:, 2] - na[:, 2] * nb[:, 1],
-            na[:, 2] * nb[:, 0] - na[:, 0] * nb[:, 2],
-            na[:, 0] * nb[:, 1] - na[:, 1] * nb[:, 0],
-        ],
-        axis=1,
-    )
+    axis = _cross(na, nb)
     norm = np.array([np.linalg.norm(x) for x in axis])  # as one vector's norm rounds
     meet = norm >= np.sin(np.radians(ANGLE_TOL_DEG))  # parallel planes: no common edge
     pairs, na, nb = pairs[meet], na[meet], nb[meet]
@@ -379,12 +373,10 @@ def _edge_lines(
     )
     point = np.linalg.solve(np.stack([na, nb, axis], axis=1), rhs[..., None])[..., 0]
     cos = np.array([x @ y for x, y in zip(na, nb, strict=True)])
-    angle = np.arccos(np.clip(cos, -1.0, 1.0))[:, None, None]
-    t = _SLERP_T[None]  # slerp between the normals, every pair and fraction at once
-    turned = (np.sin((1 - t) * angle) * na[:, None] + np.sin(t * angle) * nb[:, None]) / np.sin(
-        angle
-    )
+    angle = np.arccos(np.clip(cos, -1.0, 1.0))
+    a3, t = angle[:, None, None], _SLERP_T[None]  # the slerp, every pair and fraction at once
+    turned = (np.sin((1 - t) * a3) * na[:, None] + np.sin(t * a3) * nb[:, None]) / np.sin(a3)
     lowest = (verts @ turned.reshape(-1, 3).T).max(axis=0).reshape(len(pairs), -1)
     line = np.array([x @ y for x, y in zip(turned, point, strict=True)]).reshape(len(pairs), -1)
     lift = np.maximum(0.0, (line - lowest).max(axis=1))
-    return pairs, axis, point, lift
+    return pairs, axis, point, angle, lift

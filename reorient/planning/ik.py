@@ -33,7 +33,6 @@ import numpy.typing as npt
 
 from reorient.planning import diffik
 from reorient.planning.analytic_ik import q7_grid, solve_tcp, tcp_fk
-from reorient.planning.diffik import DiffIKStep
 from reorient.planning.path_ik import Q7_VALUES, solve_path_grid
 from reorient.sim.panda import ARM_JOINTS, FINGER_OPEN, HOME_Q, arm_joint_limits, panda_spec
 
@@ -128,9 +127,9 @@ class PandaIK:
             local search over those that pass, and for an object that no grasp plans locally a
             second pass: feasibility and the grasp configuration from the shortest path over the
             analytic IK grid (:meth:`solve_path_grid`), this solver following from there.
-        mink_step: Iterate ``mink.solve_ik`` itself rather than :class:`DiffIKStep`, which
-            takes the same steps bit for bit in a third of the time (the reference it is tested
-            against).
+        mink_step: Iterate ``mink.solve_ik`` itself rather than
+            :class:`reorient.planning.diffik.DiffIKStep`, which takes the same steps bit for bit
+            in a third of the time (the reference it is tested against).
     """
 
     def __init__(
@@ -178,7 +177,7 @@ class PandaIK:
         self._step = (
             None
             if mink_step or not diffik.AVAILABLE
-            else DiffIKStep(
+            else diffik.DiffIKStep(
                 m,
                 self.frame_task,
                 self.posture_task,
