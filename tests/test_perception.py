@@ -219,6 +219,33 @@ def test_the_grazing_dropout_keeps_the_edges_away_from_the_camera(rendered):
     np.testing.assert_allclose(box.center, reference.center, atol=1e-3)
 
 
+def test_the_grazing_angles_are_those_of_the_points_normals_bit_for_bit(rendered):
+    """The plane-wise dropout angles equal the same arithmetic on (height, width, 3) points:
+    one-sided differences by ``np.diff`` and ``np.pad``, ``np.cross``, ``np.linalg.norm``."""
+    from reorient.perception.depth import _grazing, camera_points
+
+    def reference(depth, K):
+        P = camera_points(depth, K)
+        sides = []
+        for axis in (1, 0):
+            d = np.diff(P, axis=axis)
+            back = np.pad(d, [(1, 0) if a == axis else (0, 0) for a in range(3)], mode="edge")
+            fwd = np.pad(d, [(0, 1) if a == axis else (0, 0) for a in range(3)], mode="edge")
+            shorter = np.linalg.norm(back, axis=-1) < np.linalg.norm(fwd, axis=-1)
+            sides.append(np.where(shorter[..., None], back, fwd))
+        n = np.cross(*sides)
+        norm = np.linalg.norm(n, axis=-1)
+        ray = P / np.maximum(np.linalg.norm(P, axis=-1, keepdims=True), 1e-12)
+        angle = np.arccos(np.clip(np.abs((n * ray).sum(-1)) / np.maximum(norm, 1e-12), 0, 1))
+        angle[(norm == 0.0) | (depth <= 0.0)] = 0.5 * np.pi
+        return angle
+
+    _, _, depth, K, _ = rendered
+    noisy = DepthNoise(sigma_1m=0.003).apply(depth, K, np.random.default_rng(1))
+    for image in (depth, noisy, depth[:7, :5]):
+        assert np.array_equal(_grazing(image, K), reference(image, K))
+
+
 def test_both_segmenters_find_the_same_objects(rendered):
     """The geometric segmenter (no labels) and the renderer's labels give the same clouds."""
     scene, data, depth, K, labels = rendered

@@ -98,27 +98,54 @@ def _grazing(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
     image axis, the smaller of the forward and backward difference, so that a pixel at a
     silhouette takes its normal from its own side. (Central differences span the depth jump there
     and dropped a pixel or two along every far edge of an object: its box came out 3-7 mm short on
-    the side away from the camera.)"""
-    P = camera_points(depth, K)
-    du = _one_sided(P, axis=1)
-    dv = _one_sided(P, axis=0)
-    n = np.cross(du, dv)
-    norm = np.linalg.norm(n, axis=-1)
-    ray = P / np.maximum(np.linalg.norm(P, axis=-1, keepdims=True), 1e-12)
-    cos = np.abs((n * ray).sum(-1)) / np.maximum(norm, 1e-12)
+    the side away from the camera.)
+
+    Computed on the x, y and z planes of the points, each (height, width) and contiguous: the same
+    arithmetic as :func:`camera_points`, ``np.cross`` and ``np.linalg.norm`` over the last axis
+    of (height, width, 3) arrays, in the same order, so the same angles bit for bit, at a third
+    of the time (the strided length-3 axis made most of it)."""
+    h, w = depth.shape
+    u, v = np.arange(w), np.arange(h)[:, None]
+    P = ((u + 0.5 - K[0, 2]) * depth / K[0, 0], -(v + 0.5 - K[1, 2]) * depth / K[1, 1], -depth)
+    du, dv = _one_sided(P, axis=1), _one_sided(P, axis=0)
+    n = (
+        du[1] * dv[2] - du[2] * dv[1],
+        du[2] * dv[0] - du[0] * dv[2],
+        du[0] * dv[1] - du[1] * dv[0],
+    )
+    norm = _length(n)
+    ray_length = np.maximum(_length(P), 1e-12)
+    dot = n[0] * (P[0] / ray_length) + n[1] * (P[1] / ray_length) + n[2] * (P[2] / ray_length)
+    cos = np.abs(dot) / np.maximum(norm, 1e-12)
     angle = np.arccos(np.clip(cos, 0.0, 1.0))
     angle[(norm == 0.0) | (depth <= 0.0)] = 0.5 * np.pi
     return angle
 
 
-def _one_sided(P: np.ndarray, axis: int) -> np.ndarray:
-    """Per pixel, the forward or backward difference of ``P`` along ``axis``, whichever is
-    shorter (one-sided at the image's border)."""
-    d = np.diff(P, axis=axis)
-    pad = [(0, 0)] * P.ndim
-    pad[axis] = (1, 0)
-    back = np.pad(d, pad, mode="edge")
-    pad[axis] = (0, 1)
-    fwd = np.pad(d, pad, mode="edge")
-    use_back = np.linalg.norm(back, axis=-1) < np.linalg.norm(fwd, axis=-1)
-    return np.where(use_back[..., None], back, fwd)
+Planes = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+def _length(p: Planes) -> np.ndarray:
+    """Per pixel, the length of the vector with components ``p`` (summed as
+    ``np.linalg.norm(..., axis=-1)`` sums a last axis of three)."""
+    return np.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
+
+
+def _one_sided(P: Planes, axis: int) -> Planes:
+    """Per pixel, the forward or backward difference of the points ``P`` (x, y, z planes) along
+    image ``axis``, whichever is shorter (one-sided at the image's border). A pixel's backward
+    difference is its predecessor's forward one, so each length is computed once."""
+
+    def at(s: slice | int) -> tuple[slice | int, ...]:
+        return (slice(None),) * axis + (s,)
+
+    d = [np.diff(c, axis=axis) for c in P]
+    length = _length((d[0], d[1], d[2]))
+    use_back = length[at(slice(None, -1))] < length[at(slice(1, None))]
+    out = []
+    for c in d:
+        o = np.empty(P[0].shape)
+        o[at(0)], o[at(-1)] = c[at(0)], c[at(-1)]
+        o[at(slice(1, -1))] = np.where(use_back, c[at(slice(None, -1))], c[at(slice(1, None))])
+        out.append(o)
+    return out[0], out[1], out[2]
