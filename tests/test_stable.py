@@ -166,3 +166,29 @@ def test_the_batched_edge_lines_are_the_per_pair_arithmetic():
             assert np.allclose(axis, u, rtol=0, atol=1e-15) and np.array_equal(point, p)
             assert turn == angle
             assert abs(lift - rise) <= 1e-12
+
+
+@pytest.mark.parametrize(
+    "spec",
+    [
+        ObjectSpec.cylinder(0.015, 0.196),
+        ObjectSpec.cylinder(0.035, 0.12),
+        ObjectSpec.cuboid(0.05, 0.05, 0.1),
+    ],
+    ids=["thin_cylinder", "cylinder", "square_cuboid"],
+)
+def test_the_resting_poses_do_not_hang_on_the_last_bits(spec):
+    """Symmetric faces have probabilities equal up to the last bits, which differ between CPUs:
+    vertices moved by 1e-12 m (a few ulps) must give the same poses, in the same order."""
+    mesh = object_model(spec).mesh
+    reference = stable_poses(mesh)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        moved = trimesh.Trimesh(
+            mesh.vertices + rng.normal(0, 1e-12, mesh.vertices.shape), mesh.faces
+        )
+        poses = stable_poses(moved)
+        assert len(poses) == len(reference)
+        for p, q in zip(poses, reference, strict=True):
+            assert abs(p.probability - q.probability) < 1e-9
+            np.testing.assert_allclose(p.normal_O, q.normal_O, atol=1e-9)

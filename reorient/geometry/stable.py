@@ -57,6 +57,8 @@ from reorient.geometry.edges import GRASP_MARGIN, GRASP_SLAB_DEPTH, GRIPPER_MAX_
 MERGE_DEG = 12.0
 #: Hull points within this distance of a support plane touch the table there [m].
 CONTACT_TOL = 0.001
+#: Probabilities this close (relative) are equal when poses are ranked (see :func:`_ranked`).
+PROB_TIE = 1e-9
 #: The centre of mass must project at least this far inside the contact polygon [m].
 STABLE_MARGIN = 0.002
 #: The most a pivot's edge line may lift the object off the table while it turns [m]: it lies
@@ -233,7 +235,7 @@ def _stable(mesh: trimesh.Trimesh, com: np.ndarray, merge_deg: float) -> list[St
     transforms, probs = trimesh.poses.compute_stable_poses(mesh, center_mass=com, n_samples=1)
     downs = np.array([np.asarray(T)[:3, :3].T @ [0.0, 0.0, -1.0] for T in transforms])  # in O
     cos_merge = np.cos(np.radians(merge_deg))
-    left = list(np.argsort(-np.asarray(probs), kind="stable"))
+    left = list(_ranked(np.asarray(probs, dtype=float), downs))
     kept = []
     while left:  # the most probable pose left seeds a group of the poses near its normal
         seed = left[0]
@@ -247,12 +249,32 @@ def _stable(mesh: trimesh.Trimesh, com: np.ndarray, merge_deg: float) -> list[St
         if margin >= STABLE_MARGIN:  # not balanced on the edge of a rounded strip
             polygon = touching[corners] if corners is not None else touching
             kept.append((float(np.sum(np.asarray(probs)[group])), n, offset, polygon, margin))
-    kept.sort(key=lambda t: -t[0])
+    order = _ranked(np.array([t[0] for t in kept]), np.array([t[1] for t in kept]))
+    kept = [kept[k] for k in order]
     total = sum(t[0] for t in kept)
     return [
         StablePose(rank, n, offset, polygon, p / total if total else 0.0, margin)
         for rank, (p, n, offset, polygon, margin) in enumerate(kept)
     ]
+
+
+def _ranked(probs: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """Indices of poses, most probable first; equal probabilities (within ``PROB_TIE``,
+    relative) in the order of their normals (x, then y, then z, rounded to 1e-6).
+
+    A symmetric shape's faces (a primitive cylinder's 48 sides) have probabilities equal up to
+    the last bits, which differ between CPUs; ordered by them, the greedy merge formed other
+    groups on another machine (a lying cylinder's pose came out with probability 0.041 on one
+    CPU and 0.062 on another) and the pose indices changed."""
+    if len(probs) == 0:
+        return np.zeros(0, dtype=int)
+    by_prob = np.argsort(-probs, kind="stable")
+    p = probs[by_prob]
+    gap = np.abs(np.diff(p)) > PROB_TIE * np.maximum(np.abs(p[:-1]), np.abs(p[1:]))
+    tier = np.empty(len(p), dtype=int)
+    tier[by_prob] = np.concatenate([[0], np.cumsum(gap)])
+    n = np.round(normals, 6) + 0.0  # + 0.0: -0.0 sorts as 0.0
+    return np.lexsort((n[:, 2], n[:, 1], n[:, 0], tier))
 
 
 def pivot_graph(
