@@ -12,10 +12,10 @@ staging folder written as the folder the results were moved to, so it is the com
 them in place.
 
 After each study it prints ``name: wall time``, and at the end the total. All of it takes about
-5 h 25 min on 2 cores by the manifests' wall times (the sweeps 1 h 14 min; the perception studies
-31, 34 and 21 min and the unknown-object study 24 min, each beside another study; each study as
-it ran); ``--only`` picks studies. A
-failed study stops the run with its exit status; the studies before it are already in place.
+3 h on 2 cores (on an AMD EPYC, e1aa262: 2 h 17 min for every study but the sweeps and the speed
+files, the critic's 43 min the largest; the sweeps took 1 h 14 min on an Intel Xeon, the speed
+files 9 min; docs/speed.md); ``--only`` picks studies. A failed study stops the run with its exit
+status; the studies before it are already in place.
 
 Usage::
 
