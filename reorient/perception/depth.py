@@ -51,11 +51,14 @@ def backproject(depth: np.ndarray, K: np.ndarray, X_WC: np.ndarray) -> np.ndarra
 
 def camera_points(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
     """Every pixel's point in the camera frame (see :func:`backproject`), (height, width, 3)."""
+    return np.stack(_camera_planes(depth, K), -1)
+
+
+def _camera_planes(depth: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The x, y and z planes of :func:`camera_points`, each (height, width)."""
     h, w = depth.shape
-    v, u = np.mgrid[0:h, 0:w]
-    return np.stack(
-        [(u + 0.5 - K[0, 2]) * depth / K[0, 0], -(v + 0.5 - K[1, 2]) * depth / K[1, 1], -depth], -1
-    )
+    u, v = np.arange(w), np.arange(h)[:, None]
+    return (u + 0.5 - K[0, 2]) * depth / K[0, 0], -(v + 0.5 - K[1, 2]) * depth / K[1, 1], -depth
 
 
 @dataclass(frozen=True)
@@ -104,9 +107,7 @@ def _grazing(depth: np.ndarray, K: np.ndarray) -> np.ndarray:
     arithmetic as :func:`camera_points`, ``np.cross`` and ``np.linalg.norm`` over the last axis
     of (height, width, 3) arrays, in the same order, so the same angles bit for bit, at a third
     of the time (the strided length-3 axis made most of it)."""
-    h, w = depth.shape
-    u, v = np.arange(w), np.arange(h)[:, None]
-    P = ((u + 0.5 - K[0, 2]) * depth / K[0, 0], -(v + 0.5 - K[1, 2]) * depth / K[1, 1], -depth)
+    P = _camera_planes(depth, K)
     du, dv = _one_sided(P, axis=1), _one_sided(P, axis=0)
     n = (
         du[1] * dv[2] - du[2] * dv[1],
