@@ -11,6 +11,7 @@ import pytest
 
 from reorient.geometry.objects import ObjectSpec
 from reorient.planning.motion import JointTrajectory
+from reorient.planning.pivot import PlanningFailure
 from reorient.rollout.controller import (
     GRIPPER_RAMP,
     GRIPPER_SETTLE,
@@ -18,7 +19,16 @@ from reorient.rollout.controller import (
     _index,
     settle,
 )
-from reorient.sim.panda import FINGER_OPEN, GRIPPER_CLOSED, GRIPPER_OPEN, finger_qpos_adr
+from reorient.rollout.moves import START_LIMIT_SLACK, approach
+from reorient.rollout.results import Spans
+from reorient.sim.panda import (
+    FINGER_OPEN,
+    GRIPPER_CLOSED,
+    GRIPPER_OPEN,
+    HOME_Q,
+    arm_joint_limits,
+    finger_qpos_adr,
+)
 from reorient.sim.sampling import lying_pose
 from reorient.sim.scene import build_scene
 
@@ -177,3 +187,24 @@ def test_gripper_opens_from_the_fingers_position_not_the_closed_command(scene, d
     steps = ctrl.steps
     ctrl.gripper(close=False)
     assert ctrl.steps - steps == round(0.5 * GRIPPER_RAMP / ctrl.dt)
+
+
+def test_an_approach_starts_from_a_limit_the_arm_is_a_hair_past(scene):
+    """An arm held on a joint limit settles about 1e-6 rad past it (the limit is a soft
+    constraint); the next approach plans from the limit, while a start farther out than
+    ``START_LIMIT_SLACK`` stays an error."""
+    data = scene.make_data()
+    settle(scene, data, max_time=0.3)
+    ctrl = Controller(scene, data)
+    upper = arm_joint_limits(scene.model)[1]
+    for past, ok in ((1e-6, True), (0.5 * START_LIMIT_SLACK, True), (2 * START_LIMIT_SLACK, False)):
+        data.qpos[scene.arm_qpos_adr] = HOME_Q
+        data.qpos[scene.arm_qpos_adr[0]] = upper[0] + past
+        mujoco.mj_forward(scene.model, data)
+        if ok:
+            approach(scene, ctrl, HOME_Q, 0, Spans())
+            ctrl.hold(0.5)
+            np.testing.assert_allclose(scene.arm_q(data), HOME_Q, atol=2e-3)
+        else:
+            with pytest.raises(PlanningFailure, match="q_start is outside the joint limits"):
+                approach(scene, ctrl, HOME_Q, 0, Spans())

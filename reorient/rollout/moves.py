@@ -29,6 +29,12 @@ from reorient.sim.scene import Scene
 
 RRT_TIMEOUT = 2.0
 
+#: How far past a joint limit the measured start of an approach may be and still be planned
+#: from the limit itself [rad]. MuJoCo's joint limits are soft constraints: an arm sent to a
+#: configuration on a limit (an IK solution with no joint clear of it) is held about 1e-6 rad
+#: past it. Farther than this is not a tracking error and stays an error of the planner.
+START_LIMIT_SLACK = 1e-3
+
 
 #: Time step of the waits for rest [s].
 REST_STEP = 0.05
@@ -48,7 +54,7 @@ def approach(
     t0 = time.perf_counter()
     with spans("plan_approach_s"):
         checker = CollisionChecker(scene, ctrl.data)
-        q_now = scene.arm_q(ctrl.data)
+        q_now = start_within_limits(scene.arm_q(ctrl.data), checker.lower, checker.upper)
         try:
             path = plan_rrtconnect(
                 checker, q_now, q_goal, timeout=RRT_TIMEOUT, seed=seed,
@@ -64,6 +70,15 @@ def approach(
         check("approach", traj)
     ctrl.follow(traj)
     return planned
+
+
+def start_within_limits(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """The measured configuration ``q`` (7,) [rad] with each joint that is past a limit by at
+    most ``START_LIMIT_SLACK`` put on the limit (the planner's joint space is closed at its
+    limits); a joint farther out is left where it is, for the planner to reject."""
+    slack = START_LIMIT_SLACK
+    near = (q >= lower - slack) & (q <= upper + slack)
+    return np.where(near, np.clip(q, lower, upper), q)
 
 
 def wait_for_rest(
