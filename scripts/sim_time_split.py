@@ -46,9 +46,7 @@ def main() -> None:
         if entry is None:
             phase = "other"
         else:
-            caller = next(
-                (n for n in reversed(names[:entry]) if n not in ENTRY_POINTS), "?"
-            )
+            caller = next((n for n in reversed(names[:entry]) if n not in ENTRY_POINTS), "?")
             phase = f"{names[entry]} from {caller}"
         seconds[phase] += len(sample) * self.dt
         return run(self, q_ref, sample, *rest, **kw)
