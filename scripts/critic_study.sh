@@ -7,9 +7,8 @@
 #   OUT/critic/randomized                     the randomised study's 300 scenes (seed 2), --critic
 #   OUT/critic/crowded/{four,five}            the crowded study's 200 scenes (seed 3), --critic
 #   OUT/critic/held_out/critic_report.json    the critic on the records of those unseen seeds
-#   OUT/critic/timing/{without,with}          60 of the randomised scenes without and with the
-#                                             critic, one after the other: planning time compared
-#                                             on the same machine in the same state
+# The timing pair (60 randomised scenes without and with the critic) is a study of its own,
+# scripts/critic_timing.sh, run by scripts/studies.py with the other timings on an idle machine.
 # Each folder keeps its records column by column (candidates.npz); candidates.jsonl, the same
 # records line by line and 20 times larger, is removed once the npz is written, and the rows are
 # gzipped at the end.
@@ -50,8 +49,5 @@ dataset "$OUT/crowded/five" "${critic[@]}" "${crowd[@]}" --objects "$four,cuboid
   --seed 3
 (cd "$OUT" && "$PY_ABS" -m reorient report-critic --critic critic.joblib --data randomized \
   --data crowded/four --data crowded/five --out held_out)
-timing=(--mode both --workers "$WORKERS" --no-progress --no-plots "${rand[@]}" --trials 60 --seed 2)
-"$PY" -m reorient evaluate "${timing[@]}" --out "$OUT/timing/without"
-"$PY" -m reorient evaluate "${timing[@]}" "${critic[@]}" --out "$OUT/timing/with"
 # The rows are kept gzipped (read_rows reads trials.jsonl.gz where trials.jsonl is missing).
 find "$OUT" -name trials.jsonl -exec gzip -f -n {} \;

@@ -181,6 +181,13 @@ STUDIES: tuple[Study, ...] = (
         "the same over 40 scenes per mode, K workers only (docs/scale_out.md)",
     ),
     Study(
+        "critic_timing",
+        ("critic_timing",),
+        _SHELL + "critic_timing.sh {root}",
+        "60 randomised scenes without and with the committed critic, one after the other "
+        "(docs/learning.md)",
+    ),
+    Study(
         "study_local",
         ("study_local",),
         "{py} -m reorient evaluate --mode both --objects cuboid,cylinder,bottle --trials 300 "
