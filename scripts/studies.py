@@ -12,9 +12,9 @@ staging folder written as the folder the results were moved to, so it is the com
 them in place.
 
 After each study it prints ``name: wall time``, and at the end the total. All of it takes about
-3 h on 2 cores (on an AMD EPYC, e1aa262: 2 h 17 min for every study but the sweeps and the speed
-files, the critic's 43 min the largest; the sweeps took 1 h 14 min on an Intel Xeon, the speed
-files 9 min; docs/speed.md); ``--only`` picks studies. A failed study stops the run with its exit
+3 h 10 min on 2 cores (on an AMD EPYC: 2 h 17 min for every study but the sweeps and the speed
+files, the critic's 43 min among them; the sweeps 52 min; the speed files and the critic's
+timing pair 10 min; docs/speed.md); ``--only`` picks studies. A failed study stops the run with its exit
 status; the studies before it are already in place.
 
 Usage::
