@@ -14,8 +14,8 @@ them in place.
 After each study it prints ``name: wall time``, and at the end the total. All of it takes about
 3 h 10 min on 2 cores (on an AMD EPYC: 2 h 17 min for every study but the sweeps and the speed
 files, the critic's 43 min among them; the sweeps 52 min; the speed files and the critic's
-timing pair 10 min; docs/speed.md); ``--only`` picks studies. A failed study stops the run with its exit
-status; the studies before it are already in place.
+timing pair 10 min; docs/speed.md); ``--only`` picks studies. A failed study stops the run with
+its exit status; the studies before it are already in place.
 
 Usage::
 
