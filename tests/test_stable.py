@@ -192,3 +192,20 @@ def test_the_resting_poses_do_not_hang_on_the_last_bits(spec):
         for p, q in zip(poses, reference, strict=True):
             assert abs(p.probability - q.probability) < 1e-9
             np.testing.assert_allclose(p.normal_O, q.normal_O, atol=1e-9)
+
+
+def test_a_graph_built_on_the_known_resting_poses_is_the_graph_built_alone():
+    """An object model computes its resting poses once: its graph takes them, and is the graph
+    :func:`pivot_graph` builds from the mesh alone, field for field."""
+    model = object_model(ObjectSpec.cylinder(0.031, 0.13))
+    alone = pivot_graph(model.mesh, model.up_axes_O)
+    shared = model.graph
+    assert all(a is b for a, b in zip(shared.poses, model.stable_poses, strict=True))
+    assert shared.upright == alone.upright
+    pairs = [
+        *zip(alone.poses, shared.poses, strict=True),
+        *zip(alone.pivots, shared.pivots, strict=True),
+    ]
+    for a, b in pairs:
+        for name in a.__dataclass_fields__:
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)

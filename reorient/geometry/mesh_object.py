@@ -83,8 +83,8 @@ class ObjectModel:
 
     @cached_property
     def graph(self) -> PivotGraph:
-        """Its pivot graph between resting poses."""
-        return pivot_graph(self.mesh, self.up_axes_O)
+        """Its pivot graph between its resting poses (:attr:`stable_poses`, computed once)."""
+        return pivot_graph(self.mesh, self.up_axes_O, poses=self.stable_poses)
 
     def resting_pose(self, R_WO: np.ndarray) -> StablePose:
         """The resting pose of the graph nearest to orientation ``R_WO``: the one whose face
