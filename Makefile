@@ -5,7 +5,7 @@
 #   make install-check   pip install . (not editable) into a fresh venv, run the demo elsewhere
 #   make lock            refresh constraints.txt, the tested versions setup and CI install
 #   make studies         regenerate every committed result under data/results, each with its
-#                        manifest.json, printing each one's wall time (about 3 h on 2 cores;
+#                        manifest.json, printing each one's wall time (about 3 h 10 min on 2 cores;
 #                        scripts/studies.py --list shows what runs)
 PYTHON ?= python3
 VENV ?= .venv
